@@ -1,0 +1,1 @@
+"""Robot controllers: the paper's local steering strategy (§III-§V) as pure functions of a reading."""

@@ -1,0 +1,112 @@
+"""An agent process: hosts controllers for the robots it claims (liveliness tokens), each
+subscribed only to its own robot's readings and publishing only that robot's commands."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import zenoh
+
+from agents.controller import Controller
+from tether import bus
+from tether.errors import RunError, WireError
+from tether.params import Params
+from tether.wire import AgentStats, Rejections, Status, keys
+
+log = logging.getLogger("tether.agent")
+
+
+class Robot:
+    """The bus ends of one controller: its reading subscriber, command publisher and claim."""
+
+    def __init__(self, session, run: str, rid: str, agent: str, controller: Controller):
+        self.rid, self.controller = rid, controller
+        self.readings = bus.subscriber(session, keys.reading(run, rid), capacity=1024)
+        self.commands = bus.publisher(session, keys.command(run, rid))
+        self.token = None
+
+    def claim(self, session, run: str, agent: str) -> None:
+        self.token = session.liveliness().declare_token(keys.claim(run, self.rid, agent))
+
+    def release(self) -> None:
+        for entity in (self.token, self.readings, self.commands):
+            if entity is not None:
+                entity.undeclare()
+
+
+def claimed(session: zenoh.Session, run: str) -> dict[str, set[str]]:
+    """Current claims: robot id -> claimant agent ids."""
+    holders: dict[str, set[str]] = {}
+    for reply in session.liveliness().get(keys.claims(run), timeout=1.0):
+        if reply.ok is not None:
+            parts = str(reply.ok.key_expr).split("/")
+            holders.setdefault(parts[-3], set()).add(parts[-1])
+    return holders
+
+
+def ended(sample, rejections: Rejections) -> bool:
+    try:
+        return Status.decode(sample.payload.to_bytes()).phase in ("done", "aborted")
+    except WireError as exc:
+        rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
+        return False
+
+
+def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: str | None = None,
+         info_timeout: float = 30.0) -> AgentStats:
+    """Claim `robots` (all if None), steer them until the world says the run is over."""
+    keys.check_run(run)
+    with bus.open_session(conf) as session:
+        agent = agent or f"a{session.zid()}"
+        keys.check_run(agent)
+        info = bus.fetch_info(session, run, info_timeout)
+        params = Params.from_dict(info.params)
+        wanted = list(range(info.robots)) if robots is None else robots
+        unknown = [r for r in wanted if not 0 <= r < info.robots]
+        if unknown:
+            raise RunError(f"run {run!r} has {info.robots} robots; no robot {unknown[0]}")
+        taken = claimed(session, run)
+        mine: dict[str, Robot] = {}
+        for index in wanted:
+            rid = keys.rid(index, info.robots)
+            if taken.get(rid):
+                log.warning("robot %s is already claimed by %s; leaving it", rid, sorted(taken[rid]))
+                continue
+            mine[rid] = Robot(session, run, rid, agent, Controller(params, agent, info.dim))
+        status = bus.subscriber(session, keys.status(run), capacity=1024)
+        rivals = session.liveliness().declare_subscriber(keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY))
+        for robot in mine.values():
+            robot.claim(session, run, agent)
+        log.info("agent %s steers %d robots of run %s", agent, len(mine), run)
+        rejections, readings, commands = Rejections(log), 0, 0
+        idle = bus.Idle()
+        try:
+            while True:
+                busy = False
+                for robot in list(mine.values()):
+                    for sample in bus.drain(robot.readings):
+                        busy = True
+                        readings += 1
+                        try:
+                            command = robot.controller.handle(sample.payload.to_bytes())
+                        except WireError as exc:
+                            rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
+                            continue
+                        robot.commands.put(command.encode())
+                        commands += 1
+                for sample in bus.drain(rivals):
+                    parts = str(sample.key_expr).split("/")
+                    rid, other = parts[-3], parts[-1]
+                    if rid in mine and other < agent and sample.kind == zenoh.SampleKind.PUT:
+                        log.warning("robot %s is also claimed by %s, which owns it; releasing", rid, other)
+                        mine.pop(rid).release()
+                if any(ended(sample, rejections) for sample in bus.drain(status)):
+                    break
+                idle.busy() if busy else idle.wait()
+        except KeyboardInterrupt:
+            log.info("agent %s interrupted", agent)
+        stats = AgentStats(agent, sorted(mine), readings, commands, dict(rejections.counts))
+        session.put(keys.agent_stats(run, agent), stats.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
+        time.sleep(0.2)
+        return stats

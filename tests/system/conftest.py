@@ -1,0 +1,51 @@
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples" / "scenarios"
+
+
+def tether(*args, timeout=300, check=True):
+    """Run the real `tether` CLI in a fresh interpreter."""
+    proc = subprocess.run([sys.executable, "-m", "tether", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"tether {' '.join(map(str, args))} exited {proc.returncode}:\n{proc.stderr[-3000:]}")
+    return proc
+
+
+def messages(path, topic):
+    with open(path, "rb") as f:
+        return [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=[topic])]
+
+
+def positions(path):
+    states = messages(path, "/world/state")
+    return np.array([s["positions"] for s in states]), [s["tick"] for s in states]
+
+
+def processes_of(run):
+    """PIDs of live processes whose command line names this run."""
+    found = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if run.encode() in cmd and b"tether" in b" ".join(cmd):
+            found.append(int(pid))
+    return found
+
+
+@pytest.fixture
+def small():
+    return EXAMPLES / "small.toml"

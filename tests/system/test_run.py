@@ -1,0 +1,50 @@
+"""`tether run` end to end: real processes, real zenoh sessions on loopback, real MCAP logs."""
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import messages, positions, processes_of, tether
+from tether.scenario import resolve
+from tether.sim import simulate
+
+pytestmark = pytest.mark.process
+
+
+def test_three_agents_end_to_end_summary_agrees_with_the_log(tmp_path):
+    out, summary = tmp_path / "paper.mcap", tmp_path / "paper.json"
+    proc = tether("run", "paper", "--agents", 3, "--ticks", 40, "--run", "e2e3", "--out", out,
+                  "--summary", summary, "--quiet")
+    result = json.loads(summary.read_text())
+    assert "links_final" in proc.stdout
+    for key in ("robots", "ticks", "links_initial", "links_final", "link_breaks", "disconnected_ticks",
+                "held_steps", "rejected_messages", "wall_seconds", "ticks_per_second", "mcap"):
+        assert key in result, key
+    assert result["robots"] == 32 and result["ticks"] == 40 and result["states_recorded"] == 41
+    assert result["held_steps"] == 0 and result["rejected_messages"] == 0 and result["agents"] == 3
+    links = [m["links"] for m in messages(out, "/monitor/connectivity")]
+    assert [m["tick"] for m in messages(out, "/monitor/connectivity")] == list(range(41))
+    assert links[0] == result["links_initial"] and links[-1] == result["links_final"]
+    assert sum(len(m["broken_links"]) for m in messages(out, "/monitor/connectivity")) == result["link_breaks"]
+    assert set(result["exit_codes"].values()) == {0}
+    assert processes_of("e2e3") == []
+
+
+def test_same_positions_with_one_agent_process_and_with_four(tmp_path):
+    runs = {}
+    for k in (1, 4):
+        out = tmp_path / f"k{k}.mcap"
+        tether("run", "paper", "--agents", k, "--ticks", 30, "--seed", 11, "--run", f"split{k}", "--out", out, "--quiet")
+        runs[k], ticks = positions(out)
+        assert ticks == list(range(31))
+    np.testing.assert_array_equal(runs[1], runs[4])
+    assert np.abs(runs[1][-1] - runs[1][0]).max() > 0.1  # the robots did move
+
+
+def test_distributed_run_equals_the_in_process_library_run(tmp_path, small):
+    out = tmp_path / "small.mcap"
+    tether("run", small, "--agents", 2, "--ticks", 25, "--run", "vslib", "--out", out, "--quiet")
+    logged, _ = positions(out)
+    reference = simulate(resolve(str(small)), ticks=25, keep_positions=True).positions
+    np.testing.assert_allclose(logged, reference, rtol=0, atol=1e-9)

@@ -1,0 +1,112 @@
+"""The leader's course: scheduled turns, mirror reflection off each wall, unit headings."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tether.scenario import builtin
+from world.course import Course, next_heading, path, reflect, scheduled
+
+BOX2 = np.array([[0.0, 10.0], [0.0, 10.0]])
+BOX3 = np.array([[0.0, 10.0], [0.0, 10.0], [0.0, 10.0]])
+
+
+def unit(*v):
+    v = np.array(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def test_turns_apply_at_their_tick_only():
+    course = Course(unit(1, 0), ((3, unit(0, 1)), (7, unit(-1, 0))), None, 0.3)
+    assert scheduled(course, 2) is None and scheduled(course, 3) == pytest.approx([0, 1])
+    h = course.heading
+    seen = []
+    for tick in range(10):
+        h = next_heading(course, tick, [0.0, 0.0], h)
+        seen.append(h.tolist())
+    assert seen[:3] == [[1, 0]] * 3
+    assert seen[3:7] == [[0, 1]] * 4
+    assert seen[7:] == [[-1, 0]] * 3
+
+
+def test_turn_at_tick_zero_replaces_initial_heading():
+    course = Course(unit(1, 0), ((0, unit(0, -1)),), None, 1.0)
+    assert next_heading(course, 0, [0, 0], course.heading) == pytest.approx([0, -1])
+
+
+@pytest.mark.parametrize("axis,side", [(0, 0), (0, 1), (1, 0), (1, 1)])
+def test_reflects_off_each_wall_2d(axis, side):
+    position = np.array([5.0, 5.0])
+    position[axis] = 9.9 if side else 0.1
+    outward = np.array([0.6, 0.8]) if axis == 1 else np.array([0.8, 0.6])
+    outward[axis] = abs(outward[axis]) * (1 if side else -1)
+    course = Course(outward, (), BOX2, 0.3)
+    h = next_heading(course, 1, position, outward)
+    expected = outward.copy()
+    expected[axis] = -expected[axis]
+    assert h == pytest.approx(expected) and np.linalg.norm(h) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+@pytest.mark.parametrize("side", [0, 1])
+def test_reflects_off_each_wall_3d(axis, side):
+    position = np.full(3, 5.0)
+    position[axis] = 10.05 if side else -0.05          # already outside
+    h = unit(1, 1, 1)
+    h[axis] = abs(h[axis]) * (1 if side else -1)
+    out = next_heading(Course(h, (), BOX3, 0.3), 0, position, h)
+    assert out[axis] == pytest.approx(-h[axis])
+    assert np.delete(out, axis) == pytest.approx(np.delete(h, axis))
+
+
+def test_no_reflection_when_step_stays_inside_or_points_inward():
+    h = unit(-1, 0)
+    assert reflect(BOX2, [0.5, 5], h, 0.3) == pytest.approx(h)       # 0.5 - 0.3 stays inside
+    assert reflect(BOX2, [-1.0, 5], unit(1, 0), 0.3) == pytest.approx([1, 0])  # outside but heading in
+    assert reflect(BOX2, [0.2, 5], h, 0.3) == pytest.approx([1, 0])  # would cross x = 0
+
+
+def test_corner_reflects_both_components():
+    h = unit(1, 1)
+    assert next_heading(Course(h, (), BOX2, 0.5), 0, [9.9, 9.9], h) == pytest.approx(unit(-1, -1))
+
+
+def test_turn_towards_a_wall_is_reflected_the_same_tick():
+    course = Course(unit(1, 0), ((4, unit(-1, 0)),), BOX2, 0.3)
+    assert next_heading(course, 4, [0.1, 5], unit(1, 0)) == pytest.approx([1, 0])
+
+
+def test_free_path_stays_in_arena_and_unit_length():
+    course = Course(unit(1, 0.37), ((50, unit(-0.2, 1)), (120, unit(1, -1))), BOX2, 0.3)
+    positions, headings = path(course, [5.0, 5.0], 400)
+    assert np.allclose(np.linalg.norm(headings, axis=1), 1.0, atol=1e-12)
+    assert (positions >= BOX2[:, 0] - 1e-9).all() and (positions <= BOX2[:, 1] + 1e-9).all()
+
+
+def test_from_scenario_and_paper_course_bounces():
+    s = builtin("paper")
+    course = Course.from_scenario(s)
+    assert course.speed == s.params.leader_speed and course.turns[0][0] == s.turns[0][0]
+    positions, headings = path(course, s.positions[s.leader], s.ticks)
+    assert (positions >= s.arena[:, 0] - 1e-9).all() and (positions <= s.arena[:, 1] + 1e-9).all()
+    turn_ticks = {t for t, _ in s.turns}
+    bounces = [t for t in range(1, s.ticks) if t not in turn_ticks and not np.array_equal(headings[t], headings[t - 1])]
+    assert len(bounces) >= 3
+    assert np.allclose(np.linalg.norm(headings, axis=1), 1.0, atol=1e-12)
+
+
+def test_paper_3d_course_is_three_dimensional():
+    s = builtin("paper-3d")
+    positions, headings = path(Course.from_scenario(s), s.positions[s.leader], 2000)
+    assert headings.shape == (2000, 3) and np.allclose(np.linalg.norm(headings, axis=1), 1.0)
+    assert (positions >= s.arena[:, 0] - 1e-9).all() and (positions <= s.arena[:, 1] + 1e-9).all()
+
+
+def test_bad_course_is_rejected():
+    with pytest.raises(ValueError):
+        Course(unit(1, 0), ((5, unit(0, 1)), (5, unit(1, 0))))
+    with pytest.raises(ValueError):
+        Course([0.0, 0.0])
+    with pytest.raises(ValueError):
+        Course(unit(1, 0), (), np.array([[1.0, 0.0], [0.0, 1.0]]))

@@ -1,0 +1,3 @@
+from tether.cli import app
+
+app(prog_name="tether")

@@ -1,0 +1,100 @@
+"""Zenoh session set-up and the few publishing/receiving conventions every process follows:
+declared publishers with CongestionControl.BLOCK and express=False (never lose a message
+silently), FIFO channel handlers drained by the process's own loop."""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+from typing import Iterable
+
+import zenoh
+
+from tether.errors import ConfigError, RunError
+from tether.wire import RunInfo, keys
+
+FIFO_CAPACITY = 1 << 16
+MODES = ("peer", "client", "router")
+
+
+def config(mode: str = "peer", listen: Iterable[str] = (), connect: Iterable[str] = (),
+           file: str | Path | None = None, multicast: bool = False) -> zenoh.Config:
+    """A zenoh config: from `file` (json5) if given, else defaults; explicit endpoints and mode
+    override it. Multicast scouting stays off unless asked for, so runs are hermetic."""
+    if mode not in MODES:
+        raise ConfigError(f"zenoh mode must be one of {', '.join(MODES)}, got {mode!r}")
+    try:
+        conf = zenoh.Config.from_file(str(file)) if file else zenoh.Config()
+        conf.insert_json5("mode", json.dumps(mode))
+        if not file or not multicast:
+            conf.insert_json5("scouting/multicast/enabled", json.dumps(multicast))
+        listen, connect = list(listen), list(connect)
+        if listen:
+            conf.insert_json5("listen/endpoints", json.dumps(listen))
+        if connect:
+            conf.insert_json5("connect/endpoints", json.dumps(connect))
+    except zenoh.ZError as exc:
+        raise ConfigError(f"bad zenoh configuration: {exc}") from None
+    return conf
+
+
+def open_session(conf: zenoh.Config) -> zenoh.Session:
+    try:
+        return zenoh.open(conf)
+    except zenoh.ZError as exc:
+        raise ConfigError(f"cannot open zenoh session: {exc}") from None
+
+
+def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
+    return session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK, express=False)
+
+
+def subscriber(session: zenoh.Session, key: str, capacity: int = FIFO_CAPACITY):
+    return session.declare_subscriber(key, zenoh.handlers.FifoChannel(capacity))
+
+
+def drain(handler, limit: int = 1 << 30) -> list:
+    """Everything waiting in a FIFO handler, without blocking."""
+    items = []
+    while len(items) < limit:
+        item = handler.try_recv()
+        if item is None:
+            break
+        items.append(item)
+    return items
+
+
+class Idle:
+    """Back-off for a polling loop: sleeps from 50 µs up to 1 ms while nothing arrives."""
+
+    def __init__(self, low: float = 50e-6, high: float = 1e-3):
+        self.low, self.high, self.delay = low, high, low
+
+    def busy(self) -> None:
+        self.delay = self.low
+
+    def wait(self) -> None:
+        time.sleep(self.delay)
+        self.delay = min(self.high, self.delay * 2)
+
+
+def stop_on_sigterm() -> None:
+    """Turn SIGTERM into KeyboardInterrupt so every process loop shuts down the same clean way."""
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, handler)
+
+
+def fetch_info(session: zenoh.Session, run: str, timeout: float) -> RunInfo:
+    """Ask the world for the run's parameters, retrying until it answers or `timeout` passes."""
+    until = time.monotonic() + timeout
+    while time.monotonic() < until:
+        for reply in session.get(keys.info(run), timeout=1.0):
+            if reply.ok is not None:
+                return RunInfo.decode(reply.ok.payload.to_bytes())
+        time.sleep(0.1)
+    raise RunError(f"no world answered on {keys.info(run)} within {timeout:g} s")

@@ -1,0 +1,187 @@
+"""The `tether` command: a thin typer layer that parses, calls one function, and turns
+TetherError into a clear message and exit code 1."""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from tether.errors import TetherError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Connectivity-preserving robot swarms over Eclipse Zenoh.")
+
+SCENARIO = typer.Argument("paper", help="A built-in scenario name or a TOML file.")
+RUN = typer.Option("tether", "--run", help="Run name: the second chunk of every key (tether/<run>/...).")
+LISTEN = typer.Option([], "--listen", help="Zenoh endpoint to listen on (repeatable), e.g. tcp/0.0.0.0:7447.")
+CONNECT = typer.Option([], "--connect", help="Zenoh endpoint to connect to (repeatable).")
+MODE = typer.Option("peer", "--mode", help="Zenoh mode: peer, client or router.")
+ZCONF = typer.Option(None, "--zenoh-config", help="A zenoh json5 config file; --mode/--listen/--connect override it.")
+TICKS = typer.Option(None, "--ticks", help="Ticks to run (default: the scenario's).")
+SEED = typer.Option(None, "--seed", help="Seed of generators, body frames and noise (default: the scenario's).")
+ROBOTS_N = typer.Option(None, "--robots", help="Robot count, for generated scenarios such as `large`.")
+VERBOSE = typer.Option(False, "--verbose", "-v", help="Log debug detail.")
+
+
+@contextmanager
+def clean_errors():
+    try:
+        yield
+    except TetherError as exc:
+        typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
+        raise typer.Exit(1) from None
+
+
+def logs(verbose: bool) -> None:
+    logging.basicConfig(level=logging.DEBUG if verbose else logging.INFO, stream=sys.stderr,
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+
+
+def zenoh_config(mode: str, listen: list[str], connect: list[str], file: Optional[Path]):
+    from tether import bus
+
+    return bus.config(mode, listen, connect, file)
+
+
+def load(scenario: str, robots: Optional[int]):
+    from tether.scenario import resolve
+
+    return resolve(scenario, robots=robots) if robots is not None else resolve(scenario)
+
+
+def progress_bar(tick: int, ticks: int, rate: float) -> None:
+    width = 30
+    done = int(width * tick / max(ticks, 1))
+    sys.stderr.write(f"\r  [{'#' * done}{'.' * (width - done)}] tick {tick}/{ticks}  {rate:7.1f} ticks/s")
+    sys.stderr.flush()
+
+
+@app.command()
+def run(scenario: str = SCENARIO, agents: int = typer.Option(2, "--agents", "-k", min=1, help="Agent processes."),
+        ticks: Optional[int] = TICKS, seed: Optional[int] = SEED, robots: Optional[int] = ROBOTS_N,
+        out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
+        summary: Optional[Path] = typer.Option(None, "--summary", help="Summary JSON (default: beside --out)."),
+        endpoint: Optional[str] = typer.Option(None, "--endpoint", help="Where the world listens, e.g. tcp/127.0.0.1:7447."),
+        deadline: float = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands."),
+        run_name: Optional[str] = typer.Option(None, "--run", help="Run name (default: scenario-pid)."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line.")):
+    """Run world, agents and monitor as separate processes on loopback, end to end."""
+    from tether import launch
+
+    with clean_errors():
+        loaded = load(scenario, robots)
+        extra = ("--robots", str(robots)) if robots is not None else ()
+        plan = launch.Plan(scenario, agents, ticks, seed, out, summary, endpoint, deadline, run=run_name,
+                           scenario_args=extra)
+        typer.echo(f"tether run: {loaded.name}, {loaded.robots} robots, {agents} agent processes -> {out}", err=True)
+        result = launch.run(plan, loaded.robots, None if quiet else progress_bar)
+        if not quiet:
+            sys.stderr.write("\n")
+        typer.echo(summary_text(result))
+
+
+def summary_text(result: dict) -> str:
+    keys = ("robots", "ticks", "links_initial", "links_final", "link_breaks", "disconnected_ticks",
+            "held_steps", "rejected_messages", "wall_seconds", "ticks_per_second", "mcap")
+    return "\n".join(f"  {k:<20} {result.get(k)}" for k in keys)
+
+
+@app.command()
+def world(scenario: str = SCENARIO, run_name: str = RUN, ticks: Optional[int] = TICKS, seed: Optional[int] = SEED,
+          robots: Optional[int] = ROBOTS_N, listen: list[str] = LISTEN, connect: list[str] = CONNECT,
+          mode: str = MODE, zenoh_config_file: Optional[Path] = ZCONF,
+          deadline: float = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands."),
+          start_timeout: float = typer.Option(30.0, "--start-timeout", help="Seconds to wait for every robot's controller."),
+          monitors: int = typer.Option(0, "--monitors", help="Monitors to wait for before tick 0."),
+          progress: bool = typer.Option(False, "--progress", help="Print machine-readable progress lines."),
+          verbose: bool = VERBOSE):
+    """The world alone: true positions, sensing, tick semantics."""
+    from tether import bus
+    from world import node
+
+    logs(verbose)
+    bus.stop_on_sigterm()
+    with clean_errors():
+        loaded = load(scenario, robots)
+        conf = zenoh_config(mode, listen, connect, zenoh_config_file)
+
+        def show(tick: int, total: int, rate: float) -> None:
+            print(f"progress {tick} {total} {rate:.2f}", flush=True)
+
+        final = node.main(conf, loaded, run_name, ticks, seed, node.Timing(deadline, start_timeout, monitors),
+                          show if progress else None)
+        logging.getLogger("tether.world").info("run %s %s at tick %d (%s)", run_name, final.phase, final.tick,
+                                               final.reason or "ok")
+        if final.phase != "done":
+            raise typer.Exit(2)
+
+
+@app.command()
+def agent(run_name: str = RUN, robots: Optional[str] = typer.Option(None, "--robots", help="Robots to claim, e.g. 0-15,20 (default: all)."),
+          listen: list[str] = LISTEN, connect: list[str] = CONNECT, mode: str = MODE,
+          zenoh_config_file: Optional[Path] = ZCONF,
+          agent_id: Optional[str] = typer.Option(None, "--id", help="Agent id (default: from the zenoh session id)."),
+          info_timeout: float = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world."),
+          verbose: bool = VERBOSE):
+    """An agent alone: claims robots and steers them, each on its own readings."""
+    from agents import node
+    from tether import bus, launch
+
+    logs(verbose)
+    bus.stop_on_sigterm()
+    with clean_errors():
+        wanted = launch.parse_robots(robots) if robots else None
+        stats = node.main(zenoh_config(mode, listen, connect, zenoh_config_file), run_name, wanted, agent_id, info_timeout)
+        logging.getLogger("tether.agent").info("agent %s done: %d readings, %d commands, rejected %s",
+                                               stats.agent, stats.readings, stats.commands, stats.rejected)
+
+
+@app.command()
+def monitor(run_name: str = RUN, out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
+            summary: Optional[Path] = typer.Option(None, "--summary", help="Summary JSON to write."),
+            listen: list[str] = LISTEN, connect: list[str] = CONNECT, mode: str = MODE,
+            zenoh_config_file: Optional[Path] = ZCONF,
+            info_timeout: float = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world."),
+            verbose: bool = VERBOSE):
+    """The monitor alone: checks connectivity of every tick and writes the MCAP log."""
+    from monitor import node
+    from tether import bus
+
+    logs(verbose)
+    bus.stop_on_sigterm()
+    with clean_errors():
+        result = node.main(zenoh_config(mode, listen, connect, zenoh_config_file), run_name, out, summary, info_timeout)
+        typer.echo(summary_text(result))
+
+
+@app.command()
+def sim(scenario: str = SCENARIO, ticks: Optional[int] = TICKS, seed: Optional[int] = SEED,
+        robots: Optional[int] = ROBOTS_N,
+        summary: Optional[Path] = typer.Option(None, "--summary", help="Write the summary and link curve as JSON.")):
+    """The same scenario in one process, without the bus (the library's reference run)."""
+    from tether.sim import simulate
+
+    with clean_errors():
+        result = simulate(load(scenario, robots), ticks, seed)
+        data = {**result.summary(), "links": result.links}
+        if summary is not None:
+            summary.parent.mkdir(parents=True, exist_ok=True)
+            summary.write_text(json.dumps(data) + "\n")
+        typer.echo(summary_text(result.summary()))
+
+
+@app.command()
+def scenarios():
+    """List the built-in scenarios."""
+    from tether.scenario import BUILTINS, builtin
+
+    with clean_errors():
+        for name in BUILTINS:
+            s = builtin(name)
+            typer.echo(f"  {name:<10} {s.dim}D, {s.robots} robots, {s.ticks} ticks, bound {s.params.bound}")

@@ -1,0 +1,99 @@
+"""Reusable conformance checks (in the style of PettingZoo's seed_test): plain functions that raise
+AssertionError with a clear message when a contract of the paper's strategy is broken."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from agents.steering import apex_angle, bound_for, directions, steer
+from tether.params import Params
+from tether.wire.messages import Reading
+
+STEP_SLACK = 1e-12
+"""Absolute slack on |step| ≤ bound and |step| ≤ v_max."""
+
+ORDER_TOLERANCE = 1e-9
+"""How far the step may move when the neighbours are listed in another order, or rotated (2D)."""
+
+ROTATIONS = (0.7, math.pi / 2, -2.5)
+
+
+def _fail(what: str, reading: Reading, detail: str) -> None:
+    raise AssertionError(f"steering contract: {what} (tick {reading.tick}, {reading.dim}D, "
+                         f"{len(reading.ranges)} neighbours, {'leader' if reading.goal is not None else 'follower'}): {detail}")
+
+
+def _permuted(reading: Reading, order: np.ndarray) -> Reading:
+    bearings = np.asarray(reading.bearings, dtype=float).reshape(len(reading.ranges), reading.dim - 1)
+    return Reading(reading.tick, reading.dim, np.asarray(reading.ranges, dtype=float)[order], bearings[order], reading.goal)
+
+
+def _rotated(reading: Reading, angle: float) -> Reading:
+    bearings = np.asarray(reading.bearings, dtype=float).reshape(-1, 1)
+    turned = (bearings + angle + math.pi) % (2 * math.pi) - math.pi
+    goal = None
+    if reading.goal is not None:
+        goal = _rotation(angle) @ np.asarray(reading.goal, dtype=float)
+    return Reading(reading.tick, reading.dim, np.asarray(reading.ranges, dtype=float), turned, goal)
+
+
+def _rotation(angle: float) -> np.ndarray:
+    return np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+
+
+def _orders(count: int) -> list[np.ndarray]:
+    if count < 2:
+        return []
+    index = np.arange(count)
+    return [index[::-1], np.roll(index, 1), np.concatenate([index[1::2], index[::2]])]
+
+
+def check_steering_contract(params: Params, reading: Reading) -> None:
+    """The step of `agents.steering.steer` is finite, of the reading's dim, within bound_for (eq. 3 /
+    eq. 10) and v_max, zero for a follower with nothing in range, deterministic to the byte,
+    independent of the neighbours' order (to ORDER_TOLERANCE), and, for cost 'gradient' in 2D,
+    rotation-equivariant (eq. 14): rotating every bearing (and the goal) rotates the step."""
+    decision = steer(params, reading)
+    step = np.asarray(decision.step)
+    if step.shape != (reading.dim,):
+        _fail("step shape", reading, f"got {step.shape}, expected ({reading.dim},)")
+    if not np.isfinite(step).all():
+        _fail("finite step", reading, f"step {step}")
+    length = float(np.linalg.norm(step))
+    applied = bound_for(params, reading)
+    if applied != decision.bound:
+        _fail("bound_for agrees with steer", reading, f"bound_for {applied} but steer used {decision.bound}")
+    if length > applied + STEP_SLACK:
+        _fail("|step| <= bound", reading, f"|step| = {length!r} > bound {applied!r} (mode {params.bound})")
+    if reading.goal is None and len(reading.ranges) == 0 and length != 0.0:
+        _fail("lone follower stays still", reading, f"step {step}")
+    if params.v_max is not None and length > params.v_max + STEP_SLACK:
+        _fail("|step| <= v_max", reading, f"|step| = {length!r} > v_max {params.v_max!r}")
+
+    again = steer(params, reading)
+    if again.step.tobytes() != step.tobytes() or again.bound != decision.bound or again.corner != decision.corner:
+        _fail("deterministic", reading, f"first {step!r}, then {again.step!r}")
+
+    for order in _orders(len(reading.ranges)):
+        other = steer(params, _permuted(reading, order)).step
+        if not np.allclose(other, step, rtol=0.0, atol=ORDER_TOLERANCE):
+            _fail("independent of neighbour order", reading, f"order {order.tolist()} gives {other!r}, not {step!r}")
+
+    if reading.dim != 2 or params.cost != "gradient":
+        return
+    threshold = math.pi - params.angle_error
+    for angle in ROTATIONS:
+        turned = steer(params, _rotated(reading, angle))
+        if turned.corner != decision.corner:
+            apex = apex_angle(directions(np.asarray(reading.bearings, dtype=float), 2))
+            if abs(apex - threshold) > ORDER_TOLERANCE:
+                _fail("rotation keeps the corner test", reading,
+                      f"rotating by {angle} turns corner {decision.corner} into {turned.corner} (apex {apex}, threshold {threshold})")
+            continue
+        expected = _rotation(angle) @ step
+        tolerance = ORDER_TOLERANCE * max(1.0, length)
+        if not np.allclose(turned.step, expected, rtol=0.0, atol=tolerance):
+            _fail("rotation-equivariant (gradient, 2D)", reading,
+                  f"rotating by {angle} gives {turned.step!r}, expected {expected!r}")

@@ -1,0 +1,70 @@
+"""Ground-truth geometry, shared by the world's sensing and the monitor's check so they cannot
+drift apart: links (pairs within d_max), components, algebraic connectivity, broken links.
+Neighbour search uses a k-d tree: O(N log N + links), never O(N²)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, laplacian
+from scipy.spatial import cKDTree
+
+DENSE_LAMBDA2_MAX = 1500
+
+
+def links(positions: np.ndarray, d_max: float) -> np.ndarray:
+    """All pairs (i, j), i < j, with ‖X_i − X_j‖ ≤ d_max, as an (L, 2) int64 array sorted by (i, j)."""
+    positions = np.asarray(positions, dtype=float)
+    if len(positions) < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    pairs = cKDTree(positions).query_pairs(d_max, output_type="ndarray").astype(np.int64)
+    if len(pairs) == 0:
+        return pairs.reshape(0, 2)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def adjacency(robots: int, pairs: np.ndarray):
+    ones = np.ones(len(pairs))
+    a = coo_matrix((ones, (pairs[:, 0], pairs[:, 1])), shape=(robots, robots))
+    return (a + a.T).tocsr()
+
+
+def components(robots: int, pairs: np.ndarray) -> tuple[int, np.ndarray]:
+    """Number of connected components of the link graph and each robot's component label."""
+    if robots == 0:
+        return 0, np.zeros(0, dtype=np.int64)
+    count, labels = connected_components(adjacency(robots, pairs), directed=False)
+    return int(count), labels
+
+
+def lambda2(robots: int, pairs: np.ndarray) -> float:
+    """Algebraic connectivity: the second-smallest eigenvalue of the link graph's Laplacian
+    (0 exactly when the group is disconnected)."""
+    if robots < 2:
+        return 0.0
+    if components(robots, pairs)[0] > 1:
+        return 0.0
+    lap = laplacian(adjacency(robots, pairs))
+    if robots <= DENSE_LAMBDA2_MAX:
+        return float(max(0.0, np.linalg.eigvalsh(lap.toarray())[1]))
+    from scipy.sparse.linalg import lobpcg
+
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((robots, 1))
+    ones = np.ones((robots, 1)) / np.sqrt(robots)
+    values, _ = lobpcg(lap.astype(float), x, Y=ones, largest=False, tol=1e-6, maxiter=500)
+    return float(max(0.0, values[0]))
+
+
+def pair_codes(robots: int, pairs: np.ndarray) -> np.ndarray:
+    return pairs[:, 0] * robots + pairs[:, 1]
+
+
+def broken(robots: int, before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """Links present in `before` and missing in `after`, as an (B, 2) array."""
+    lost = np.setdiff1d(pair_codes(robots, before), pair_codes(robots, after), assume_unique=True)
+    return np.stack([lost // robots, lost % robots], axis=1).astype(np.int64)
+
+
+def is_connected(positions: np.ndarray, d_max: float) -> bool:
+    return components(len(positions), links(positions, d_max))[0] <= 1

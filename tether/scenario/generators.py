@@ -1,0 +1,138 @@
+"""Deterministic initial groups: a connected random scatter with a target link count, and the
+triangular lattice at spacing d_m of the paper's deadlock example (Fig. 3)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+from scipy.spatial import Delaunay, cKDTree
+
+from tether import geometry
+from tether import rng as streams
+from tether.errors import ScenarioError
+
+TOLERANCE = 3      # accept a scatter whose link count is within this of the target
+ATTEMPTS = 8       # fresh samples tried before settling for the closest one
+REFINES = 24       # size corrections per sample after long spanning-tree edges are contracted
+REACH = 0.9        # a contracted edge ends REACH·d_max long
+
+
+def lattice(rows: int, cols: int, spacing: float, layers: int | None = None) -> np.ndarray:
+    """Triangular lattice (rows offset by spacing/2), every neighbour pair `spacing` apart; with
+    `layers`, a 3D close packing (ABAB stacking) of such layers, nearest neighbours still `spacing` apart."""
+    j, i = np.divmod(np.arange(rows * cols), cols)
+    x = (i + 0.5 * (j % 2)) * spacing
+    y = j * (spacing * math.sqrt(3) / 2)
+    plane = np.stack([x, y], axis=1)
+    if layers is None:
+        return plane
+    stacked = []
+    for k in range(layers):
+        shift = (k % 2) * np.array([spacing / 2, spacing * math.sqrt(3) / 6])
+        z = np.full((len(plane), 1), k * spacing * math.sqrt(2 / 3))
+        stacked.append(np.hstack([plane + shift, z]))
+    return np.vstack(stacked)
+
+
+def spanning_tree(points: np.ndarray) -> np.ndarray:
+    """Parent of each point in a (near-)minimum Euclidean spanning tree rooted at point 0 (root: itself),
+    from the MST of the k-nearest-neighbour graph (Delaunay edges if that graph is not connected)."""
+    robots, dim = points.shape
+    k = min(robots - 1, 12)
+    _, near = cKDTree(points).query(points, k + 1)
+    pairs = np.stack([np.repeat(np.arange(robots), k), near[:, 1:].ravel()], axis=1)
+    if geometry.components(robots, pairs)[0] > 1:
+        simplices = Delaunay(points).simplices
+        pairs = np.vstack([simplices[:, [a, b]] for a in range(dim + 1) for b in range(a + 1, dim + 1)])
+    weight = np.maximum(np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1), 1e-300)
+    graph = minimum_spanning_tree(coo_matrix((weight, (pairs[:, 0], pairs[:, 1])), shape=(robots, robots)))
+    _, parent = breadth_first_order(graph, 0, directed=False, return_predecessors=True)
+    parent[0] = 0
+    return parent
+
+
+def contract(points: np.ndarray, parent: np.ndarray, radius: float) -> np.ndarray:
+    """Shorten every spanning-tree edge longer than `radius` to REACH·radius by translating the
+    child's whole subtree (its internal distances stay): the result is connected at `radius`."""
+    edge = points - points[parent]
+    length = np.linalg.norm(edge, axis=1)
+    shift = np.where((length > radius)[:, None], -edge * (1 - REACH * radius / np.maximum(length, 1e-300))[:, None], 0.0)
+    up = parent.copy()
+    while (up != 0).any():       # pointer jumping: each shift becomes the sum over its ancestors
+        shift = shift + shift[up]
+        up = up[up]
+    return points + shift
+
+
+def scatter(robots: int, links: int, dim: int, d_max: float, seed: int,
+            box=None, center=None) -> np.ndarray:
+    """A connected scatter: uniform in a box (sides in proportion `box`, centred on `center`) sized
+    so that the link count (pairs within d_max) is as close to `links` as practical, with any
+    cut-off pieces pulled in along a spanning tree."""
+    maximum = robots * (robots - 1) // 2
+    if not robots - 1 <= links <= maximum:
+        raise ScenarioError("generator.links", f"a connected group of {robots} robots has between "
+                            f"{robots - 1} and {maximum} links, got {links}")
+    shape = np.ones(dim) if box is None else np.asarray(box, dtype=float) / max(box)
+    center = np.zeros(dim) if center is None else np.asarray(center, dtype=float)
+    if robots == 1:
+        return center[None].copy()
+    best, best_error = None, None
+    for attempt in range(ATTEMPTS):
+        unit = streams.stream(seed, streams.GENERATOR, attempt).random((robots, dim)) * shape - shape / 2
+        positions, error = _fit(unit, links, d_max, center)
+        if best is None or abs(error) < abs(best_error):
+            best, best_error = positions, error
+        if abs(error) <= TOLERANCE:
+            break
+    return best
+
+
+def _fit(unit: np.ndarray, links: int, d_max: float, center: np.ndarray) -> tuple[np.ndarray, int]:
+    """Pick k, scale the points so exactly k pairs lie within d_max, contract the spanning tree to
+    connect them, and search k (secant steps kept inside a bracket) until the link count is `links`."""
+    distances = _pair_distances(unit, min(len(unit) * (len(unit) - 1) // 2, 2 * links + 16))
+    parent = spanning_tree(unit)
+    low, high = 1, len(distances)
+    best, best_error, k, tried = None, None, links, set()
+    for _ in range(REFINES):
+        k = int(np.clip(k, low, high))
+        if k in tried:
+            k = (low + high) // 2
+            if k in tried:
+                break
+        tried.add(k)
+        radius = distances[k - 1] * (1 + 1e-6) if k == len(distances) else (distances[k - 1] + distances[k]) / 2
+        positions = contract(unit, parent, radius) * (d_max / radius) + center
+        error = len(geometry.links(positions, d_max)) - links
+        if best is None or abs(error) < abs(best_error):
+            best, best_error = positions, error
+        if error == 0:
+            break
+        if error > 0:
+            high = k - 1
+        else:
+            low = k + 1
+        if low > high:
+            break
+        k -= error
+    return best, best_error
+
+
+def _pair_distances(unit: np.ndarray, wanted: int) -> np.ndarray:
+    """The `wanted` smallest pairwise distances (sorted), found with a growing k-d tree radius."""
+    robots, dim = unit.shape
+    volume = float(np.prod(np.ptp(unit, axis=0))) or 1.0
+    ball = math.pi if dim == 2 else 4 * math.pi / 3
+    radius = (wanted * volume / (robots * (robots - 1) / 2 * ball)) ** (1 / dim)
+    tree = cKDTree(unit)
+    while True:
+        pairs = tree.query_pairs(radius, output_type="ndarray")
+        if len(pairs) >= wanted or len(pairs) == robots * (robots - 1) // 2:
+            break
+        radius *= 1.5
+    gaps = np.linalg.norm(unit[pairs[:, 0]] - unit[pairs[:, 1]], axis=1)
+    return np.sort(gaps)[:wanted]

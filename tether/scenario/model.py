@@ -1,0 +1,148 @@
+"""The Scenario: a validated, immutable description of one run's starting state and leader course."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from tether import geometry
+from tether.errors import ScenarioError
+from tether.params import BODY_FRAMES, Params
+from tether.scenario import checks
+
+NAME = re.compile(r"^[A-Za-z0-9_\-]{1,64}$")
+DEFAULT_TICKS = 1000
+
+
+def default_heading(dim: int) -> np.ndarray:
+    """+x, the course of a leader whose heading is not given."""
+    return np.eye(dim)[0]
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """Initial true positions, parameters and the leader's world-frame course (paper §VI).
+
+    Arrays are read-only. `turns` is ((tick, unit heading), ...) with strictly increasing ticks;
+    `arena` is a (dim, 2) array of [min, max] per axis (walls reflect the leader) or None."""
+
+    name: str
+    dim: int
+    params: Params
+    positions: np.ndarray
+    leader: int | None = None
+    heading: np.ndarray | None = None
+    turns: tuple = ()
+    arena: np.ndarray | None = None
+    ticks: int = DEFAULT_TICKS
+    seed: int = 0
+    body_frames: str = "random"
+
+    def __post_init__(self) -> None:
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        name = checks.text(self.name, "name")
+        if not NAME.match(name):
+            raise ScenarioError("name", f"must be 1-64 characters of [A-Za-z0-9_-], got {name!r}")
+        dim = checks.integer(self.dim, "dim")
+        if dim not in (2, 3):
+            raise ScenarioError("dim", f"must be 2 or 3, got {dim}")
+        put("dim", dim)
+        if not isinstance(self.params, Params):
+            raise ScenarioError("params", f"must be a Params, got {checks.kind(self.params)}")
+        put("ticks", checks.integer(self.ticks, "ticks", low=1))
+        put("seed", checks.integer(self.seed, "seed", low=0))
+        put("body_frames", checks.choice(self.body_frames, "body_frames", BODY_FRAMES))
+        positions = checks.matrix(self.positions, "positions", dim)
+        check_group(positions, self.params.d_max)
+        put("positions", checks.frozen(positions))
+        self._leader(len(positions), put)
+
+    def _leader(self, robots: int, put) -> None:
+        heading = default_heading(self.dim) if self.heading is None else self.heading
+        put("heading", checks.frozen(checks.direction(heading, "leader.heading", self.dim)))
+        turns = tuple(turn_of(t, f"leader.turns[{i}]", self.dim) for i, t in enumerate(checks.sequence(
+            self.turns, "leader.turns")))
+        for i in range(1, len(turns)):
+            if turns[i][0] <= turns[i - 1][0]:
+                raise ScenarioError(f"leader.turns[{i}]", f"tick {turns[i][0]} must be greater than the "
+                                    f"previous turn's tick {turns[i - 1][0]}")
+        put("turns", turns)
+        if self.leader is None:
+            if turns:
+                raise ScenarioError("leader.turns", "needs a leader (leader.index)")
+            if self.arena is not None:
+                raise ScenarioError("leader.arena", "needs a leader (leader.index)")
+            return
+        index = checks.integer(self.leader, "leader.index")
+        if not -robots <= index < robots:
+            raise ScenarioError("leader.index", f"must be in [{-robots}, {robots - 1}] for {robots} robots, "
+                                f"got {index}")
+        put("leader", index % robots)
+        if self.arena is not None:
+            put("arena", checks.frozen(arena_of(self.arena, self.dim, self.positions[index % robots])))
+
+    @property
+    def robots(self) -> int:
+        return len(self.positions)
+
+    @property
+    def initial_links(self) -> int:
+        """Number of pairs within d_max at tick 0 (the paper's 167 for its 32 robots)."""
+        return len(geometry.links(self.positions, self.params.d_max))
+
+    def to_dict(self) -> dict:
+        """Plain lists, floats and ints (JSON/msgpack-friendly); `from_dict` rebuilds this scenario."""
+        return {
+            "name": self.name, "dim": self.dim, "ticks": self.ticks, "seed": self.seed,
+            "body_frames": self.body_frames, "params": self.params.to_dict(),
+            "positions": self.positions.tolist(),
+            "leader": {
+                "index": self.leader, "heading": self.heading.tolist(),
+                "turns": [[tick, h.tolist()] for tick, h in self.turns],
+                "arena": None if self.arena is None else self.arena.tolist(),
+            },
+        }
+
+
+def turn_of(value, field: str, dim: int) -> tuple[int, np.ndarray]:
+    item = checks.sequence(value, field)
+    if len(item) != 2:
+        raise ScenarioError(field, f"must be [tick, heading], got {len(item)} items")
+    tick = checks.integer(item[0], f"{field}.tick", low=0)
+    return tick, checks.frozen(checks.direction(item[1], f"{field}.heading", dim))
+
+
+def arena_of(value, dim: int, leader_position: np.ndarray) -> np.ndarray:
+    rows = checks.sequence(value, "leader.arena")
+    if len(rows) != dim:
+        raise ScenarioError("leader.arena", f"needs one [min, max] per axis ({dim}), got {len(rows)}")
+    arena = np.stack([checks.vector(row, f"leader.arena[{k}]", 2) for k, row in enumerate(rows)])
+    for k, (low, high) in enumerate(arena):
+        if not low < high:
+            raise ScenarioError(f"leader.arena[{k}]", f"min must be < max, got [{low:g}, {high:g}]")
+    outside = (leader_position < arena[:, 0]) | (leader_position > arena[:, 1])
+    if outside.any():
+        raise ScenarioError("leader.arena", f"must contain the leader's initial position "
+                            f"{np.round(leader_position, 6).tolist()} (outside on axis {int(np.argmax(outside))})")
+    return arena
+
+
+def check_group(positions: np.ndarray, d_max: float) -> None:
+    """Distinct robots forming one connected group at d_max (Theorem 1 starts from a connected group)."""
+    robots = len(positions)
+    same = cKDTree(positions).query_pairs(0.0, output_type="ndarray") if robots > 1 else []
+    if len(same):
+        i, j = sorted(int(x) for x in same[0])
+        raise ScenarioError(f"positions[{j}]", f"coincides with positions[{i}] (robots must be distinct)")
+    count, labels = geometry.components(robots, geometry.links(positions, d_max))
+    if count > 1:
+        sizes = np.bincount(labels)
+        smallest = int(np.argmin(sizes))
+        cut = np.flatnonzero(labels == smallest)[:5].tolist()
+        raise ScenarioError("positions", f"initial group is disconnected at d_max = {d_max:g}: {robots} robots "
+                            f"form {count} components (sizes {', '.join(map(str, sorted(sizes, reverse=True)[:8]))}"
+                            f"{', ...' if count > 8 else ''}); e.g. robots {cut} are cut off. Theorem 1 needs "
+                            f"a connected group at tick 0")

@@ -1,0 +1,78 @@
+"""The whole system in one process, no bus: the floor the distributed run is measured against
+and the reference it must reproduce. Same world model, same steering, same connectivity check."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from agents.steering import steer
+from monitor.check import Connectivity, Tally, check
+from world.model import initial, observation, setup, transition
+
+
+@dataclass
+class Result:
+    robots: int
+    ticks: int
+    seed: int
+    links: list = field(default_factory=list)
+    components: list = field(default_factory=list)
+    breaks: list = field(default_factory=list)
+    corners: list = field(default_factory=list)
+    positions: np.ndarray | None = None
+    tally: Tally = field(default_factory=Tally)
+    wall_seconds: float = 0.0
+
+    def summary(self) -> dict:
+        return {"robots": self.robots, "ticks": self.ticks, "seed": self.seed, **self.tally.to_json(),
+                "held_steps": 0, "rejected_messages": 0, "wall_seconds": round(self.wall_seconds, 3),
+                "ticks_per_second": round(self.ticks / self.wall_seconds, 2) if self.wall_seconds else None}
+
+
+def steps_of(params, sensed, state, leader) -> tuple[np.ndarray, int]:
+    """Every robot's body-frame step for this tick, each from its own reading alone."""
+    robots, dim = state.positions.shape
+    steps = np.zeros((robots, dim))
+    corners = 0
+    for robot in range(robots):
+        decision = steer(params, sensed.reading(robot, state.tick, leader))
+        steps[robot] = decision.step
+        corners += int(decision.corner)
+    return steps, corners
+
+
+def simulate(scenario, ticks: int | None = None, seed: int | None = None, keep_positions: bool = False,
+             lambda2: bool = False, on_tick: Callable[[Connectivity], None] | None = None) -> Result:
+    """Run `ticks` steps; connectivity is checked on every state from tick 0 to tick `ticks`."""
+    ticks = scenario.ticks if ticks is None else ticks
+    world = setup(scenario, seed)
+    state = initial(scenario, world)
+    result = Result(scenario.robots, ticks, world.seed)
+    trail = [state.positions.copy()] if keep_positions else None
+    previous = None
+    started = time.perf_counter()
+    for _ in range(ticks + 1):
+        c = check(state.tick, state.positions, world.params.d_max, previous, with_lambda2=lambda2)
+        previous = c.pairs
+        result.tally.add(c)
+        result.links.append(c.links)
+        result.components.append(c.components)
+        result.breaks.append(len(c.broken))
+        if on_tick is not None:
+            on_tick(c)
+        if state.tick == ticks:
+            break
+        sensed = observation(world, state)
+        steps, corners = steps_of(world.params, sensed, state, world.leader)
+        result.corners.append(corners)
+        state = transition(world, state, steps)
+        if trail is not None:
+            trail.append(state.positions.copy())
+    result.wall_seconds = time.perf_counter() - started
+    if trail is not None:
+        result.positions = np.stack(trail)
+    return result

@@ -1,0 +1,77 @@
+"""The world as pure functions of explicit state (Gymnasium functional style): `initial`,
+`observation`, `transition`. The world owns the true positions; robots only ever see readings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tether import rng as streams
+from tether.params import Params
+from world.course import Course, next_heading
+from world.sensing import Observation, body_frames, observe, to_body, to_world
+
+
+@dataclass(frozen=True, eq=False)
+class Setup:
+    """What stays fixed during a run: parameters, each robot's body frame, the leader's course."""
+
+    params: Params
+    frames: np.ndarray
+    leader: int | None
+    course: Course | None
+    seed: int
+
+
+@dataclass(frozen=True, eq=False)
+class WorldState:
+    """True state before the step of `tick`; `heading` is the leader's course in force this tick."""
+
+    tick: int
+    positions: np.ndarray
+    heading: np.ndarray | None
+
+
+def setup(scenario, seed: int | None = None) -> Setup:
+    seed = scenario.seed if seed is None else seed
+    frames = body_frames(scenario.robots, scenario.dim, scenario.body_frames, streams.stream(seed, streams.FRAMES))
+    course = Course.from_scenario(scenario) if scenario.leader is not None else None
+    return Setup(scenario.params, frames, scenario.leader, course, seed)
+
+
+def initial(scenario, world: Setup, tick: int = 0, positions: np.ndarray | None = None,
+            heading: np.ndarray | None = None) -> WorldState:
+    """State at `tick` (0, or a resumed tick with its logged positions and previous heading)."""
+    positions = np.array(scenario.positions if positions is None else positions, dtype=float)
+    if world.course is None:
+        return WorldState(tick, positions, None)
+    previous = world.course.heading if heading is None else np.asarray(heading, dtype=float)
+    return WorldState(tick, positions, next_heading(world.course, tick, positions[world.leader], previous))
+
+
+@dataclass(frozen=True, eq=False)
+class Sensed:
+    observation: Observation
+    goal: np.ndarray | None
+
+    def reading(self, robot: int, tick: int, leader: int | None):
+        return self.observation.reading(robot, tick, self.goal if robot == leader else None)
+
+
+def observation(world: Setup, state: WorldState) -> Sensed:
+    """Every robot's reading of this tick; the leader's alone carries its goal in body frame."""
+    sensed = observe(state.positions, world.frames, world.params, streams.sensing(world.seed, state.tick))
+    goal = None
+    if world.leader is not None:
+        goal = to_body(world.frames[world.leader][None], state.heading[None])[0]
+    return Sensed(sensed, goal)
+
+
+def transition(world: Setup, state: WorldState, steps: np.ndarray) -> WorldState:
+    """Apply every robot's body-frame step at once (rows of zeros for robots held still)."""
+    positions = state.positions + to_world(world.frames, steps)
+    heading = None
+    if world.course is not None:
+        heading = next_heading(world.course, state.tick + 1, positions[world.leader], state.heading)
+    return WorldState(state.tick + 1, positions, heading)

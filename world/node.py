@@ -1,0 +1,155 @@
+"""The world process: publishes each robot's reading on its own key, waits for the commands of
+that tick (up to a deadline), applies them all at once and publishes the true state."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import zenoh
+
+from tether import bus
+from tether.errors import RunError, WireError
+from tether.wire import Rejections, RunInfo, State, Status, keys
+from world.model import WorldState, initial, observation, setup, transition
+from world.referee import Claims, Collector
+
+log = logging.getLogger("tether.world")
+
+
+@dataclass(frozen=True)
+class Timing:
+    deadline: float = 1.0        # seconds a tick waits for its commands
+    start_timeout: float = 30.0  # seconds to wait for every robot to have a live controller
+    monitors: int = 0            # monitors to wait for before tick 0
+    linger: float = 0.3          # seconds to keep the session open after the last message
+
+
+class World:
+    """The world's I/O around the pure model; one instance per run."""
+
+    def __init__(self, session: zenoh.Session, scenario, run: str, ticks: int, seed: int, timing: Timing):
+        self.session, self.scenario, self.run, self.ticks, self.timing = session, scenario, run, ticks, timing
+        self.setup = setup(scenario, seed)
+        n = scenario.robots
+        self.rids = [keys.rid(i, n) for i in range(n)]
+        self.info = RunInfo(run, n, scenario.dim, ticks, self.setup.seed, scenario.params.to_dict(), scenario.to_dict())
+        self.claims = Claims(run, n)
+        self.rejections = Rejections(log)
+        self.monitors: set[str] = set()
+        self.held_steps = 0
+        for rid in self.rids:
+            session.declare_keyexpr(keys.command(run, rid))
+        self.readings = [bus.publisher(session, keys.reading(run, rid)) for rid in self.rids]
+        self.state_pub = bus.publisher(session, keys.state(run))
+        self.status_pub = bus.publisher(session, keys.status(run))
+        self.commands = bus.subscriber(session, keys.commands(run))
+        self.liveliness = session.liveliness().declare_subscriber(
+            keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True)
+        self.monitor_tokens = session.liveliness().declare_subscriber(
+            keys.monitors(run), zenoh.handlers.FifoChannel(1024), history=True)
+        self.queries = session.declare_queryable(keys.info(run), zenoh.handlers.FifoChannel(1024))
+
+    def service(self, collector: Collector | None = None) -> bool:
+        """Answer info queries and track claims; True if anything happened."""
+        busy = False
+        for query in bus.drain(self.queries):
+            query.reply(keys.info(self.run), self.info.encode())
+            busy = True
+        for sample in bus.drain(self.liveliness):
+            robot = self.claims.update(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
+            if robot is not None and collector is not None:
+                collector.forget(robot)
+            busy = True
+        for sample in bus.drain(self.monitor_tokens):
+            name = str(sample.key_expr).split("/")[-2]
+            (self.monitors.add if sample.kind == zenoh.SampleKind.PUT else self.monitors.discard)(name)
+            busy = True
+        return busy
+
+    def status(self, phase: str, tick: int, reason: str = "", seconds: float = 0.0) -> Status:
+        status = Status(phase, tick, self.ticks, self.claims.live(), self.held_steps,
+                        dict(self.rejections.counts), reason, seconds)
+        self.status_pub.put(status.encode())
+        return status
+
+    def wait_for_start(self) -> None:
+        """Until every robot has a live controller and the expected monitors are up, or timeout."""
+        idle, until, announced = bus.Idle(high=5e-3), time.monotonic() + self.timing.start_timeout, 0.0
+        n = self.scenario.robots
+        while self.claims.live() < n or len(self.monitors) < self.timing.monitors:
+            if time.monotonic() > until:
+                log.warning("start timeout: %d of %d robots have a live controller, %d of %d monitors; "
+                            "starting anyway, unclaimed robots stay still", self.claims.live(), n,
+                            len(self.monitors), self.timing.monitors)
+                return
+            if time.monotonic() > announced:
+                self.status("waiting", 0)
+                announced = time.monotonic() + 0.5
+            idle.busy() if self.service() else idle.wait()
+        log.info("all %d robots have a live controller; starting", n)
+
+    def collect(self, tick: int) -> Collector:
+        collector = Collector(self.run, tick, self.scenario.dim, self.claims)
+        idle, until = bus.Idle(), time.monotonic() + self.timing.deadline
+        while not collector.complete and time.monotonic() < until:
+            samples = bus.drain(self.commands)
+            for sample in samples:
+                try:
+                    collector.offer(str(sample.key_expr), sample.payload.to_bytes())
+                except WireError as exc:
+                    self.rejections.add(exc)
+            busy = self.service(collector) or samples
+            idle.busy() if busy else idle.wait()
+        return collector
+
+    def publish(self, state: WorldState, held: np.ndarray) -> None:
+        self.state_pub.put(State(state.tick, state.positions, self.setup.leader if self.setup.leader is not None else -1,
+                                 held, self.held_steps, self.rejections.total).encode())
+
+    def step(self, state: WorldState) -> tuple[WorldState, np.ndarray]:
+        sensed = observation(self.setup, state)
+        for robot, pub in enumerate(self.readings):
+            pub.put(sensed.reading(robot, state.tick, self.setup.leader).encode())
+        collector = self.collect(state.tick)
+        held = collector.held()
+        self.held_steps += len(held)
+        return transition(self.setup, state, collector.steps), held
+
+
+def main(conf: zenoh.Config, scenario, run: str, ticks: int | None = None, seed: int | None = None,
+         timing: Timing = Timing(), on_progress: Callable[[int, int, float], None] | None = None) -> Status:
+    """Serve one run to its end; returns the final status (phase 'done' or 'aborted')."""
+    keys.check_run(run)
+    ticks = scenario.ticks if ticks is None else ticks
+    with bus.open_session(conf) as session:
+        world = World(session, scenario, run, ticks, seed if seed is not None else scenario.seed, timing)
+        state = initial(scenario, world.setup)
+        held = np.zeros(0, dtype=np.int64)
+        started = time.perf_counter()
+        try:
+            world.wait_for_start()
+            world.status("running", 0)
+            started, shown = time.perf_counter(), 0.0
+            while True:
+                world.publish(state, held)
+                if state.tick >= ticks:
+                    break
+                state, held = world.step(state)
+                if on_progress is not None and time.perf_counter() - shown > 0.5:
+                    shown = time.perf_counter()
+                    on_progress(state.tick, ticks, state.tick / max(shown - started, 1e-9))
+            final = world.status("done", state.tick, seconds=time.perf_counter() - started)
+        except KeyboardInterrupt:
+            final = world.status("aborted", state.tick, "interrupted", time.perf_counter() - started)
+        except Exception as exc:
+            world.status("aborted", state.tick, f"world failed: {exc}", time.perf_counter() - started)
+            raise RunError(f"world failed at tick {state.tick}: {exc}") from exc
+        finally:
+            time.sleep(timing.linger)
+        if on_progress is not None:
+            on_progress(state.tick, ticks, final.tick / max(final.seconds, 1e-9))
+        return final

@@ -1,0 +1,92 @@
+"""The world's side of tick semantics: who may steer each robot, and which commands count.
+
+Safety first (Theorem 1 needs every robot to move on readings of the same tick): only a command
+answering the current tick, from the robot's claimant, is applied; any robot without one is held
+still, which a zero step always allows (eq. 3)."""
+
+from __future__ import annotations
+
+import logging
+import numpy as np
+
+from tether.errors import WireError
+from tether.wire import Command, Rejection, keys
+
+log = logging.getLogger("tether.world")
+
+
+class Claims:
+    """Live liveliness claims per robot. When two agents claim one robot, the smaller agent id
+    owns it; agents apply the same rule, so both sides agree without talking."""
+
+    def __init__(self, run: str, robots: int):
+        self.run, self.robots = run, robots
+        self.claimants: dict[int, set[str]] = {}
+
+    def update(self, key: str, alive: bool) -> int | None:
+        """Apply one liveliness sample; returns the robot it concerns (None if not a claim)."""
+        parsed = keys.parse(key)
+        if parsed is None or parsed[1] != "claim":
+            return None
+        robot = keys.robot_index(parsed[2])
+        if robot is None or robot >= self.robots:
+            return None
+        agent = key.rsplit("/", 1)[1]
+        holders = self.claimants.setdefault(robot, set())
+        (holders.add if alive else holders.discard)(agent)
+        return robot
+
+    def owner(self, robot: int) -> str | None:
+        holders = self.claimants.get(robot)
+        return min(holders) if holders else None
+
+    def live(self) -> int:
+        return sum(1 for holders in self.claimants.values() if holders)
+
+
+class Collector:
+    """The commands of one tick."""
+
+    def __init__(self, run: str, tick: int, dim: int, claims: Claims):
+        self.run, self.tick, self.claims = run, tick, claims
+        self.steps = np.zeros((claims.robots, dim))
+        self.answered = np.zeros(claims.robots, dtype=bool)
+        self.expected = {r for r in range(claims.robots) if claims.owner(r) is not None}
+
+    def offer(self, key: str, payload: bytes) -> int:
+        """Accept one command sample or raise WireError; returns the robot index."""
+        parsed = keys.parse(key)
+        if parsed is None or parsed[1] != "command" or parsed[0] != self.run:
+            raise WireError(Rejection.UNKNOWN_KEY, "not a command key", key)
+        robot = keys.robot_index(parsed[2])
+        if robot is None or robot >= self.claims.robots:
+            raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed[2]!r} in this run", key)
+        try:
+            command = Command.decode(payload)
+        except WireError as exc:
+            raise WireError(exc.reason, exc.detail, key) from None
+        if command.tick != self.tick:
+            raise WireError(Rejection.WRONG_TICK, f"answers tick {command.tick}, current is {self.tick}", key)
+        if command.step.shape[0] != self.steps.shape[1]:
+            raise WireError(Rejection.SCHEMA, f"step has {command.step.shape[0]} components", key)
+        owner = self.claims.owner(robot)
+        if command.agent != owner:
+            raise WireError(Rejection.NOT_CLAIMANT, f"agent {command.agent!r} does not own it ({owner!r} does)", key)
+        if self.answered[robot]:
+            raise WireError(Rejection.WRONG_TICK, "second command for this tick", key)
+        self.steps[robot] = command.step
+        self.answered[robot] = True
+        self.expected.discard(robot)
+        return robot
+
+    def forget(self, robot: int) -> None:
+        """A claimant left mid-tick: stop waiting for it."""
+        if not self.answered[robot] and self.claims.owner(robot) is None:
+            self.expected.discard(robot)
+
+    @property
+    def complete(self) -> bool:
+        return not self.expected
+
+    def held(self) -> np.ndarray:
+        return np.flatnonzero(~self.answered)

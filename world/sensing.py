@@ -1,0 +1,74 @@
+"""The measurement model (paper §II, Fig. 1): every robot within d_max is sensed with range
+error U[−Δr, Δr] and each angle error U[−Δθ, Δθ], drawn afresh per ordered pair per tick,
+in the sensing robot's own body frame, in shuffled order, with no identities."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from tether import geometry
+from tether.params import Params
+from tether.wire import Reading
+
+
+def body_frames(robots: int, dim: int, kind: str, rng: np.random.Generator) -> np.ndarray:
+    """(N, dim, dim) rotations whose columns are each robot's body axes in the world frame."""
+    if kind == "aligned":
+        return np.broadcast_to(np.eye(dim), (robots, dim, dim)).copy()
+    if dim == 2:
+        angle = rng.uniform(-np.pi, np.pi, robots)
+        c, s = np.cos(angle), np.sin(angle)
+        return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], 1)
+    return Rotation.random(robots, random_state=rng).as_matrix()
+
+
+def to_body(frames: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """World-frame vectors (P, dim) into the body frames (P, dim, dim): Rᵀ w."""
+    return np.einsum("pij,pi->pj", frames, vectors)
+
+
+def to_world(frames: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """Body-frame vectors (P, dim) into the world frame: R v."""
+    return np.einsum("pij,pj->pi", frames, vectors)
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """All readings of one tick, grouped by sensing robot: rows offsets[i]:offsets[i+1]."""
+
+    offsets: np.ndarray
+    ranges: np.ndarray
+    bearings: np.ndarray
+    pairs: np.ndarray
+
+    def reading(self, robot: int, tick: int, goal: np.ndarray | None = None) -> Reading:
+        lo, hi = self.offsets[robot], self.offsets[robot + 1]
+        return Reading(tick, self.bearings.shape[1] + 1, self.ranges[lo:hi], self.bearings[lo:hi], goal)
+
+
+def observe(positions: np.ndarray, frames: np.ndarray, params: Params, rng: np.random.Generator,
+            pairs: np.ndarray | None = None) -> Observation:
+    """Readings of every robot from the true positions; `pairs` are the links if already known."""
+    robots, dim = positions.shape
+    if pairs is None:
+        pairs = geometry.links(positions, params.d_max)
+    src = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    canonical = np.lexsort((dst, src))
+    src, dst = src[canonical], dst[canonical]
+    rel = to_body(frames[src], positions[dst] - positions[src])
+    true_range = np.linalg.norm(rel, axis=1)
+    ranges = np.maximum(0.0, true_range + rng.uniform(-params.range_error, params.range_error, len(src)))
+    if dim == 2:
+        angles = np.arctan2(rel[:, 1], rel[:, 0])[:, None]
+    else:
+        zenith = np.arccos(np.clip(rel[:, 2] / np.maximum(true_range, 1e-300), -1.0, 1.0))
+        angles = np.stack([np.arctan2(rel[:, 1], rel[:, 0]), zenith], axis=1)
+    angles = angles + rng.uniform(-params.angle_error, params.angle_error, angles.shape)
+    shuffled = np.lexsort((rng.random(len(src)), src))
+    offsets = np.zeros(robots + 1, dtype=np.int64)
+    np.cumsum(np.bincount(src, minlength=robots), out=offsets[1:])
+    return Observation(offsets, ranges[shuffled], angles[shuffled], pairs)
