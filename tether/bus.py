@@ -69,7 +69,7 @@ def drain(handler, limit: int = 1 << 30) -> list:
 class Idle:
     """Back-off for a polling loop: sleeps from 50 µs up to 1 ms while nothing arrives."""
 
-    def __init__(self, low: float = 50e-6, high: float = 1e-3):
+    def __init__(self, low: float = 50e-6, high: float = 2e-4):
         self.low, self.high, self.delay = low, high, low
 
     def busy(self) -> None:

@@ -26,6 +26,8 @@ ZCONF = typer.Option(None, "--zenoh-config", help="A zenoh json5 config file; --
 TICKS = typer.Option(None, "--ticks", help="Ticks to run (default: the scenario's).")
 SEED = typer.Option(None, "--seed", help="Seed of generators, body frames and noise (default: the scenario's).")
 ROBOTS_N = typer.Option(None, "--robots", help="Robot count, for generated scenarios such as `large`.")
+BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner or corner-all.")
+COST = typer.Option(None, "--cost", help="Override the cost: gradient, exact or farthest.")
 VERBOSE = typer.Option(False, "--verbose", "-v", help="Log debug detail.")
 
 
@@ -49,10 +51,19 @@ def zenoh_config(mode: str, listen: list[str], connect: list[str], file: Optiona
     return bus.config(mode, listen, connect, file)
 
 
-def load(scenario: str, robots: Optional[int]):
+def overrides(robots: Optional[int], bound: Optional[str], cost: Optional[str]) -> dict:
+    given = {"robots": robots, "bound": bound, "cost": cost}
+    return {k: v for k, v in given.items() if v is not None}
+
+
+def load(scenario: str, changes: dict):
     from tether.scenario import resolve
 
-    return resolve(scenario, robots=robots) if robots is not None else resolve(scenario)
+    return resolve(scenario, **changes)
+
+
+def as_flags(changes: dict) -> tuple[str, ...]:
+    return tuple(part for k, v in changes.items() for part in (f"--{k}", str(v)))
 
 
 def progress_bar(tick: int, ticks: int, rate: float) -> None:
@@ -65,6 +76,7 @@ def progress_bar(tick: int, ticks: int, rate: float) -> None:
 @app.command()
 def run(scenario: str = SCENARIO, agents: int = typer.Option(2, "--agents", "-k", min=1, help="Agent processes."),
         ticks: Optional[int] = TICKS, seed: Optional[int] = SEED, robots: Optional[int] = ROBOTS_N,
+        bound: Optional[str] = BOUND, cost: Optional[str] = COST,
         out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
         summary: Optional[Path] = typer.Option(None, "--summary", help="Summary JSON (default: beside --out)."),
         endpoint: Optional[str] = typer.Option(None, "--endpoint", help="Where the world listens, e.g. tcp/127.0.0.1:7447."),
@@ -75,10 +87,10 @@ def run(scenario: str = SCENARIO, agents: int = typer.Option(2, "--agents", "-k"
     from tether import launch
 
     with clean_errors():
-        loaded = load(scenario, robots)
-        extra = ("--robots", str(robots)) if robots is not None else ()
+        changes = overrides(robots, bound, cost)
+        loaded = load(scenario, changes)
         plan = launch.Plan(scenario, agents, ticks, seed, out, summary, endpoint, deadline, run=run_name,
-                           scenario_args=extra)
+                           scenario_args=as_flags(changes))
         typer.echo(f"tether run: {loaded.name}, {loaded.robots} robots, {agents} agent processes -> {out}", err=True)
         result = launch.run(plan, loaded.robots, None if quiet else progress_bar)
         if not quiet:
@@ -94,7 +106,8 @@ def summary_text(result: dict) -> str:
 
 @app.command()
 def world(scenario: str = SCENARIO, run_name: str = RUN, ticks: Optional[int] = TICKS, seed: Optional[int] = SEED,
-          robots: Optional[int] = ROBOTS_N, listen: list[str] = LISTEN, connect: list[str] = CONNECT,
+          robots: Optional[int] = ROBOTS_N, bound: Optional[str] = BOUND, cost: Optional[str] = COST,
+          listen: list[str] = LISTEN, connect: list[str] = CONNECT,
           mode: str = MODE, zenoh_config_file: Optional[Path] = ZCONF,
           deadline: float = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands."),
           start_timeout: float = typer.Option(30.0, "--start-timeout", help="Seconds to wait for every robot's controller."),
@@ -108,7 +121,7 @@ def world(scenario: str = SCENARIO, run_name: str = RUN, ticks: Optional[int] = 
     logs(verbose)
     bus.stop_on_sigterm()
     with clean_errors():
-        loaded = load(scenario, robots)
+        loaded = load(scenario, overrides(robots, bound, cost))
         conf = zenoh_config(mode, listen, connect, zenoh_config_file)
 
         def show(tick: int, total: int, rate: float) -> None:
@@ -162,13 +175,13 @@ def monitor(run_name: str = RUN, out: Path = typer.Option(Path("runs/run.mcap"),
 
 @app.command()
 def sim(scenario: str = SCENARIO, ticks: Optional[int] = TICKS, seed: Optional[int] = SEED,
-        robots: Optional[int] = ROBOTS_N,
+        robots: Optional[int] = ROBOTS_N, bound: Optional[str] = BOUND, cost: Optional[str] = COST,
         summary: Optional[Path] = typer.Option(None, "--summary", help="Write the summary and link curve as JSON.")):
     """The same scenario in one process, without the bus (the library's reference run)."""
     from tether.sim import simulate
 
     with clean_errors():
-        result = simulate(load(scenario, robots), ticks, seed)
+        result = simulate(load(scenario, overrides(robots, bound, cost)), ticks, seed)
         data = {**result.summary(), "links": result.links}
         if summary is not None:
             summary.parent.mkdir(parents=True, exist_ok=True)

@@ -97,3 +97,37 @@ def check_steering_contract(params: Params, reading: Reading) -> None:
         if not np.allclose(turned.step, expected, rtol=0.0, atol=tolerance):
             _fail("rotation-equivariant (gradient, 2D)", reading,
                   f"rotating by {angle} gives {turned.step!r}, expected {expected!r}")
+
+
+def check_links_kept(scenario, ticks: int, seed: int | None = None, noise: str = "extreme") -> None:
+    """Theorem 1 / Remark 1: under the bound of eq. 3 no link present at tick t is missing at
+    t + 1. Runs the world model and every robot's steering in process, errors at their bounds."""
+    from tether.sim import simulate
+
+    broken_at = []
+
+    def watch(c) -> None:
+        if len(c.broken):
+            broken_at.append((c.tick, c.broken[:3].tolist()))
+
+    simulate(scenario, ticks, seed, on_tick=watch, noise=noise)
+    if broken_at:
+        tick, pairs = broken_at[0]
+        raise AssertionError(f"{scenario.name}: links {pairs} broke at tick {tick} "
+                             f"(bound {scenario.params.bound}, {len(broken_at)} ticks with breaks)")
+
+
+def check_determinism(scenario, ticks: int, seed: int | None = None) -> None:
+    """Same scenario and seed give identical trajectories; another seed gives another one
+    (when the scenario has any noise or random body frames)."""
+    from tether.sim import simulate
+
+    first = simulate(scenario, ticks, seed, keep_positions=True).positions
+    again = simulate(scenario, ticks, seed, keep_positions=True).positions
+    if not np.array_equal(first, again):
+        raise AssertionError(f"{scenario.name}: two runs with seed {seed} differ")
+    noisy = scenario.params.range_error > 0 or scenario.params.angle_error_deg > 0
+    if noisy and ticks > 0:
+        other = simulate(scenario, ticks, (seed if seed is not None else scenario.seed) + 1, keep_positions=True)
+        if np.array_equal(first[1:], other.positions[1:]):
+            raise AssertionError(f"{scenario.name}: the seed has no effect on the trajectory")

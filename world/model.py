@@ -22,6 +22,7 @@ class Setup:
     leader: int | None
     course: Course | None
     seed: int
+    noise: str = "uniform"
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,11 +34,12 @@ class WorldState:
     heading: np.ndarray | None
 
 
-def setup(scenario, seed: int | None = None) -> Setup:
+def setup(scenario, seed: int | None = None, noise: str = "uniform") -> Setup:
+    """Fixed parts of a run; `noise` is `uniform` (the paper's) or `extreme` (errors at ±bound)."""
     seed = scenario.seed if seed is None else seed
     frames = body_frames(scenario.robots, scenario.dim, scenario.body_frames, streams.stream(seed, streams.FRAMES))
     course = Course.from_scenario(scenario) if scenario.leader is not None else None
-    return Setup(scenario.params, frames, scenario.leader, course, seed)
+    return Setup(scenario.params, frames, scenario.leader, course, seed, noise)
 
 
 def initial(scenario, world: Setup, tick: int = 0, positions: np.ndarray | None = None,
@@ -61,7 +63,8 @@ class Sensed:
 
 def observation(world: Setup, state: WorldState) -> Sensed:
     """Every robot's reading of this tick; the leader's alone carries its goal in body frame."""
-    sensed = observe(state.positions, world.frames, world.params, streams.sensing(world.seed, state.tick))
+    sensed = observe(state.positions, world.frames, world.params, streams.sensing(world.seed, state.tick),
+                     noise=world.noise)
     goal = None
     if world.leader is not None:
         goal = to_body(world.frames[world.leader][None], state.heading[None])[0]

@@ -49,8 +49,19 @@ class Observation:
         return Reading(tick, self.bearings.shape[1] + 1, self.ranges[lo:hi], self.bearings[lo:hi], goal)
 
 
+NOISES = ("uniform", "extreme")
+
+
+def errors(rng: np.random.Generator, bound: float, shape, noise: str) -> np.ndarray:
+    """`uniform`: U[−bound, bound]; `extreme`: ±bound with equal odds (the worst case the proofs
+    must survive)."""
+    if noise == "extreme":
+        return bound * rng.choice(np.array([-1.0, 1.0]), size=shape)
+    return rng.uniform(-bound, bound, shape)
+
+
 def observe(positions: np.ndarray, frames: np.ndarray, params: Params, rng: np.random.Generator,
-            pairs: np.ndarray | None = None) -> Observation:
+            pairs: np.ndarray | None = None, noise: str = "uniform") -> Observation:
     """Readings of every robot from the true positions; `pairs` are the links if already known."""
     robots, dim = positions.shape
     if pairs is None:
@@ -61,13 +72,13 @@ def observe(positions: np.ndarray, frames: np.ndarray, params: Params, rng: np.r
     src, dst = src[canonical], dst[canonical]
     rel = to_body(frames[src], positions[dst] - positions[src])
     true_range = np.linalg.norm(rel, axis=1)
-    ranges = np.maximum(0.0, true_range + rng.uniform(-params.range_error, params.range_error, len(src)))
+    ranges = np.maximum(0.0, true_range + errors(rng, params.range_error, len(src), noise))
     if dim == 2:
         angles = np.arctan2(rel[:, 1], rel[:, 0])[:, None]
     else:
         zenith = np.arccos(np.clip(rel[:, 2] / np.maximum(true_range, 1e-300), -1.0, 1.0))
         angles = np.stack([np.arctan2(rel[:, 1], rel[:, 0]), zenith], axis=1)
-    angles = angles + rng.uniform(-params.angle_error, params.angle_error, angles.shape)
+    angles = angles + errors(rng, params.angle_error, angles.shape, noise)
     shuffled = np.lexsort((rng.random(len(src)), src))
     offsets = np.zeros(robots + 1, dtype=np.int64)
     np.cumsum(np.bincount(src, minlength=robots), out=offsets[1:])

@@ -47,5 +47,5 @@ def processes_of(run):
 
 
 @pytest.fixture
-def small():
-    return EXAMPLES / "small.toml"
+def exact():
+    return EXAMPLES / "exact.toml"

@@ -42,9 +42,17 @@ def test_same_positions_with_one_agent_process_and_with_four(tmp_path):
     assert np.abs(runs[1][-1] - runs[1][0]).max() > 0.1  # the robots did move
 
 
-def test_distributed_run_equals_the_in_process_library_run(tmp_path, small):
-    out = tmp_path / "small.mcap"
-    tether("run", small, "--agents", 2, "--ticks", 25, "--run", "vslib", "--out", out, "--quiet")
+def test_distributed_run_equals_the_in_process_library_run(tmp_path, exact):
+    out = tmp_path / "exact.mcap"
+    tether("run", exact, "--agents", 2, "--ticks", 25, "--run", "vslib", "--out", out, "--quiet")
     logged, _ = positions(out)
-    reference = simulate(resolve(str(small)), ticks=25, keep_positions=True).positions
+    reference = simulate(resolve(str(exact)), ticks=25, keep_positions=True).positions
     np.testing.assert_allclose(logged, reference, rtol=0, atol=1e-9)
+
+
+def test_noisy_distributed_run_reproduces_the_library_run_exactly(tmp_path):
+    out = tmp_path / "paper.mcap"
+    tether("run", "paper", "--agents", 2, "--ticks", 30, "--seed", 5, "--run", "noisy", "--out", out, "--quiet")
+    logged, _ = positions(out)
+    reference = simulate(resolve("paper"), ticks=30, seed=5, keep_positions=True).positions
+    np.testing.assert_array_equal(logged, reference)

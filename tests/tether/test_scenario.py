@@ -57,6 +57,12 @@ def test_builtins_load_connected_and_round_trip(name):
     assert np.array_equal(s.heading, rebuilt.heading)
 
 
+def test_to_dict_survives_msgpack():
+    msgpack = pytest.importorskip("msgpack")
+    s = builtin("paper-3d")
+    assert same(s, from_dict(msgpack.unpackb(msgpack.packb(s.to_dict()))))
+
+
 def test_paper_builtin_matches_the_paper():
     s = builtin("paper")
     assert (s.robots, s.dim, s.ticks, s.leader) == (32, 2, 4633, 31)
@@ -238,3 +244,13 @@ def test_deadlock_is_a_unit_lattice():
     pairs = geometry.links(s.positions, s.params.d_max)
     gaps = np.linalg.norm(s.positions[pairs[:, 0]] - s.positions[pairs[:, 1]], axis=1)
     assert np.allclose(gaps, s.params.d_m, rtol=1e-14, atol=0)
+
+
+def test_every_toml_example_in_the_docs_loads(tmp_path):
+    import re
+
+    blocks = re.findall(r"```toml\n(.*?)```", (ROOT / "docs" / "scenarios.md").read_text(), re.S)
+    assert len(blocks) >= 6
+    for i, block in enumerate(blocks):
+        s = load(write(tmp_path, block, f"doc{i}.toml"))
+        assert geometry.is_connected(s.positions, s.params.d_max)

@@ -47,10 +47,13 @@ def spanning_tree(points: np.ndarray) -> np.ndarray:
     if geometry.components(robots, pairs)[0] > 1:
         simplices = Delaunay(points).simplices
         pairs = np.vstack([simplices[:, [a, b]] for a in range(dim + 1) for b in range(a + 1, dim + 1)])
+    pairs = np.unique(np.sort(pairs, axis=1), axis=0)  # coo_matrix would sum duplicate edges
     weight = np.maximum(np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1), 1e-300)
     graph = minimum_spanning_tree(coo_matrix((weight, (pairs[:, 0], pairs[:, 1])), shape=(robots, robots)))
     _, parent = breadth_first_order(graph, 0, directed=False, return_predecessors=True)
     parent[0] = 0
+    if (parent < 0).any():  # pragma: no cover - Delaunay edges always span
+        raise ScenarioError("generator", "could not build a spanning tree of the scatter")
     return parent
 
 
