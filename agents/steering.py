@@ -448,3 +448,10 @@ def steer(params: Params, reading: Reading) -> Decision:
     if params.v_max is not None:
         step = limit(step, params.v_max)
     return Decision(step=step, desired=desired, bound=applied, corner=corner, leader=leader)
+
+
+def admissible(params: Params, reading: Reading, step: np.ndarray, tolerance: float = 1e-9) -> bool:
+    """Whether `step` respects the bound that applies to this reading under params.bound
+    (eq. 3, or its corner relaxation eq. 10): the monitor's audit of a commanded step.
+    `v_max` is not part of the safety bound and is not checked here."""
+    return float(np.linalg.norm(step)) <= bound_for(params, reading) + tolerance
