@@ -4,6 +4,8 @@ Everything is in the robot's body frame at the sampling time (robot at the origi
 deterministic, and independent of the order in which the reading lists the neighbours.
 `steer` composes the pieces: desired step (leader: goal; follower: eq. 14, the exact minimiser
 of (4), or the centre of the smallest enclosing ball), then the bound of eq. 3 / eq. 10, then v_max.
+Mode 'safe' (docs/safe-bound.md) instead caps the desired step at v_max and takes the largest
+fraction of it that lies, for every neighbour, in the ball of eq. 3 or in the midpoint disk.
 """
 
 from __future__ import annotations
@@ -29,8 +31,9 @@ _NEWTON_ITERATIONS = 200
 @dataclass(frozen=True, eq=False)
 class Decision:
     """One robot's answer to one reading: the commanded `step` (dim,), the `desired` step before
-    the bound and v_max, the `bound` that applied (math.inf when skipped), and whether the robot
-    found itself a `corner` (eq. 9) and the `leader` (its reading had a goal)."""
+    the bound and v_max, the `bound` that applied (math.inf when skipped; in mode 'safe' the
+    length α·|v| of the step allowed along the desired direction), and whether the robot found
+    itself a `corner` (eq. 9) and the `leader` (its reading had a goal)."""
 
     step: np.ndarray
     desired: np.ndarray
@@ -397,9 +400,85 @@ def _applicable_bound(params: Params, ranges: np.ndarray, corner: bool, leader: 
 def bound_for(params: Params, reading: Reading) -> float:
     """The bound on |step| for this reading under params.bound: 'strict' → eq. 3 for all; 'corner' →
     inf for corner followers (eq. 10), eq. 3 for the leader; 'corner-all' → inf for any corner
-    (literal eq. 10). A follower with nothing in range must stay still: 0."""
+    (literal eq. 10). A follower with nothing in range must stay still: 0. 'safe' → the length
+    α·|v| of the step `steer` allows along its desired step v (capped at v_max); its real rule
+    is the per-neighbour set test of `admissible`, not a scalar bound."""
+    if params.bound == "safe":
+        return steer(params, reading).bound
     ranges, units, _ = _neighbours(reading)
     return _applicable_bound(params, ranges, is_corner(units, params), reading.goal is not None)
+
+
+# ---------------------------------------------------------------- mode 'safe' (docs/safe-bound.md)
+
+
+def chord_bound(dim: int, angle_error: float) -> float:
+    """χ = sup |û − u| over measured vs true unit directions with every angle error ≤ Δθ (radians).
+    2D: 2 sin(Δθ/2). 3D (independent azimuth and zenith errors, each ≤ Δθ): the exact worst case
+    2 sin(Δθ/2)·√(1 + cos²(Δθ/2)), attained near the equator (docs/safe-bound.md, eq. S2); it is
+    below the looser 2 sin Δθ whenever Δθ < 109.47°."""
+    half = angle_error / 2.0
+    if dim == 2:
+        return 2.0 * math.sin(half)
+    return 2.0 * math.sin(half) * math.sqrt(1.0 + math.cos(half) ** 2)
+
+
+def position_error(ranges: np.ndarray, params: Params, dim: int) -> np.ndarray:
+    """e_k = Δr + (r̂_k + Δr)·χ ≥ |x̂_k − x_k| (eq. S1): the error of a measured relative position."""
+    ranges = np.asarray(ranges, dtype=float).reshape(-1)
+    return params.range_error + (ranges + params.range_error) * chord_bound(dim, params.angle_error)
+
+
+def safe_radii(ranges: np.ndarray, params: Params, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per neighbour, the radius of the ball |v| ≤ max(0, (d_m − r̂_k)/2 − margin) (eq. 3 for k alone)
+    and of the disk |v − x̂_k/2| ≤ (d_max − e_k)/2 − margin (negative: no disk)."""
+    ranges = np.asarray(ranges, dtype=float).reshape(-1)
+    ball = np.maximum(0.0, (params.d_m - ranges) / 2.0 - params.margin)
+    disk = (params.d_max - position_error(ranges, params, dim)) / 2.0 - params.margin
+    return ball, disk
+
+
+def safe_length(v: np.ndarray, ranges: np.ndarray, x: np.ndarray, params: Params) -> float:
+    """The largest s in [0, |v|] such that s·v/|v| is admissible for every neighbour (ball or disk).
+
+    Along the ray, neighbour k admits s ∈ [0, b_k] ∪ [lo_k, hi_k] (the disk's chord, possibly empty
+    or away from 0), so the admissible set is a finite union of closed intervals whose maximum is
+    |v| or an upper end b_k / hi_k: every candidate is tested for membership and the largest kept
+    (0 is always admissible since b_k ≥ 0). It need not be connected to 0: only the end position
+    of a discrete step matters, and by convexity of each pair's safe ball (docs/safe-bound.md) the
+    straight path to any admissible point is safe too."""
+    v = np.asarray(v, dtype=float).reshape(-1)
+    length = float(np.linalg.norm(v))
+    if length == 0.0 or len(ranges) == 0:
+        return 0.0
+    w = v / length
+    ball, disk = safe_radii(ranges, params, len(v))
+    centre = np.asarray(x, dtype=float) / 2.0
+    along = centre @ w
+    across = centre - along[:, None] * w
+    reach = disk * disk - np.einsum("kd,kd->k", across, across)
+    chord = (disk >= 0.0) & (reach >= 0.0)
+    root = np.sqrt(np.where(chord, reach, 0.0))
+    lo = np.where(chord, along - root, math.inf)
+    hi = np.where(chord, along + root, -math.inf)
+    candidates = np.concatenate([[length, 0.0], ball, hi])
+    candidates = candidates[(candidates >= 0.0) & (candidates <= length)]
+    inside = (candidates[:, None] <= ball[None, :]) | ((candidates[:, None] >= lo[None, :]) & (candidates[:, None] <= hi[None, :]))
+    return float(candidates[inside.all(axis=1)].max())
+
+
+def _safe_decision(params: Params, reading: Reading, ranges: np.ndarray, x: np.ndarray,
+                   desired: np.ndarray, corner: bool, leader: bool) -> Decision:
+    capped = desired if params.v_max is None else limit(desired, params.v_max)
+    if len(ranges) == 0:
+        applied = bound(ranges, params) if leader else 0.0
+        step = limit(capped, applied)
+        return Decision(step=step, desired=desired, bound=min(applied, float(np.linalg.norm(capped))),
+                        corner=corner, leader=leader)
+    allowed = safe_length(capped, ranges, x, params)
+    full = float(np.linalg.norm(capped))
+    step = capped.copy() if allowed == full else capped * (allowed / full) if full > 0.0 else np.zeros_like(capped)
+    return Decision(step=step, desired=desired, bound=allowed, corner=corner, leader=leader)
 
 
 def limit(v: np.ndarray, length: float) -> np.ndarray:
@@ -438,11 +517,14 @@ def _desired(params: Params, reading: Reading, ranges: np.ndarray, units: np.nda
 def steer(params: Params, reading: Reading) -> Decision:
     """The Local Steering Strategy for one reading: the leader (reading with a goal) heads for the
     goal, a follower for its cost's target (eq. 14, minimiser of (4), or of max-distance); the step
-    is then scaled to bound_for (eq. 3 / eq. 10) and to v_max if set."""
+    is then scaled to bound_for (eq. 3 / eq. 10) and to v_max if set. Mode 'safe': the desired
+    step capped at v_max, then scaled by the largest admissible α ∈ [0, 1] (`safe_length`)."""
     ranges, units, x = _neighbours(reading)
     leader = reading.goal is not None
     corner = is_corner(units, params)
     desired = _desired(params, reading, ranges, units, x)
+    if params.bound == "safe":
+        return _safe_decision(params, reading, ranges, x, desired, corner, leader)
     applied = _applicable_bound(params, ranges, corner, leader)
     step = limit(desired, applied)
     if params.v_max is not None:
@@ -453,5 +535,18 @@ def steer(params: Params, reading: Reading) -> Decision:
 def admissible(params: Params, reading: Reading, step: np.ndarray, tolerance: float = 1e-9) -> bool:
     """Whether `step` respects the bound that applies to this reading under params.bound
     (eq. 3, or its corner relaxation eq. 10): the monitor's audit of a commanded step.
+    'safe': for every neighbour k, |step| ≤ ball_k or |step − x̂_k/2| ≤ disk_k (`safe_radii`), each
+    with `tolerance`; with no neighbour, a follower must stay still and a leader obeys d_m/2 (eq. 3).
     `v_max` is not part of the safety bound and is not checked here."""
-    return float(np.linalg.norm(step)) <= bound_for(params, reading) + tolerance
+    if params.bound != "safe":
+        return float(np.linalg.norm(step)) <= bound_for(params, reading) + tolerance
+    ranges, _, x = _neighbours(reading)
+    step = np.asarray(step, dtype=float).reshape(-1)
+    if step.shape != (reading.dim,):
+        raise ValueError(f"step must have shape ({reading.dim},), got {step.shape}")
+    length = float(np.linalg.norm(step))
+    if len(ranges) == 0:
+        return length <= (bound(ranges, params) if reading.goal is not None else 0.0) + tolerance
+    ball, disk = safe_radii(ranges, params, reading.dim)
+    off = np.linalg.norm(step[None, :] - x / 2.0, axis=1)
+    return bool(((length <= ball + tolerance) | (off <= disk + tolerance)).all())

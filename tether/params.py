@@ -7,9 +7,10 @@ from dataclasses import asdict, dataclass, fields
 
 from tether.errors import ParamsError
 
-BOUND_MODES = ("strict", "corner", "corner-all")
+BOUND_MODES = ("strict", "corner", "corner-all", "safe")
 COSTS = ("gradient", "exact", "farthest")
 BODY_FRAMES = ("random", "aligned")
+NOISES = ("uniform", "extreme", "none")
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,7 @@ def steps_of(params, sensed, state, leader) -> tuple[np.ndarray, int]:
 
 def simulate(scenario, ticks: int | None = None, seed: int | None = None, keep_positions: bool = False,
              lambda2: bool = False, on_tick: Callable[[Connectivity], None] | None = None,
-             noise: str = "uniform") -> Result:
+             noise: str | None = None) -> Result:
     """Run `ticks` steps; connectivity is checked on every state from tick 0 to tick `ticks`."""
     ticks = scenario.ticks if ticks is None else ticks
     world = setup(scenario, seed, noise)

@@ -34,12 +34,12 @@ class WorldState:
     heading: np.ndarray | None
 
 
-def setup(scenario, seed: int | None = None, noise: str = "uniform") -> Setup:
-    """Fixed parts of a run; `noise` is `uniform` (the paper's) or `extreme` (errors at ±bound)."""
+def setup(scenario, seed: int | None = None, noise: str | None = None) -> Setup:
+    """Fixed parts of a run; `noise` overrides the scenario's (see world.sensing.errors)."""
     seed = scenario.seed if seed is None else seed
     frames = body_frames(scenario.robots, scenario.dim, scenario.body_frames, streams.stream(seed, streams.FRAMES))
     course = Course.from_scenario(scenario) if scenario.leader is not None else None
-    return Setup(scenario.params, frames, scenario.leader, course, seed, noise)
+    return Setup(scenario.params, frames, scenario.leader, course, seed, noise or scenario.noise)
 
 
 def initial(scenario, world: Setup, tick: int = 0, positions: np.ndarray | None = None,

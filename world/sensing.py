@@ -10,7 +10,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from tether import geometry
-from tether.params import Params
+from tether.params import NOISES, Params  # noqa: F401  (NOISES: the choices of errors())
 from tether.wire import Reading
 
 
@@ -49,12 +49,13 @@ class Observation:
         return Reading(tick, self.bearings.shape[1] + 1, self.ranges[lo:hi], self.bearings[lo:hi], goal)
 
 
-NOISES = ("uniform", "extreme")
-
-
 def errors(rng: np.random.Generator, bound: float, shape, noise: str) -> np.ndarray:
-    """`uniform`: U[−bound, bound]; `extreme`: ±bound with equal odds (the worst case the proofs
-    must survive)."""
+    """Realised sensing errors. `uniform`: U[−bound, bound] (the paper's model); `extreme`: ±bound
+    with equal odds (the worst case the proofs must survive); `none`: a perfect sensor, while the
+    robots still assume the bounds Δr and Δθ. Each draws the same amount from `rng`."""
+    if noise == "none":
+        rng.random(shape)
+        return np.zeros(shape)
     if noise == "extreme":
         return bound * rng.choice(np.array([-1.0, 1.0]), size=shape)
     return rng.uniform(-bound, bound, shape)

@@ -23,7 +23,7 @@ PAPER = {
 }
 
 DEADLOCK = {
-    "name": "deadlock", "dim": 2, "ticks": 200, "seed": 0, "body_frames": "random",
+    "name": "deadlock", "dim": 2, "ticks": 200, "seed": 0, "body_frames": "random", "noise": "none",
     "params": {"bound": "strict"},
     "generator": {"kind": "lattice", "rows": 4, "cols": 4},
 }

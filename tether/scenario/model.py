@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 
 from tether import geometry
 from tether.errors import ScenarioError
-from tether.params import BODY_FRAMES, Params
+from tether.params import BODY_FRAMES, NOISES, Params
 from tether.scenario import checks
 
 NAME = re.compile(r"^[A-Za-z0-9_\-]{1,64}$")
@@ -40,6 +40,7 @@ class Scenario:
     ticks: int = DEFAULT_TICKS
     seed: int = 0
     body_frames: str = "random"
+    noise: str = "uniform"
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -55,6 +56,7 @@ class Scenario:
         put("ticks", checks.integer(self.ticks, "ticks", low=1))
         put("seed", checks.integer(self.seed, "seed", low=0))
         put("body_frames", checks.choice(self.body_frames, "body_frames", BODY_FRAMES))
+        put("noise", checks.choice(self.noise, "noise", NOISES))
         positions = checks.matrix(self.positions, "positions", dim)
         check_group(positions, self.params.d_max)
         put("positions", checks.frozen(positions))
@@ -97,7 +99,7 @@ class Scenario:
         """Plain lists, floats and ints (JSON/msgpack-friendly); `from_dict` rebuilds this scenario."""
         return {
             "name": self.name, "dim": self.dim, "ticks": self.ticks, "seed": self.seed,
-            "body_frames": self.body_frames, "params": self.params.to_dict(),
+            "body_frames": self.body_frames, "noise": self.noise, "params": self.params.to_dict(),
             "positions": self.positions.tolist(),
             "leader": {
                 "index": self.leader, "heading": self.heading.tolist(),

@@ -12,7 +12,7 @@ from tether.scenario import checks
 from tether.scenario.generators import lattice, scatter
 from tether.scenario.model import DEFAULT_TICKS, Scenario
 
-TOP = ("name", "dim", "ticks", "seed", "body_frames", "params", "positions", "generator", "leader")
+TOP = ("name", "dim", "ticks", "seed", "body_frames", "noise", "params", "positions", "generator", "leader")
 LEADER = ("index", "heading", "turns", "arena")
 GENERATORS = {
     "scatter": ("kind", "robots", "links", "box", "center"),
@@ -82,7 +82,7 @@ def _build(data) -> Scenario:
         name=top.get("name", "scenario"), dim=dim, params=params, positions=positions,
         leader=leader.get("index"), heading=leader.get("heading"), turns=leader.get("turns", ()),
         arena=leader.get("arena"), ticks=top.get("ticks", DEFAULT_TICKS), seed=seed,
-        body_frames=top.get("body_frames", "random"),
+        body_frames=top.get("body_frames", "random"), noise=top.get("noise", "uniform"),
     )
 
 
