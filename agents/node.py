@@ -54,8 +54,9 @@ def ended(sample, rejections: Rejections) -> bool:
 
 
 def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: str | None = None,
-         info_timeout: float = 30.0) -> AgentStats:
-    """Claim `robots` (all if None), steer them until the world says the run is over."""
+         info_timeout: float = 30.0, orphan_timeout: float = 10.0) -> AgentStats:
+    """Claim `robots` (all if None), steer them until the world says the run is over, or the
+    world has been gone for `orphan_timeout` seconds."""
     keys.check_run(run)
     with bus.open_session(conf) as session:
         agent = agent or f"a{session.zid()}"
@@ -75,6 +76,7 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
                 continue
             mine[rid] = Robot(session, run, rid, agent, Controller(params, agent, info.dim))
         status = bus.subscriber(session, keys.status(run), capacity=1024)
+        world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         rivals = session.liveliness().declare_subscriber(keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY))
         for robot in mine.values():
             robot.claim(session, run, agent)
@@ -102,6 +104,9 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
                         log.warning("robot %s is also claimed by %s, which owns it; releasing", rid, other)
                         mine.pop(rid).release()
                 if any(ended(sample, rejections) for sample in bus.drain(status)):
+                    break
+                if world.lost():
+                    log.warning("the world of run %s is gone for %g s; leaving", run, orphan_timeout)
                     break
                 idle.busy() if busy else idle.wait()
         except KeyboardInterrupt:

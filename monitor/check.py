@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse.csgraph import connected_components
 
 from tether import geometry
 
@@ -28,10 +29,24 @@ def check(tick: int, positions: np.ndarray, d_max: float, previous: np.ndarray |
     """Check one tick; `previous` are the links of the tick before (None at the first)."""
     robots = len(positions)
     pairs = geometry.links(positions, d_max)
-    count, _ = geometry.components(robots, pairs)
+    count = int(connected_components(geometry.adjacency(robots, pairs), directed=False)[0]) if robots else 0
     broken = geometry.broken(robots, previous, pairs) if previous is not None else np.zeros((0, 2), np.int64)
-    value = geometry.lambda2(robots, pairs) if with_lambda2 else float("nan")
+    value = lambda2(robots, pairs, count) if with_lambda2 else float("nan")
     return Connectivity(tick, int(len(pairs)), count, broken, value, pairs)
+
+
+def lambda2(robots: int, pairs: np.ndarray, components: int) -> float:
+    """geometry.lambda2 without its second component search; small groups get their dense
+    Laplacian straight from the pairs (no sparse matrices), large ones the sparse solver."""
+    if robots < 2 or components > 1:
+        return 0.0
+    if robots > geometry.DENSE_LAMBDA2_MAX:
+        return geometry.lambda2(robots, pairs)
+    lap = np.zeros((robots, robots))
+    i, j = pairs[:, 0], pairs[:, 1]
+    lap[i, j] = lap[j, i] = -1.0
+    lap[np.diag_indices(robots)] = np.bincount(pairs.ravel(), minlength=robots)
+    return float(max(0.0, np.linalg.eigvalsh(lap)[1]))
 
 
 @dataclass

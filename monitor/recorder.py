@@ -1,5 +1,6 @@
-"""The MCAP log: JSON channels with jsonschema schemas, zstd chunks, flushed periodically so a
-killed monitor loses at most about `flush_every` seconds of log."""
+"""The MCAP log: JSON channels with jsonschema schemas (one schema record per schema title),
+zstd chunks, flushed every `flush_every` seconds, so a killed monitor loses at most about that
+much of the log: a reader of the cut file gets every chunk written before the kill."""
 
 from __future__ import annotations
 
@@ -11,35 +12,48 @@ from mcap.writer import CompressionType, Writer
 
 from tether import __version__
 
+PROFILE = ""
+ENCODING, SCHEMA_ENCODING = "json", "jsonschema"
+CHUNK_SIZE = 1 << 20
+
 
 class Recorder:
     def __init__(self, path: str | Path, flush_every: float = 0.5):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.stream = open(self.path, "wb")
-        self.writer = Writer(self.stream, compression=CompressionType.ZSTD)
-        self.writer.start(profile="", library=f"tether {__version__}")
+        self.writer = Writer(self.stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
+        self.writer.start(profile=PROFILE, library=f"tether {__version__}")
+        self.schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}
         self.flush_every, self.flushed = flush_every, time.monotonic()
         self.sequence = 0
+        self.messages = 0
 
     def channel(self, topic: str, schema: dict) -> int:
         if topic not in self.channels:
-            schema_id = self.writer.register_schema(schema["title"], "jsonschema", json.dumps(schema).encode())
-            self.channels[topic] = self.writer.register_channel(topic, "json", schema_id)
+            title = schema["title"]
+            if title not in self.schemas:
+                self.schemas[title] = self.writer.register_schema(title, SCHEMA_ENCODING, json.dumps(schema).encode())
+            self.channels[topic] = self.writer.register_channel(topic, ENCODING, self.schemas[title])
         return self.channels[topic]
 
     def write(self, topic: str, schema: dict, data: bytes, log_time: int | None = None) -> None:
         log_time = time.time_ns() if log_time is None else log_time
         self.sequence += 1
+        self.messages += 1
         self.writer.add_message(self.channel(topic, schema), log_time, data, log_time, self.sequence)
-        if time.monotonic() - self.flushed > self.flush_every:
-            self.flush()
+        self.maybe_flush()
 
     def metadata(self, name: str, data: dict) -> None:
         self.writer.add_metadata(name, {k: v if isinstance(v, str) else json.dumps(v) for k, v in data.items()})
 
+    def maybe_flush(self) -> None:
+        if time.monotonic() - self.flushed > self.flush_every:
+            self.flush()
+
     def flush(self) -> None:
+        """Close the chunk in progress and hand it to the OS: it survives a SIGKILL from now on."""
         self.writer.flush()
         self.flushed = time.monotonic()
 

@@ -98,3 +98,20 @@ def fetch_info(session: zenoh.Session, run: str, timeout: float) -> RunInfo:
                 return RunInfo.decode(reply.ok.payload.to_bytes())
         time.sleep(0.1)
     raise RunError(f"no world answered on {keys.info(run)} within {timeout:g} s")
+
+
+class Watch:
+    """Presence of one liveliness token (e.g. the world's): `lost()` is true once the token has
+    been seen and then gone for longer than `patience` seconds, or never seen for that long
+    after `first` seconds."""
+
+    def __init__(self, session: zenoh.Session, key: str, patience: float, first: float):
+        self.sub = session.liveliness().declare_subscriber(key, zenoh.handlers.FifoChannel(64), history=True)
+        self.patience, self.alive = patience, False
+        self.since = time.monotonic() + first - patience
+
+    def lost(self) -> bool:
+        for sample in drain(self.sub):
+            self.alive = sample.kind == zenoh.SampleKind.PUT
+            self.since = time.monotonic()
+        return not self.alive and time.monotonic() - self.since > self.patience

@@ -29,6 +29,10 @@ ROBOTS_N = typer.Option(None, "--robots", help="Robot count, for generated scena
 BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner or corner-all.")
 COST = typer.Option(None, "--cost", help="Override the cost: gradient, exact or farthest.")
 VERBOSE = typer.Option(False, "--verbose", "-v", help="Log debug detail.")
+MIRROR = typer.Option(True, "--mirror/--no-mirror", help="Record every robot's readings and commands (/robot/<rid>/...).")
+EVERY = typer.Option(1, "--every", min=1, help="Record the per-robot mirror and /scene on every N-th tick only "
+                                               "(/world/state and /monitor/connectivity: always every tick).")
+RANGES = typer.Option(False, "--ranges/--no-ranges", help="Draw each robot's sensing range on /scene.")
 
 
 @contextmanager
@@ -82,7 +86,8 @@ def run(scenario: str = SCENARIO, agents: int = typer.Option(2, "--agents", "-k"
         endpoint: Optional[str] = typer.Option(None, "--endpoint", help="Where the world listens, e.g. tcp/127.0.0.1:7447."),
         deadline: float = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands."),
         run_name: Optional[str] = typer.Option(None, "--run", help="Run name (default: scenario-pid)."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line.")):
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line."),
+        mirror: bool = MIRROR, every: int = EVERY, ranges: bool = RANGES):
     """Run world, agents and monitor as separate processes on loopback, end to end."""
     from tether import launch
 
@@ -90,17 +95,20 @@ def run(scenario: str = SCENARIO, agents: int = typer.Option(2, "--agents", "-k"
         changes = overrides(robots, bound, cost)
         loaded = load(scenario, changes)
         plan = launch.Plan(scenario, agents, ticks, seed, out, summary, endpoint, deadline, run=run_name,
-                           scenario_args=as_flags(changes))
+                           scenario_args=as_flags(changes), mirror=mirror, every=every, ranges=ranges)
         typer.echo(f"tether run: {loaded.name}, {loaded.robots} robots, {agents} agent processes -> {out}", err=True)
         result = launch.run(plan, loaded.robots, None if quiet else progress_bar)
         if not quiet:
             sys.stderr.write("\n")
-        typer.echo(summary_text(result))
+        typer.echo(summary_text(result, AUDIT))
 
 
-def summary_text(result: dict) -> str:
+AUDIT = ("violations", "unaudited")
+
+
+def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
     keys = ("robots", "ticks", "links_initial", "links_final", "link_breaks", "disconnected_ticks",
-            "held_steps", "rejected_messages", "wall_seconds", "ticks_per_second", "mcap")
+            "held_steps", "rejected_messages", *extra, "wall_seconds", "ticks_per_second", "mcap")
     return "\n".join(f"  {k:<20} {result.get(k)}" for k in keys)
 
 
@@ -141,6 +149,7 @@ def agent(run_name: str = RUN, robots: Optional[str] = typer.Option(None, "--rob
           zenoh_config_file: Optional[Path] = ZCONF,
           agent_id: Optional[str] = typer.Option(None, "--id", help="Agent id (default: from the zenoh session id)."),
           info_timeout: float = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world."),
+          orphan_timeout: float = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back."),
           verbose: bool = VERBOSE):
     """An agent alone: claims robots and steers them, each on its own readings."""
     from agents import node
@@ -150,7 +159,8 @@ def agent(run_name: str = RUN, robots: Optional[str] = typer.Option(None, "--rob
     bus.stop_on_sigterm()
     with clean_errors():
         wanted = launch.parse_robots(robots) if robots else None
-        stats = node.main(zenoh_config(mode, listen, connect, zenoh_config_file), run_name, wanted, agent_id, info_timeout)
+        stats = node.main(zenoh_config(mode, listen, connect, zenoh_config_file), run_name, wanted, agent_id,
+                          info_timeout, orphan_timeout)
         logging.getLogger("tether.agent").info("agent %s done: %d readings, %d commands, rejected %s",
                                                stats.agent, stats.readings, stats.commands, stats.rejected)
 
@@ -161,16 +171,30 @@ def monitor(run_name: str = RUN, out: Path = typer.Option(Path("runs/run.mcap"),
             listen: list[str] = LISTEN, connect: list[str] = CONNECT, mode: str = MODE,
             zenoh_config_file: Optional[Path] = ZCONF,
             info_timeout: float = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world."),
-            verbose: bool = VERBOSE):
-    """The monitor alone: checks connectivity of every tick and writes the MCAP log."""
+            mirror: bool = MIRROR, every: int = EVERY, ranges: bool = RANGES, verbose: bool = VERBOSE):
+    """The monitor alone: checks connectivity of every tick, audits every step, writes the MCAP log."""
     from monitor import node
     from tether import bus
 
     logs(verbose)
     bus.stop_on_sigterm()
     with clean_errors():
-        result = node.main(zenoh_config(mode, listen, connect, zenoh_config_file), run_name, out, summary, info_timeout)
-        typer.echo(summary_text(result))
+        result = node.main(zenoh_config(mode, listen, connect, zenoh_config_file), run_name, out, summary, info_timeout,
+                           recording=node.Recording(mirror, every, ranges))
+        typer.echo(summary_text(result, AUDIT))
+
+
+@app.command()
+def router(listen: list[str] = LISTEN, connect: list[str] = CONNECT, zenoh_config_file: Optional[Path] = ZCONF,
+           verbose: bool = VERBOSE):
+    """A zenoh router (a Python session in router mode) for agents and monitors on other hosts."""
+    from tether import bus
+    from tether import router as node
+
+    logs(verbose)
+    bus.stop_on_sigterm()
+    with clean_errors():
+        node.main(zenoh_config("router", listen or ["tcp/0.0.0.0:7447"], connect, zenoh_config_file))
 
 
 @app.command()
@@ -187,6 +211,24 @@ def sim(scenario: str = SCENARIO, ticks: Optional[int] = TICKS, seed: Optional[i
             summary.parent.mkdir(parents=True, exist_ok=True)
             summary.write_text(json.dumps(data) + "\n")
         typer.echo(summary_text(result.summary()))
+
+
+@app.command()
+def inspect(file: Path = typer.Argument(..., help="An MCAP log written by `tether run` or `tether monitor`."),
+            plots: Optional[Path] = typer.Option(None, "--plots", help="Write the paper's figures (PNG) into this folder."),
+            as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON.")):
+    """Summarise a recorded run (also one cut short) and optionally plot Figs. 4-6 of the paper."""
+    from monitor import inspect as reader
+
+    with clean_errors():
+        summary, series = reader.read(file)
+        if plots is not None:
+            from monitor.plots import figures
+
+            summary["plots"] = [str(p) for p in figures(series, summary, plots)]
+        typer.echo(json.dumps(summary, indent=2) if as_json else reader.text(summary))
+        if plots is not None and not as_json:
+            typer.echo("  plots: " + ", ".join(summary["plots"]))
 
 
 @app.command()

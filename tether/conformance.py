@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from agents.steering import apex_angle, bound_for, directions, steer
+from agents.steering import admissible, apex_angle, bound_for, directions, steer
 from tether.params import Params
 from tether.wire.messages import Reading
 
@@ -52,7 +52,8 @@ def _orders(count: int) -> list[np.ndarray]:
 
 def check_steering_contract(params: Params, reading: Reading) -> None:
     """The step of `agents.steering.steer` is finite, of the reading's dim, within bound_for (eq. 3 /
-    eq. 10) and v_max, zero for a follower with nothing in range, deterministic to the byte,
+    eq. 10) and v_max (mode 'safe': also `admissible`, the per-neighbour ball-or-disk rule, to
+    STEP_SLACK), zero for a follower with nothing in range, deterministic to the byte,
     independent of the neighbours' order (to ORDER_TOLERANCE), and, for cost 'gradient' in 2D,
     rotation-equivariant (eq. 14): rotating every bearing (and the goal) rotates the step."""
     decision = steer(params, reading)
@@ -67,6 +68,8 @@ def check_steering_contract(params: Params, reading: Reading) -> None:
         _fail("bound_for agrees with steer", reading, f"bound_for {applied} but steer used {decision.bound}")
     if length > applied + STEP_SLACK:
         _fail("|step| <= bound", reading, f"|step| = {length!r} > bound {applied!r} (mode {params.bound})")
+    if params.bound == "safe" and not admissible(params, reading, step, STEP_SLACK):
+        _fail("step admissible (safe: ball or disk for every neighbour)", reading, f"step {step!r}")
     if reading.goal is None and len(reading.ranges) == 0 and length != 0.0:
         _fail("lone follower stays still", reading, f"step {step}")
     if params.v_max is not None and length > params.v_max + STEP_SLACK:

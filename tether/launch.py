@@ -32,6 +32,9 @@ class Plan:
     start_timeout: float = 60.0
     run: str | None = None
     scenario_args: tuple[str, ...] = field(default_factory=tuple)
+    mirror: bool = True   # record options of the monitor (see `tether monitor --help`)
+    every: int = 1
+    ranges: bool = False
 
 
 def free_port() -> int:
@@ -135,8 +138,10 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
                                       "--monitors", "1", "--progress"], stdout=subprocess.PIPE)
         if on_progress is not None:
             follow_progress(world.stdout, on_progress)
+        recording = ["--mirror" if plan.mirror else "--no-mirror", "--every", str(plan.every),
+                     "--ranges" if plan.ranges else "--no-ranges"]
         procs.start("monitor", ["monitor", *common, "--listen", monitor_at, "--connect", world_at,
-                                "--out", str(plan.out), "--summary", str(summary)])
+                                "--out", str(plan.out), "--summary", str(summary), *recording])
         for k, spec in enumerate(blocks(robots, plan.agents)):
             procs.start(f"agent{k}", ["agent", *common, "--robots", spec, "--listen", "tcp/127.0.0.1:0",
                                       "--connect", world_at, "--connect", monitor_at])

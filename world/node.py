@@ -52,6 +52,7 @@ class World:
         self.monitor_tokens = session.liveliness().declare_subscriber(
             keys.monitors(run), zenoh.handlers.FifoChannel(1024), history=True)
         self.queries = session.declare_queryable(keys.info(run), zenoh.handlers.FifoChannel(1024))
+        self.token = session.liveliness().declare_token(keys.world_alive(run))
 
     def service(self, collector: Collector | None = None) -> bool:
         """Answer info queries and track claims; True if anything happened."""

@@ -57,3 +57,24 @@ def test_killing_an_agent_mid_run_holds_its_robots_and_keeps_connectivity(tmp_pa
     # the surviving agent's robots kept moving
     assert np.abs(logged[-1, :16] - logged[settled, :16]).max() > 0.05
     assert processes_of(run) == []
+
+
+def test_an_agent_leaves_when_its_world_dies():
+    run, world_at = "orphan1", f"tcp/127.0.0.1:{free_port()}"
+    world = start("world", "paper", "--ticks", 100000, "--run", run, "--listen", world_at, "--progress",
+                  stdout=subprocess.PIPE, text=True)
+    agent = start("agent", "--run", run, "--listen", "tcp/127.0.0.1:0", "--connect", world_at,
+                  "--orphan-timeout", 1.0, stdout=subprocess.DEVNULL)
+    try:
+        for line in world.stdout:
+            if int(line.split()[1]) >= 20:
+                break
+        world.send_signal(signal.SIGKILL)
+        world.wait(10)
+        assert agent.wait(30) == 0
+    finally:
+        for p in (world, agent):
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert processes_of(run) == []

@@ -60,6 +60,11 @@ def status(run: str) -> str:
     return f"{ROOT}/{run}/world/status"
 
 
+def world_alive(run: str) -> str:
+    """Liveliness token the world holds while it serves the run."""
+    return f"{ROOT}/{run}/world/alive"
+
+
 def info(run: str) -> str:
     """Queryable served by the world: the run's robots, dimension and steering parameters."""
     return f"{ROOT}/{run}/world/info"

@@ -1,0 +1,65 @@
+"""The bus mirror: every bus message again as JSON, under a topic that mirrors its key
+(`tether/<run>/robot/r007/reading` -> `/robot/r007/reading`), with a JSON schema per kind.
+Arrays are flat lists of numbers (Foxglove types no nested arrays): `bearings` row-major as on
+the wire, `goal` empty for every robot but the leader."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tether.wire import AgentStats, Command, Reading, Status
+
+COUNT = {"type": "integer", "minimum": 0}
+NUMBERS = {"type": "array", "items": {"type": "number"}}
+COUNTS = {"type": "object", "properties": {}, "additionalProperties": COUNT,
+          "description": "count per rejection reason"}
+
+
+def topic(key: str) -> str:
+    """Mirror topic of a bus key: the key without its `tether/<run>` prefix."""
+    return "/" + key.split("/", 2)[2]
+
+
+def _schema(title: str, description: str, properties: dict) -> dict:
+    return {"title": title, "description": description, "type": "object", "properties": properties,
+            "required": list(properties)}
+
+
+READING_SCHEMA = _schema("tether.Reading", "One robot's sensor reading of `tick`, in its body frame, shuffled, "
+                         "without identities.", {
+                             "tick": COUNT, "dim": {"type": "integer", "minimum": 2, "maximum": 3},
+                             "ranges": {**NUMBERS, "description": "measured ranges r̂ (M)"},
+                             "bearings": {**NUMBERS, "description": "M·(dim−1) radians: 2D θ; 3D φ then θ per row"},
+                             "goal": {**NUMBERS, "description": "unit goal direction (leader only; empty otherwise)"}})
+COMMAND_SCHEMA = _schema("tether.Command", "A controller's answer to the reading of `tick`.", {
+    "tick": COUNT, "step": {**NUMBERS, "description": "displacement in the robot's body frame"},
+    "length": {"type": "number", "description": "|step|"}, "agent": {"type": "string"}})
+STATUS_SCHEMA = _schema("tether.WorldStatus", "The world's phase and totals.", {
+    "phase": {"type": "string", "enum": ["waiting", "running", "done", "aborted"]}, "tick": COUNT, "ticks": COUNT,
+    "live": COUNT, "held_steps": COUNT, "rejected": COUNTS, "reason": {"type": "string"},
+    "seconds": {"type": "number"}})
+STATS_SCHEMA = _schema("tether.AgentStats", "An agent's totals, sent when it leaves or the run ends.", {
+    "agent": {"type": "string"}, "robots": {"type": "array", "items": {"type": "string"}}, "readings": COUNT,
+    "commands": COUNT, "rejected": COUNTS})
+
+
+def reading_json(reading: Reading) -> dict:
+    goal = [] if reading.goal is None else np.asarray(reading.goal, float).tolist()
+    return {"tick": reading.tick, "dim": reading.dim, "ranges": reading.ranges.tolist(),
+            "bearings": reading.bearings.ravel().tolist(), "goal": goal}
+
+
+def command_json(command: Command) -> dict:
+    return {"tick": command.tick, "step": command.step.tolist(), "length": float(np.linalg.norm(command.step)),
+            "agent": command.agent}
+
+
+def status_json(status: Status) -> dict:
+    return {"phase": status.phase, "tick": status.tick, "ticks": status.ticks, "live": status.live,
+            "held_steps": status.held_steps, "rejected": dict(status.rejected), "reason": status.reason,
+            "seconds": status.seconds}
+
+
+def stats_json(stats: AgentStats) -> dict:
+    return {"agent": stats.agent, "robots": [str(r) for r in stats.robots], "readings": stats.readings,
+            "commands": stats.commands, "rejected": dict(stats.rejected)}

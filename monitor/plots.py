@@ -1,0 +1,121 @@
+"""The paper's figures from a log: trajectories with each part's initial positions in grey and the
+leader's path dashed (Figs. 4 and 5: the first quarter of the run, then the other three), and
+the links over time with λ2 below (Fig. 6). matplotlib (the `plots` extra), Agg backend."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from monitor.inspect import Series
+from tether.errors import TetherError
+
+FIG4, FIG5, FIG6 = "fig4-trajectories.png", "fig5-trajectories.png", "fig6-links.png"
+PARTS = 4
+
+
+def _pyplot():
+    try:
+        import matplotlib
+    except ImportError:
+        raise TetherError("plots need matplotlib: pip install 'tether[plots]'") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _bounds(series: Series) -> list[tuple[int, int]]:
+    """Frame index ranges of the parts: the first quarter of the ticks, then three more."""
+    ticks = np.asarray(series.frame_ticks)
+    edges = [int(np.searchsorted(ticks, ticks[-1] * k / PARTS)) for k in range(PARTS)] + [len(ticks) - 1]
+    return [(a, max(b, a + 1)) for a, b in zip(edges, edges[1:])]
+
+
+def _part(ax, series: Series, frames: np.ndarray, lo: int, hi: int, title: str) -> None:
+    from matplotlib.collections import LineCollection
+
+    part = frames[lo:hi + 1]
+    ticks = series.frame_ticks[lo], series.frame_ticks[hi]
+    paths = np.swapaxes(part[:, :, :2], 0, 1)
+    ax.add_collection(LineCollection(paths, colors="tab:blue", linewidths=0.5, alpha=0.55))
+    ax.scatter(*part[0, :, :2].T, s=14, c="0.65", edgecolors="0.45", linewidths=0.4, zorder=3, label="initial")
+    ax.scatter(*part[-1, :, :2].T, s=14, c="tab:blue", edgecolors="k", linewidths=0.4, zorder=4, label="final")
+    if series.leader >= 0 and series.leader_path:
+        path = np.asarray(series.leader_path)[ticks[0]:ticks[1] + 1]
+        ax.plot(path[:, 0], path[:, 1], "k--", linewidth=1.1, label="leader", zorder=5)
+        ax.plot(*path[-1, :2], marker="*", color="tab:orange", markersize=11, markeredgecolor="k", zorder=6)
+    ax.set_title(f"{title}: iterations {ticks[0]}–{ticks[1]}", fontsize=10)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel("x (units)")
+    ax.set_ylabel("y (units)")
+    ax.grid(True, linewidth=0.3, alpha=0.5)
+
+
+def trajectories(series: Series, out: Path, name: str) -> list[Path]:
+    plt = _pyplot()
+    frames = np.stack(series.frames)
+    parts = _bounds(series)
+    robots = frames.shape[1]
+    note = " (x–y projection)" if series.dim == 3 else ""
+    fig, ax = plt.subplots(figsize=(7, 6), dpi=130)
+    _part(ax, series, frames, *parts[0], "Fig. 4")
+    ax.legend(loc="best", fontsize=8)
+    fig.suptitle(f"{name}: navigation of {robots} robots{note} (grey: initial positions)", fontsize=11)
+    fig.tight_layout()
+    first = out / FIG4
+    fig.savefig(first)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5.6), dpi=130)
+    for ax, (lo, hi), label in zip(axes, parts[1:], "abc"):
+        _part(ax, series, frames, lo, hi, f"Fig. 5({label})")
+    axes[0].legend(loc="best", fontsize=8)
+    fig.suptitle(f"{name}: navigation of {robots} robots, continued{note}", fontsize=11)
+    fig.tight_layout()
+    rest = out / FIG5
+    fig.savefig(rest)
+    plt.close(fig)
+    return [first, rest]
+
+
+def links(series: Series, out: Path, name: str, robots: int) -> Path:
+    plt = _pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), dpi=130, sharex=True,
+                                      gridspec_kw={"height_ratios": [3, 1.4]})
+    ticks = np.asarray(series.ticks)
+    top.plot(ticks, series.links, color="tab:blue", linewidth=1.2, label="links")
+    top.axhline(robots * (robots - 1) / 2, color="0.5", linestyle=":", linewidth=1,
+                label=f"maximum N(N−1)/2 = {robots * (robots - 1) // 2}")
+    breaks = ticks[np.asarray(series.breaks) > 0]
+    if len(breaks):
+        top.plot(breaks, np.asarray(series.links)[np.asarray(series.breaks) > 0], "|", color="tab:red",
+                 markersize=7, label=f"ticks with link breaks ({len(breaks)})")
+    split = np.asarray(series.components) > 1
+    if split.any():
+        top.fill_between(ticks, 0, 1, where=split, color="tab:red", alpha=0.15, transform=top.get_xaxis_transform(),
+                         label="disconnected")
+    top.set_ylabel("links")
+    top.set_title(f"{name}: connectivity of the group of {robots} robots (Fig. 6)", fontsize=11)
+    top.legend(loc="lower right", fontsize=8)
+    top.grid(True, linewidth=0.3, alpha=0.5)
+    bottom.plot(ticks, series.lambda2, color="tab:green", linewidth=1.0)
+    bottom.set_ylabel("λ2")
+    bottom.set_xlabel("iteration")
+    bottom.grid(True, linewidth=0.3, alpha=0.5)
+    fig.tight_layout()
+    path = out / FIG6
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def figures(series: Series, summary: dict, out: str | Path) -> list[Path]:
+    """Write the figures into `out`; returns their paths."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not series.frames or not series.ticks:
+        raise TetherError(f"{summary['file']} holds no states to plot")
+    name = summary.get("scenario") or summary.get("run") or "run"
+    return [*trajectories(series, out, name), links(series, out, name, int(summary.get("robots") or 0))]

@@ -1,0 +1,30 @@
+"""The log's metadata records: what run this is (scenario, parameters, seed), what recorded it
+(versions) and how (record options). Written first, so a log cut short still has them; the
+monitor adds a `summary` record when it closes the log cleanly."""
+
+from __future__ import annotations
+
+import platform
+from importlib import metadata as packages
+
+from tether import __version__
+from tether.wire import VERSION, RunInfo
+
+RUN, SCENARIO, PARAMS, VERSIONS, RECORDING, SUMMARY = "run", "scenario", "params", "versions", "recording", "summary"
+PACKAGES = ("eclipse-zenoh", "numpy", "scipy", "mcap", "msgpack")
+
+
+def versions() -> dict:
+    found = {"tether": __version__, "wire": str(VERSION), "python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            found[name] = packages.version(name)
+        except packages.PackageNotFoundError:
+            found[name] = "absent"
+    return found
+
+
+def metadata(info: RunInfo, recording: dict) -> dict[str, dict]:
+    return {RUN: {"run": info.run, "seed": info.seed, "robots": info.robots, "dim": info.dim, "ticks": info.ticks,
+                  "scenario": info.scenario.get("name", ""), "bound": info.params.get("bound", "")},
+            SCENARIO: info.scenario, PARAMS: info.params, VERSIONS: versions(), RECORDING: recording}

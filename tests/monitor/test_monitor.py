@@ -1,0 +1,165 @@
+"""The monitor's handler on real wire traffic (no zenoh): the audit, the record options, and a
+log written by the recorder and read back, whole and cut short."""
+
+import json
+import shutil
+
+import jsonschema
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from monitor import inspect, schemas
+from monitor.audit import Audit
+from monitor.logfile import open_log
+from monitor.node import Monitor, Recording
+from monitor.recorder import Recorder
+from monitor.runinfo import metadata
+from tether.params import Params
+from tether.scenario import resolve
+from tether.wire import Command, Reading, keys
+from traffic import info_of, traffic
+
+TICKS = 30
+
+
+@pytest.fixture(scope="module")
+def strict():
+    return resolve("paper", bound="strict")
+
+
+def feed(monitor: Monitor, messages) -> list:
+    records = []
+    for key, payload in messages:
+        records += monitor.on_sample(key, payload)
+    return records
+
+
+def test_a_well_behaved_run_has_every_step_audited_and_no_violation(strict):
+    monitor = Monitor(info_of(strict, TICKS))
+    feed(monitor, traffic(strict, TICKS))
+    monitor.audit.close()
+    assert monitor.audit.audited == strict.robots * TICKS
+    assert monitor.audit.violations == 0 and monitor.audit.unaudited == 0
+
+
+def test_a_misbehaving_robot_is_caught_and_named(strict):
+    monitor = Monitor(info_of(strict, TICKS))
+    records = feed(monitor, traffic(strict, TICKS, scale={5: 4.0, 9: 4.0}))
+    summary = monitor.summary("x.mcap")
+    assert summary["violations"] > 0
+    assert set(summary["violators"]) <= {"r005", "r009"}
+    violations = [json.loads(d) for t, _, d, _ in records if t == schemas.VIOLATIONS_TOPIC]
+    assert len(violations) == summary["violations"] and {v["rid"] for v in violations} <= {"r005", "r009"}
+    events = [json.loads(d)["message"] for t, _, d, _ in records if t == schemas.EVENTS_TOPIC]
+    assert any("r005" in e and "over the bound" in e for e in events)
+    scenes = [json.loads(d) for t, _, d, _ in records if t == schemas.SCENE_TOPIC]
+    assert any(e["id"].startswith("violation/r00") for s in scenes for e in s["entities"])
+
+
+def test_held_robots_are_unaudited_not_violations(strict):
+    monitor = Monitor(info_of(strict, TICKS))
+    feed(monitor, traffic(strict, TICKS, silent=frozenset({3})))
+    monitor.audit.close()
+    assert monitor.audit.violations == 0
+    assert monitor.audit.unaudited == TICKS and monitor.audit.audited == (strict.robots - 1) * TICKS
+
+
+def test_the_audit_pairs_a_command_that_arrives_before_its_reading(strict):
+    params = Params.from_dict(strict.params.to_dict())
+    audit = Audit(params, ["r000", "r001"])
+    reading = Reading(4, 2, np.array([12.0]), np.array([[0.0]]))  # bound (12.87 - 12) / 2 = 0.435
+    assert audit.command(0, Command(4, np.array([0.5, 0.0]), "a")) is None
+    violation = audit.reading(0, reading)
+    assert violation is not None and violation.rid == "r000" and violation.tick == 4
+    assert audit.command(0, Command(4, np.array([9.0, 0.0]), "a")) is None  # a second command: ignored
+    assert audit.reading(1, reading) is None and audit.command(1, Command(4, np.array([0.4, 0.0]), "a")) is None
+    audit.reading(1, Reading(5, 2, np.array([12.0]), np.array([[0.0]])))
+    audit.advance(7)  # tick 5's reading never got its command
+    assert audit.command(1, Command(5, np.array([0.0, 0.0]), "a")) is None  # too late to pair
+    assert (audit.audited, audit.violations, audit.unaudited) == (2, 1, 2)
+
+
+def test_record_options_thin_the_mirror_and_the_scene(strict):
+    all_topics = {t for t, *_ in feed(Monitor(info_of(strict, 10)), traffic(strict, 10))}
+    assert {"/robot/r000/reading", "/robot/r031/command", "/world/status", "/agent/a1/stats"} <= all_topics
+    records = feed(Monitor(info_of(strict, 10), Recording(mirror=False)), traffic(strict, 10))
+    assert not any(t.startswith("/robot/") for t, *_ in records)
+    monitor = Monitor(info_of(strict, 10), Recording(every=5))
+    records = feed(monitor, traffic(strict, 10))
+    states = [json.loads(d)["tick"] for t, _, d, _ in records if t == schemas.STATE_TOPIC]
+    readings = {json.loads(d)["tick"] for t, _, d, _ in records if t == "/robot/r000/reading"}
+    frames = {int(m["value"]) for t, _, d, _ in records if t == schemas.SCENE_TOPIC
+              for e in json.loads(d)["entities"] if e["id"] == "robots" for m in e["metadata"] if m["key"] == "tick"}
+    assert states == list(range(11)) and readings == {0, 5}
+    broke = {json.loads(d)["tick"] for t, _, d, _ in records if t == schemas.CONNECTIVITY_TOPIC
+             and json.loads(d)["broken_links"]}
+    assert frames == {0, 5, 10} | broke
+
+
+def record(path, scenario, ticks, **options):
+    monitor = Monitor(info_of(scenario, ticks), Recording(**options))
+    recorder = Recorder(path)
+    for name, data in metadata(monitor.info, {}).items():
+        recorder.metadata(name, data)
+    for key, payload in traffic(scenario, ticks, scale={7: 3.0}):
+        for topic, schema, data, ns in monitor.on_sample(key, payload):
+            recorder.write(topic, schema, data, ns)
+    recorder.flush()
+    return monitor, recorder
+
+
+@pytest.fixture(scope="module")
+def logged(tmp_path_factory, strict):
+    path = tmp_path_factory.mktemp("log") / "run.mcap"
+    monitor, recorder = record(path, strict, TICKS)
+    recorder.metadata("summary", monitor.summary(str(path)))
+    recorder.close()
+    return path, monitor.summary(str(path))
+
+
+def test_every_channel_is_json_and_every_message_validates(logged):
+    path, _ = logged
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        validators, topics = {}, set()
+        for schema, channel, message in reader.iter_messages():
+            assert channel.message_encoding == "json" and schema.encoding == "jsonschema"
+            if schema.id not in validators:
+                validators[schema.id] = jsonschema.Draft202012Validator(json.loads(schema.data))
+            validators[schema.id].validate(json.loads(message.data))
+            topics.add(channel.topic)
+        scene = [s for s in reader.get_summary().schemas.values() if s.name == "foxglove.SceneUpdate"]
+        assert len(scene) == 1
+    assert {"/scene", "/monitor/events", "/monitor/connectivity", "/world/state", "/monitor/violations"} <= topics
+
+
+def test_inspect_reads_back_what_the_monitor_counted(logged):
+    path, expected = logged
+    summary, series = inspect.read(path)
+    assert not summary["cut_short"] and summary["indexed"]
+    assert summary["ticks"] == TICKS and summary["states"] == TICKS + 1
+    assert summary["links_first"] == expected["links_initial"] and summary["links_last"] == expected["links_final"]
+    assert summary["link_breaks"] == expected["link_breaks"]
+    assert summary["violations"] == expected["violations"] > 0 and set(summary["violators"]) == {"r007"}
+    assert summary["channels"]["/robot/*/reading"]["messages"] == 32 * TICKS
+    assert len(series.frames) == TICKS + 1 and len(series.leader_path) == TICKS + 1
+    assert "violations" in inspect.text(summary)
+
+
+def test_a_log_cut_short_reads_back_up_to_its_last_flushed_chunk(tmp_path, strict):
+    path = tmp_path / "cut.mcap"
+    record(path, strict, 12)  # flushed, never closed: no summary, no footer, as after a SIGKILL
+    flushed = path.stat().st_size
+    for size in (flushed, flushed - 7):
+        cut = tmp_path / f"cut{size}.mcap"
+        shutil.copyfile(path, cut)
+        with open(cut, "r+b") as f:
+            f.truncate(size)
+        assert open_log(cut).cut_short
+        summary, series = inspect.read(cut)
+        assert summary["cut_short"] and not summary["indexed"]
+        assert summary["robots"] == 32  # the metadata came first
+        if size == flushed:
+            assert summary["ticks"] == 12 and summary["states"] == 13
+        assert "CUT SHORT" in inspect.text(summary)
