@@ -28,6 +28,7 @@ SEED = typer.Option(None, "--seed", help="Seed of generators, body frames and no
 ROBOTS_N = typer.Option(None, "--robots", help="Robot count, for generated scenarios such as `large`.")
 BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner or corner-all.")
 COST = typer.Option(None, "--cost", help="Override the cost: gradient, exact or farthest.")
+NOISE = typer.Option(None, "--noise", help="Override the realised sensing errors: uniform, extreme or none.")
 VERBOSE = typer.Option(False, "--verbose", "-v", help="Log debug detail.")
 MIRROR = typer.Option(True, "--mirror/--no-mirror", help="Record every robot's readings and commands (/robot/<rid>/...).")
 EVERY = typer.Option(1, "--every", min=1, help="Record the per-robot mirror and /scene on every N-th tick only "
@@ -55,8 +56,8 @@ def zenoh_config(mode: str, listen: list[str], connect: list[str], file: Optiona
     return bus.config(mode, listen, connect, file)
 
 
-def overrides(robots: Optional[int], bound: Optional[str], cost: Optional[str]) -> dict:
-    given = {"robots": robots, "bound": bound, "cost": cost}
+def overrides(robots: Optional[int], bound: Optional[str], cost: Optional[str], noise: Optional[str] = None) -> dict:
+    given = {"robots": robots, "bound": bound, "cost": cost, "noise": noise}
     return {k: v for k, v in given.items() if v is not None}
 
 
@@ -80,7 +81,7 @@ def progress_bar(tick: int, ticks: int, rate: float) -> None:
 @app.command()
 def run(scenario: str = SCENARIO, agents: int = typer.Option(2, "--agents", "-k", min=1, help="Agent processes."),
         ticks: Optional[int] = TICKS, seed: Optional[int] = SEED, robots: Optional[int] = ROBOTS_N,
-        bound: Optional[str] = BOUND, cost: Optional[str] = COST,
+        bound: Optional[str] = BOUND, cost: Optional[str] = COST, noise: Optional[str] = NOISE,
         out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
         summary: Optional[Path] = typer.Option(None, "--summary", help="Summary JSON (default: beside --out)."),
         endpoint: Optional[str] = typer.Option(None, "--endpoint", help="Where the world listens, e.g. tcp/127.0.0.1:7447."),
@@ -92,7 +93,7 @@ def run(scenario: str = SCENARIO, agents: int = typer.Option(2, "--agents", "-k"
     from tether import launch
 
     with clean_errors():
-        changes = overrides(robots, bound, cost)
+        changes = overrides(robots, bound, cost, noise)
         loaded = load(scenario, changes)
         plan = launch.Plan(scenario, agents, ticks, seed, out, summary, endpoint, deadline, run=run_name,
                            scenario_args=as_flags(changes), mirror=mirror, every=every, ranges=ranges)
@@ -114,7 +115,7 @@ def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
 
 @app.command()
 def world(scenario: str = SCENARIO, run_name: str = RUN, ticks: Optional[int] = TICKS, seed: Optional[int] = SEED,
-          robots: Optional[int] = ROBOTS_N, bound: Optional[str] = BOUND, cost: Optional[str] = COST,
+          robots: Optional[int] = ROBOTS_N, bound: Optional[str] = BOUND, cost: Optional[str] = COST, noise: Optional[str] = NOISE,
           listen: list[str] = LISTEN, connect: list[str] = CONNECT,
           mode: str = MODE, zenoh_config_file: Optional[Path] = ZCONF,
           deadline: float = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands."),
@@ -129,7 +130,7 @@ def world(scenario: str = SCENARIO, run_name: str = RUN, ticks: Optional[int] = 
     logs(verbose)
     bus.stop_on_sigterm()
     with clean_errors():
-        loaded = load(scenario, overrides(robots, bound, cost))
+        loaded = load(scenario, overrides(robots, bound, cost, noise))
         conf = zenoh_config(mode, listen, connect, zenoh_config_file)
 
         def show(tick: int, total: int, rate: float) -> None:
@@ -199,13 +200,13 @@ def router(listen: list[str] = LISTEN, connect: list[str] = CONNECT, zenoh_confi
 
 @app.command()
 def sim(scenario: str = SCENARIO, ticks: Optional[int] = TICKS, seed: Optional[int] = SEED,
-        robots: Optional[int] = ROBOTS_N, bound: Optional[str] = BOUND, cost: Optional[str] = COST,
+        robots: Optional[int] = ROBOTS_N, bound: Optional[str] = BOUND, cost: Optional[str] = COST, noise: Optional[str] = NOISE,
         summary: Optional[Path] = typer.Option(None, "--summary", help="Write the summary and link curve as JSON.")):
     """The same scenario in one process, without the bus (the library's reference run)."""
     from tether.sim import simulate
 
     with clean_errors():
-        result = simulate(load(scenario, overrides(robots, bound, cost)), ticks, seed)
+        result = simulate(load(scenario, overrides(robots, bound, cost, noise)), ticks, seed)
         data = {**result.summary(), "links": result.links}
         if summary is not None:
             summary.parent.mkdir(parents=True, exist_ok=True)
