@@ -10,6 +10,7 @@ import zenoh
 
 from agents.controller import Controller
 from tether import bus
+from tether.profile import Stages
 from tether.errors import RunError, WireError
 from tether.params import Params
 from tether.wire import AgentStats, Rejections, Status, keys
@@ -81,7 +82,7 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
         for robot in mine.values():
             robot.claim(session, run, agent)
         log.info("agent %s steers %d robots of run %s", agent, len(mine), run)
-        rejections, readings, commands = Rejections(log), 0, 0
+        rejections, readings, commands, stages = Rejections(log), 0, 0, Stages()
         idle = bus.Idle()
         try:
             while True:
@@ -91,11 +92,13 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
                         busy = True
                         readings += 1
                         try:
-                            command = robot.controller.handle(sample.payload.to_bytes())
+                            with stages.stage("steering"):
+                                command = robot.controller.handle(sample.payload.to_bytes())
                         except WireError as exc:
                             rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
                             continue
-                        robot.commands.put(command.encode())
+                        with stages.stage("publishing"):
+                            robot.commands.put(command.encode())
                         commands += 1
                 for sample in bus.drain(rivals):
                     parts = str(sample.key_expr).split("/")
@@ -111,7 +114,7 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
                 idle.busy() if busy else idle.wait()
         except KeyboardInterrupt:
             log.info("agent %s interrupted", agent)
-        stats = AgentStats(agent, sorted(mine), readings, commands, dict(rejections.counts))
+        stats = AgentStats(agent, sorted(mine), readings, commands, dict(rejections.counts), stages.report())
         session.put(keys.agent_stats(run, agent), stats.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
         time.sleep(0.2)
         return stats

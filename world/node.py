@@ -12,6 +12,7 @@ import numpy as np
 import zenoh
 
 from tether import bus
+from tether.profile import Stages
 from tether.errors import RunError, WireError
 from tether.wire import Rejections, RunInfo, State, Status, keys
 from world.model import WorldState, initial, observation, setup, transition
@@ -41,6 +42,7 @@ class World:
         self.rejections = Rejections(log)
         self.monitors: set[str] = set()
         self.held_steps = 0
+        self.stages = Stages()
         for rid in self.rids:
             session.declare_keyexpr(keys.command(run, rid))
         self.readings = [bus.publisher(session, keys.reading(run, rid)) for rid in self.rids]
@@ -73,7 +75,7 @@ class World:
 
     def status(self, phase: str, tick: int, reason: str = "", seconds: float = 0.0) -> Status:
         status = Status(phase, tick, self.ticks, self.claims.live(), self.held_steps,
-                        dict(self.rejections.counts), reason, seconds)
+                        dict(self.rejections.counts), reason, seconds, self.stages.report())
         self.status_pub.put(status.encode())
         return status
 
@@ -112,13 +114,17 @@ class World:
                                  held, self.held_steps, self.rejections.total).encode())
 
     def step(self, state: WorldState) -> tuple[WorldState, np.ndarray]:
-        sensed = observation(self.setup, state)
-        for robot, pub in enumerate(self.readings):
-            pub.put(sensed.reading(robot, state.tick, self.setup.leader).encode())
-        collector = self.collect(state.tick)
+        with self.stages.stage("sensing"):
+            sensed = observation(self.setup, state)
+        with self.stages.stage("publishing"):
+            for robot, pub in enumerate(self.readings):
+                pub.put(sensed.reading(robot, state.tick, self.setup.leader).encode())
+        with self.stages.stage("waiting"):
+            collector = self.collect(state.tick)
         held = collector.held()
         self.held_steps += len(held)
-        return transition(self.setup, state, collector.steps), held
+        with self.stages.stage("applying"):
+            return transition(self.setup, state, collector.steps), held
 
 
 def main(conf: zenoh.Config, scenario, run: str, ticks: int | None = None, seed: int | None = None,
@@ -136,7 +142,8 @@ def main(conf: zenoh.Config, scenario, run: str, ticks: int | None = None, seed:
             world.status("running", 0)
             started, shown = time.perf_counter(), 0.0
             while True:
-                world.publish(state, held)
+                with world.stages.stage("publishing"):
+                    world.publish(state, held)
                 if state.tick >= ticks:
                     break
                 state, held = world.step(state)

@@ -107,6 +107,15 @@ class State:
 PHASES = ("waiting", "running", "done", "aborted")
 
 
+def profile(data: dict) -> dict:
+    """Optional map of named measurements (seconds spent per stage, peak RSS in MB)."""
+    value = data.get("profile", {})
+    if not isinstance(value, dict) or not all(isinstance(k, str) and isinstance(v, (int, float))
+                                              and not isinstance(v, bool) for k, v in value.items()):
+        raise WireError(Rejection.SCHEMA, "field 'profile' must map names to numbers")
+    return value
+
+
 @dataclass(frozen=True)
 class Status:
     """The world's phase; `done` and `aborted` end the run for agents and monitor."""
@@ -119,12 +128,13 @@ class Status:
     rejected: dict = dc_field(default_factory=dict)
     reason: str = ""
     seconds: float = 0.0
+    profile: dict = dc_field(default_factory=dict)
 
     def encode(self) -> bytes:
         return pack("status", {"phase": self.phase, "tick": self.tick, "ticks": self.ticks,
                                "live": self.live, "held_steps": self.held_steps,
                                "rejected": dict(self.rejected), "reason": self.reason,
-                               "seconds": self.seconds})
+                               "seconds": self.seconds, "profile": dict(self.profile)})
 
     @classmethod
     def decode(cls, payload: bytes) -> "Status":
@@ -134,7 +144,7 @@ class Status:
             raise WireError(Rejection.SCHEMA, f"unknown phase {phase!r}")
         return cls(phase, field(data, "tick", int), field(data, "ticks", int), field(data, "live", int),
                    field(data, "held_steps", int), field(data, "rejected", dict), field(data, "reason", str),
-                   number(data, "seconds"))
+                   number(data, "seconds"), profile(data))
 
 
 @dataclass(frozen=True)
@@ -169,13 +179,15 @@ class AgentStats:
     readings: int
     commands: int
     rejected: dict
+    profile: dict = dc_field(default_factory=dict)
 
     def encode(self) -> bytes:
         return pack("stats", {"agent": self.agent, "robots": list(self.robots), "readings": self.readings,
-                              "commands": self.commands, "rejected": dict(self.rejected)})
+                              "commands": self.commands, "rejected": dict(self.rejected),
+                              "profile": dict(self.profile)})
 
     @classmethod
     def decode(cls, payload: bytes) -> "AgentStats":
         data = unpack(payload, "stats")
         return cls(field(data, "agent", str), field(data, "robots", list), field(data, "readings", int),
-                   field(data, "commands", int), field(data, "rejected", dict))
+                   field(data, "commands", int), field(data, "rejected", dict), profile(data))

@@ -1,0 +1,160 @@
+"""The ceiling: a lean raw-zenoh lockstep of tether's exact message pattern and process layout,
+with no steering work. One reading and one command per robot per tick on per-robot keys,
+K agent processes, and a passive subscriber to all traffic standing in for the monitor.
+
+    python -m bench.ceiling --robots N --agents K --ticks T   (prints one JSON line)"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import struct
+import subprocess
+import sys
+import time
+
+import zenoh
+
+from tether import bus
+from tether.launch import blocks, free_port, parse_robots
+from tether.profile import peak_rss_mb
+from tether.wire import keys
+
+READING_BYTES = 8 + 16 * 10 + 40   # tick + ~10 neighbours (range, bearing) + framing, as tether's
+COMMAND_BYTES = 8 + 16 + 40
+
+
+def payload(tick: int, size: int) -> bytes:
+    return struct.pack("<q", tick) + bytes(size - 8)
+
+
+def tick_of(sample) -> int:
+    return struct.unpack_from("<q", sample.payload.to_bytes())[0]
+
+
+def conf(listen: list[str], connect: list[str]) -> zenoh.Config:
+    return bus.config("peer", listen, connect)
+
+
+def world(args) -> dict:
+    run, n = args.run, args.robots
+    with bus.open_session(conf([args.listen], [])) as session:
+        rids = [keys.rid(i, n) for i in range(n)]
+        for rid in rids:
+            session.declare_keyexpr(keys.command(run, rid))
+        pubs = [bus.publisher(session, keys.reading(run, rid)) for rid in rids]
+        commands = bus.subscriber(session, keys.commands(run))
+        ready = session.liveliness().declare_subscriber(f"{keys.ROOT}/{run}/bench/*", zenoh.handlers.FifoChannel(64),
+                                                        history=True)
+        seen, until = set(), time.monotonic() + 60
+        while len(seen) < args.agents + 1 and time.monotonic() < until:
+            seen.update(str(s.key_expr) for s in bus.drain(ready))
+            time.sleep(0.01)
+        time.sleep(0.2)
+        idle, started = bus.Idle(), None
+        for tick in range(args.ticks + args.warmup):
+            if tick == args.warmup:
+                started = time.perf_counter()
+            body = payload(tick, READING_BYTES)
+            for pub in pubs:
+                pub.put(body)
+            answered = 0
+            while answered < n:
+                got = bus.drain(commands)
+                answered += sum(1 for s in got if tick_of(s) == tick)
+                idle.busy() if got else idle.wait()
+        seconds = time.perf_counter() - started
+        session.put(f"{keys.ROOT}/{run}/bench/done", b"", congestion_control=zenoh.CongestionControl.BLOCK)
+        time.sleep(0.3)
+    return {"ticks": args.ticks, "seconds": seconds, "ticks_per_second": args.ticks / seconds,
+            "peak_rss_mb": peak_rss_mb()}
+
+
+def agent(args) -> None:
+    run, n = args.run, args.robots
+    with bus.open_session(conf(["tcp/127.0.0.1:0"], args.connect)) as session:
+        mine = parse_robots(args.mine)
+        subs = [bus.subscriber(session, keys.reading(run, keys.rid(i, n)), 1024) for i in mine]
+        pubs = [bus.publisher(session, keys.command(run, keys.rid(i, n))) for i in mine]
+        done = bus.subscriber(session, f"{keys.ROOT}/{run}/bench/done", 4)
+        token = session.liveliness().declare_token(f"{keys.ROOT}/{run}/bench/agent{args.mine}")
+        idle = bus.Idle()
+        while done.try_recv() is None:
+            busy = False
+            for sub, pub in zip(subs, pubs):
+                for sample in bus.drain(sub):
+                    pub.put(payload(tick_of(sample), COMMAND_BYTES))
+                    busy = True
+            idle.busy() if busy else idle.wait()
+        token.undeclare()
+
+
+def monitor(args) -> None:
+    run, n = args.run, args.robots
+    with bus.open_session(conf([args.listen], args.connect)) as session:
+        for i in range(n):
+            session.declare_keyexpr(keys.reading(run, keys.rid(i, n)))
+            session.declare_keyexpr(keys.command(run, keys.rid(i, n)))
+        traffic = bus.subscriber(session, keys.everything(run))
+        done = bus.subscriber(session, f"{keys.ROOT}/{run}/bench/done", 4)
+        token = session.liveliness().declare_token(f"{keys.ROOT}/{run}/bench/monitor")
+        idle, count = bus.Idle(), 0
+        while done.try_recv() is None:
+            got = bus.drain(traffic)
+            count += len(got)
+            idle.busy() if got else idle.wait()
+        token.undeclare()
+
+
+def run(robots: int, agents: int, ticks: int, warmup: int = 3) -> dict:
+    """Start the layout as fresh processes and return the world's measurement."""
+    name, world_at, monitor_at = f"ceiling{free_port()}", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
+    base = [sys.executable, "-m", "bench.ceiling", "--run", name, "--robots", str(robots)]
+    world_p = subprocess.Popen([*base, "world", "--listen", world_at, "--agents", str(agents), "--ticks", str(ticks),
+                                "--warmup", str(warmup)], stdout=subprocess.PIPE, text=True)
+    others = [subprocess.Popen([*base, "monitor", "--listen", monitor_at, "--connect", world_at])]
+    others += [subprocess.Popen([*base, "agent", "--mine", spec, "--connect", world_at, "--connect", monitor_at])
+               for spec in blocks(robots, agents)]
+    try:
+        out, _ = world_p.communicate(timeout=1800)
+        for p in others:
+            p.wait(60)
+    finally:
+        for p in (world_p, *others):
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--run", default="ceiling")
+    parser.add_argument("--robots", type=int, default=32)
+    sub = parser.add_subparsers(dest="role")
+    w = sub.add_parser("world")
+    w.add_argument("--listen", required=True)
+    w.add_argument("--agents", type=int, default=2)
+    w.add_argument("--ticks", type=int, default=200)
+    w.add_argument("--warmup", type=int, default=3)
+    a = sub.add_parser("agent")
+    a.add_argument("--mine", required=True)
+    a.add_argument("--connect", action="append", default=[])
+    m = sub.add_parser("monitor")
+    m.add_argument("--listen", required=True)
+    m.add_argument("--connect", action="append", default=[])
+    parser.add_argument("--agents", type=int, default=2, dest="layout_agents")
+    parser.add_argument("--ticks", type=int, default=200, dest="layout_ticks")
+    args = parser.parse_args()
+    if args.role == "world":
+        print(json.dumps(world(args)), flush=True)
+    elif args.role == "agent":
+        agent(args)
+    elif args.role == "monitor":
+        monitor(args)
+    else:
+        print(json.dumps(run(args.robots, args.layout_agents, args.layout_ticks)))
+
+
+if __name__ == "__main__":
+    main()
