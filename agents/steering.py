@@ -467,8 +467,10 @@ def safe_length(v: np.ndarray, ranges: np.ndarray, x: np.ndarray, params: Params
     return float(candidates[inside.all(axis=1)].max())
 
 
-def _safe_decision(params: Params, reading: Reading, ranges: np.ndarray, x: np.ndarray,
-                   desired: np.ndarray, corner: bool, leader: bool) -> Decision:
+def _safe_decision(params: Params, ranges: np.ndarray, x: np.ndarray, desired: np.ndarray,
+                   corner: bool, leader: bool) -> Decision:
+    """Mode 'safe': v = desired capped at v_max first (a disk is not star-shaped about 0, so capping
+    after α could leave it), then α·v with α = safe_length / |v|; bound = α·|v|."""
     capped = desired if params.v_max is None else limit(desired, params.v_max)
     if len(ranges) == 0:
         applied = bound(ranges, params) if leader else 0.0
@@ -477,7 +479,7 @@ def _safe_decision(params: Params, reading: Reading, ranges: np.ndarray, x: np.n
                         corner=corner, leader=leader)
     allowed = safe_length(capped, ranges, x, params)
     full = float(np.linalg.norm(capped))
-    step = capped.copy() if allowed == full else capped * (allowed / full) if full > 0.0 else np.zeros_like(capped)
+    step = capped.copy() if allowed == full else capped * (allowed / full)  # full == 0 → allowed == 0
     return Decision(step=step, desired=desired, bound=allowed, corner=corner, leader=leader)
 
 
@@ -524,7 +526,7 @@ def steer(params: Params, reading: Reading) -> Decision:
     corner = is_corner(units, params)
     desired = _desired(params, reading, ranges, units, x)
     if params.bound == "safe":
-        return _safe_decision(params, reading, ranges, x, desired, corner, leader)
+        return _safe_decision(params, ranges, x, desired, corner, leader)
     applied = _applicable_bound(params, ranges, corner, leader)
     step = limit(desired, applied)
     if params.v_max is not None:

@@ -26,7 +26,7 @@ ZCONF = typer.Option(None, "--zenoh-config", help="A zenoh json5 config file; --
 TICKS = typer.Option(None, "--ticks", help="Ticks to run (default: the scenario's).")
 SEED = typer.Option(None, "--seed", help="Seed of generators, body frames and noise (default: the scenario's).")
 ROBOTS_N = typer.Option(None, "--robots", help="Robot count, for generated scenarios such as `large`.")
-BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner or corner-all.")
+BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner, corner-all or safe.")
 COST = typer.Option(None, "--cost", help="Override the cost: gradient, exact or farthest.")
 NOISE = typer.Option(None, "--noise", help="Override the realised sensing errors: uniform, extreme or none.")
 VERBOSE = typer.Option(False, "--verbose", "-v", help="Log debug detail.")

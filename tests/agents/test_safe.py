@@ -30,7 +30,7 @@ from tether.wire.messages import Reading
 
 P = Params(bound="safe")
 RHO_SLACK = 1e-12
-PROPERTY = settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def reading2(ranges, degrees, goal=None) -> Reading:
@@ -328,6 +328,43 @@ def test_a_pair_stays_linked_for_every_error_sign(dim, distance, phi, theta, spe
             assert np.linalg.norm(x + vb - va) <= params.d_max
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_worst_pair_is_tight(dim):
+    """Worst errors (range −Δr from d_max, both angles +Δθ at θ = π/2 − Δθ/2): each robot steps to the
+    point of its disk farthest from the true midpoint, the partner mirrored (its frame turned by π).
+    The pair ends within d_max, with slack only e − |x̂ − x|; in 3D the planar chord would fail."""
+    d, r = P.angle_error, P.d_max
+    r_hat = r - P.range_error
+    if dim == 2:
+        x, bearings = r * np.array([1.0, 0.0]), np.array([[d]])
+    else:
+        x, bearings = r * unit_vector(0.0, math.pi / 2 - d / 2), np.array([[d, math.pi / 2 + d / 2]])
+    x_hat = r_hat * directions(bearings, dim)[0]
+    error = float(np.linalg.norm(x_hat - x))
+    e = position_error(np.array([r_hat]), P, dim)[0]
+    assert error <= e
+    if dim == 3:
+        assert error > P.range_error + (r_hat + P.range_error) * 2 * math.sin(d / 2)
+    rho = safe_radii(np.array([r_hat]), P, dim)[1][0]
+    centre = x_hat / 2
+    far = centre + rho * (centre - x / 2) / np.linalg.norm(centre - x / 2)
+    length = float(np.linalg.norm(far))
+    reading = Reading(0, dim, np.array([r_hat]), bearings, far / length)
+    step = steer(leader(length), reading).step  # the steering takes it: α = 1
+    np.testing.assert_allclose(step, far, atol=1e-12)
+    assert admissible(P, reading, step, tolerance=1e-12)
+    if dim == 2:
+        turn = -np.eye(2)
+    else:
+        k = np.cross(x, x_hat)
+        k /= np.linalg.norm(k)
+        turn = 2 * np.outer(k, k) - np.eye(3)  # rotation by π about k: x → −x, x̂ → −x̂
+    np.testing.assert_allclose(turn.T @ -x, x, atol=1e-12)  # the partner reads the same numbers
+    distance = float(np.linalg.norm(x + turn @ step - step))
+    assert distance <= P.d_max
+    assert distance >= P.d_max - (e - error) - 1e-8
+
+
 # ---------------------------------------------------------------- Theorem 1 for 'safe' (and 'strict')
 
 
@@ -375,21 +412,21 @@ def trees_at_the_edge(draw, dim, bound):
 @PROPERTY
 @given(data=st.data())
 def test_safe_keeps_every_link(dim, data):
-    check_links_kept(data.draw(groups(dim, "safe")), ticks=10, noise="extreme")
+    check_links_kept(data.draw(groups(dim, "safe")), ticks=15, noise="extreme")
 
 
 @pytest.mark.parametrize("dim", [2, 3])
 @PROPERTY
 @given(data=st.data())
 def test_safe_keeps_every_link_from_neighbours_at_the_limit(dim, data):
-    check_links_kept(data.draw(trees_at_the_edge(dim, "safe")), ticks=10, noise="extreme")
+    check_links_kept(data.draw(trees_at_the_edge(dim, "safe")), ticks=15, noise="extreme")
 
 
 @pytest.mark.parametrize("dim", [2, 3])
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_strict_keeps_every_link_too(dim, data):
-    check_links_kept(data.draw(st.one_of(groups(dim, "strict"), trees_at_the_edge(dim, "strict"))), ticks=10, noise="extreme")
+    check_links_kept(data.draw(st.one_of(groups(dim, "strict"), trees_at_the_edge(dim, "strict"))), ticks=15, noise="extreme")
 
 
 @pytest.mark.parametrize("dim", [2, 3])
