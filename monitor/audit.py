@@ -1,11 +1,12 @@
 """The audit: for every robot and tick, the commanded step against the bound that the robot's own
-reading allows (eq. 3, or eq. 10 in the modes that relax it), recomputed by the monitor with
-`agents.steering.admissible`. The latest reading (or command, if it came first) of each robot
-waits for its partner; one the monitor never pairs is counted as unaudited, never as a violation.
-Memory is one pending reading and command per robot; each audit costs what one robot's bound does."""
+reading allows (eq. 3, or eq. 10 in the modes that relax it), decided by
+`agents.steering.admissible`. Readings and commands wait per robot for their partner; one the
+monitor never pairs is counted as unaudited, never as a violation. Pairs are settled a batch at a
+time, screened by the library's batched bound, so the audit costs a few µs a step."""
 
 from __future__ import annotations
 
+import logging
 from collections import Counter
 from dataclasses import dataclass
 
@@ -15,6 +16,15 @@ from agents.steering import admissible
 from tether.errors import WireError
 from tether.params import Params
 from tether.wire import Command, Reading
+
+try:  # the steering library's batched bound; without it every step goes to admissible()
+    from agents.batch import bounds_batch
+except ImportError:  # pragma: no cover
+    bounds_batch = None
+
+log = logging.getLogger("tether.monitor")
+TOLERANCE = 1e-9  # admissible()'s default tolerance
+SPOT_CHECK = 64
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,55 +50,95 @@ class Violation:
 
 
 class Audit:
-    """Pending readings and commands by tick, then robot; `advance(tick)` on each true state
-    retires the ticks that can no longer be paired (older than tick - LAG)."""
+    """Pending readings and commands per robot, by tick; `unaudited` counts the messages of either
+    kind retired without a partner. Messages on one key arrive in order, so
+    a robot's command of tick t retires its readings before t (their commands will not come), and
+    its reading of tick t retires its commands before t. `advance(tick)` on each true state
+    bounds the memory: anything LAG ticks old is retired too (a robot held still sends nothing).
+    LAG is far longer than the monitor's backlog (node.BACKLOG_TICKS): the agents' commands can
+    reach the monitor that many ticks after the world's readings, and must still be paired."""
 
-    LAG = 2
+    LAG = 1024
 
     def __init__(self, params: Params, rids: list[str]):
         self.params, self.rids = params, rids
         self.readings: dict[int, dict[int, Reading]] = {}
         self.commands: dict[int, dict[int, Command]] = {}
-        self.done: dict[int, set[int]] = {}
+        self.last: dict[tuple[str, int], int] = {}
         self.floor = 0
+        self.ready: list[tuple[int, Reading, Command]] = []
+        self.screen, self.screened = True, 0
         self.audited = self.violations = self.unaudited = 0
         self.by_robot: Counter = Counter()
 
-    def reading(self, robot: int, reading: Reading) -> Violation | None:
-        tick = reading.tick
-        if tick < self.floor or robot in self.done.get(tick, ()):
-            self.unaudited += tick < self.floor
-            return None
-        command = self.commands.get(tick, {}).pop(robot, None)
-        if command is not None:
-            return self._check(robot, reading, command)
-        self.readings.setdefault(tick, {})[robot] = reading  # the latest reading of this robot and tick
-        return None
+    def reading(self, robot: int, reading: Reading) -> None:
+        return self._pair(robot, reading.tick, reading, self.readings, self.commands, "reading")
 
-    def command(self, robot: int, command: Command) -> Violation | None:
-        tick = command.tick
+    def command(self, robot: int, command: Command) -> None:
+        return self._pair(robot, command.tick, command, self.commands, self.readings, "command")
+
+    def _pair(self, robot: int, tick: int, message, mine: dict, theirs: dict, kind: str) -> None:
+        if tick <= self.last.get((kind, robot), -1):
+            return None  # a repeat (the world takes only the first command of a tick) or out of order
+        self.last[kind, robot] = tick
         if tick < self.floor:
-            self.unaudited += 1
+            self.unaudited += 1  # its tick was retired long ago
             return None
-        if robot in self.done.get(tick, ()) or robot in self.commands.get(tick, {}):
-            return None  # a second command for one tick: the world takes only the first
-        reading = self.readings.get(tick, {}).pop(robot, None)
-        if reading is not None:
-            return self._check(robot, reading, command)
-        self.commands.setdefault(tick, {})[robot] = command
+        others = theirs.get(robot)
+        if others:
+            for old in [t for t in others if t < tick]:
+                del others[old]  # its partner can no longer come
+                self.unaudited += 1
+            partner = others.pop(tick, None)
+            if partner is not None:
+                self.ready.append((robot, *((message, partner) if kind == "reading" else (partner, message))))
+                return None
+        mine.setdefault(robot, {})[tick] = message
         return None
 
     def advance(self, tick: int) -> None:
-        """The true state of `tick` arrived: ticks before tick - LAG are closed."""
-        self.floor = max(self.floor, tick - self.LAG + 1)
+        """The true state of `tick` arrived: retire what is LAG ticks old (every LAG / 4 ticks)."""
+        if tick - self.LAG < self.floor + self.LAG // 4:
+            return
+        self.floor = tick - self.LAG
         for pending in (self.readings, self.commands):
-            for old in [t for t in pending if t < self.floor]:
-                self.unaudited += len(pending.pop(old))
-        for old in [t for t in self.done if t < self.floor]:
-            del self.done[old]
+            for robot, waiting in pending.items():
+                for old in [t for t in waiting if t < self.floor]:
+                    del waiting[old]
+                    self.unaudited += 1
+
+    def settle(self) -> list[Violation]:
+        """Audit every pair made since the last call; the violations among them.
+
+        Every verdict is `admissible`'s. In the modes other than 'safe', `agents.batch.bounds_batch`
+        (the same bound, computed for the whole batch at once) first screens the pairs: a step
+        within its bound there is admissible; any other is decided by `admissible` itself. Every
+        SPOT_CHECK-th screened pair is decided by `admissible` too, and a disagreement turns the
+        screen off for good."""
+        pairs, self.ready = self.ready, []
+        if not pairs:
+            return []
+        within = [False] * len(pairs)
+        if self.screen and bounds_batch is not None and self.params.bound != "safe":
+            bounds = bounds_batch(self.params, [reading for _, reading, _ in pairs])
+            within = [not isinstance(b, Exception) and float(np.linalg.norm(c.step)) <= b + TOLERANCE
+                      for b, (_, _, c) in zip(bounds, pairs)]
+        found = []
+        for ok, (robot, reading, command) in zip(within, pairs):
+            self.screened += ok
+            if ok and self.screened % SPOT_CHECK:
+                self.audited += 1
+                continue
+            violation = self._check(robot, reading, command)
+            if ok and violation is not None:
+                log.error("the batched bound disagrees with admissible() at %s tick %d: screen off",
+                          self.rids[robot], reading.tick)
+                self.screen = False
+            if violation is not None:
+                found.append(violation)
+        return found
 
     def _check(self, robot: int, reading: Reading, command: Command) -> Violation | None:
-        self.done.setdefault(reading.tick, set()).add(robot)
         try:
             ok = admissible(self.params, reading, command.step)
         except (WireError, ValueError):
@@ -103,8 +153,10 @@ class Audit:
                          np.asarray(command.step, float))
 
     def close(self) -> None:
-        """End of the run: whatever still waits was never paired."""
-        self.advance(1 << 62)
+        """End of the run: whatever still waits was never paired (call settle() first)."""
+        self.unaudited += sum(len(w) for pending in (self.readings, self.commands) for w in pending.values())
+        self.readings.clear()
+        self.commands.clear()
 
     def violators(self, limit: int = 100) -> dict[str, int]:
         return {self.rids[robot]: n for robot, n in self.by_robot.most_common(limit)}

@@ -1,127 +1,88 @@
-"""The audit in a process of its own, so recording never waits for the bounds: the monitor hands
-it the raw payloads of the readings and commands it accepted, in one batch per loop turn, and
-picks up the violations and running counts when they are ready. The process is spawned (a fresh
-interpreter, never a fork of the monitor's zenoh session)."""
+"""What the monitor's helper processes do (monitor/process.py runs them). The *auditor*
+decodes, audits and mirrors as JSON every reading and command (monitor/robots.py); robot r goes
+to auditor r % K. The *log writer* writes the MCAP log: the loop hands it its own records and the
+auditors' mirror. If the monitor dies, the log writer writes what it has and leaves the log
+without its summary, as a SIGKILL of both would: readable, and marked cut short. `Inline` is both
+in-process, returning the records instead (tests). Per-robot work is what costs (2N messages a
+tick); split over processes, it keeps pace with the agents on a loaded machine."""
 
 from __future__ import annotations
 
-import logging
-import multiprocessing
-import time
+from monitor import foxglove, mirror, schemas
+from monitor.recorder import Recorder
+from monitor.robots import ADVANCE, CLOSE, FINISH, Answer, RobotTraffic
 
-from monitor.audit import Audit, Violation
-from tether.params import Params
-from tether.wire import Command, Reading
-
-log = logging.getLogger("tether.monitor")
-
-READING, COMMAND, ADVANCE, CLOSE = "r", "c", "a", "x"
+WRITE, METADATA = "write", "metadata"  # the log writer's items besides FINISH (see monitor/process.py)
+SCHEMAS = {s["title"]: s for s in (foxglove.SCENE_UPDATE_SCHEMA, foxglove.LOG_SCHEMA, schemas.STATE_SCHEMA,
+                                   schemas.CONNECTIVITY_SCHEMA, schemas.VIOLATION_SCHEMA, mirror.READING_SCHEMA,
+                                   mirror.COMMAND_SCHEMA, mirror.STATUS_SCHEMA, mirror.STATS_SCHEMA)}
 
 
-def serve(conn, params: dict, rids: list[str]) -> None:
-    """The worker: audit every batch, answer with (counts, violations of the batch)."""
-    audit = Audit(Params.from_dict(params), rids)
-    while True:
-        try:
-            batch = conn.recv()
-        except (EOFError, OSError, KeyboardInterrupt):
-            return
-        found, closing = [], False
-        for kind, value, payload in batch:
-            if kind == READING:
-                found.append(audit.reading(value, Reading.decode(payload)))
-            elif kind == COMMAND:
-                found.append(audit.command(value, Command.decode(payload)))
-            elif kind == ADVANCE:
-                audit.advance(value)
-            else:
-                audit.close()
-                closing = True
-        conn.send((audit.to_json(), [v.to_json() for v in found if v is not None]))
-        if closing:
-            return
+class Auditor:
+    """Helper: decodes, audits and mirrors the robots' messages; answers the mirror's records,
+    violations, rejections and counts."""
+
+    def __init__(self, params: dict, rids: list[str], dim: int, every: int | None):
+        self.traffic = RobotTraffic(params, rids, dim, every)
+
+    def handle(self, batch: list) -> Answer:
+        answer = self.traffic.handle([item for item in batch if item[0] != FINISH])
+        answer.finished = any(item[0] == FINISH for item in batch)
+        return answer
+
+    def idle(self) -> None:
+        pass
+
+    def abandon(self) -> None:
+        pass
 
 
-class AuditProcess:
-    """The monitor's end: the same counts as Audit, some milliseconds behind."""
+class LogWriter:
+    """Helper: the MCAP log; it writes what the loop hands it."""
 
-    def __init__(self, params: dict, rids: list[str]):
-        context = multiprocessing.get_context("spawn")
-        self.conn, child = context.Pipe()
-        self.process = context.Process(target=serve, args=(child, params, rids), name="tether-audit", daemon=True)
-        self.process.start()
-        child.close()
-        self.rids, self.batch, self.alive = rids, [], True
-        self.counts = {"violations": 0, "unaudited": 0, "audited": 0, "violators": {}}
-        self.lost = 0
+    def __init__(self, path: str, flush_every: float):
+        self.recorder = Recorder(path, flush_every)
 
-    def reading(self, robot: int, payload: bytes) -> None:
-        self.batch.append((READING, robot, payload))
+    def handle(self, batch: list) -> Answer:
+        answer = Answer()
+        for item in batch:
+            if item[0] == WRITE:
+                self.recorder.write(item[1], SCHEMAS[item[2]], item[3], item[4])
+            elif item[0] == METADATA:
+                self.recorder.metadata(item[1], item[2])
+            elif item[0] == FINISH:
+                answer.finished = True
+        self.recorder.maybe_flush()
+        if answer.finished:
+            self.recorder.close()
+        return answer
 
-    def command(self, robot: int, payload: bytes) -> None:
-        self.batch.append((COMMAND, robot, payload))
+    def idle(self) -> None:
+        self.recorder.maybe_flush()
+
+    def abandon(self) -> None:
+        self.recorder.flush()  # the monitor is gone: keep what arrived, leave the log cut short
+
+
+class Inline:
+    """In-process audit and mirror: every item is handled at once, its records returned."""
+
+    def __init__(self, params: dict, rids: list[str], dim: int, every: int | None):
+        self.traffic, self.answers = RobotTraffic(params, rids, dim, every), []
+        self.counts = self.traffic.audit.to_json()
+
+    def submit(self, item: tuple) -> None:
+        self.answers.append(self.traffic.handle([item]))
+        self.counts = self.answers[-1].counts
 
     def advance(self, tick: int) -> None:
-        self.batch.append((ADVANCE, tick, None))
+        self.submit((ADVANCE, tick, "", b"", 0))
 
-    def send(self) -> None:
-        if not self.batch:
-            return
-        if self.alive:
-            try:
-                self.conn.send(self.batch)
-            except OSError as exc:
-                self._died(exc)
-        if not self.alive:
-            self.lost += sum(kind in (READING, COMMAND) for kind, _, _ in self.batch)
-        self.batch = []
+    def flush(self, wait: float = 0.0) -> list[Answer]:
+        answers, self.answers = self.answers, []
+        return answers
 
-    def results(self, wait: float = 0.0) -> list[Violation]:
-        """Violations found since the last call (waiting up to `wait` s for the first answer)."""
-        found = []
-        try:
-            while self.alive and self.conn.poll(wait):
-                counts, violations = self.conn.recv()
-                self.counts = counts
-                found += [Violation.from_json(v) for v in violations]
-                wait = 0.0
-        except (EOFError, OSError) as exc:
-            self._died(exc)
-        return found
-
-    def _died(self, exc: Exception) -> None:
-        log.error("the audit process died (%s): steps from now on stay unaudited", exc)
-        self.alive = False
-
-    def close(self, timeout: float = 10.0) -> list[Violation]:
-        """Finish the audit (what still waits is unaudited); returns the last violations."""
-        self.batch.append((CLOSE, 0, None))
-        self.send()
-        found, until = [], time.monotonic() + timeout
-        try:
-            while self.alive and time.monotonic() < until:
-                if self.conn.poll(0.05):
-                    counts, violations = self.conn.recv()
-                    self.counts = counts
-                    found += [Violation.from_json(v) for v in violations]
-                elif not self.process.is_alive():
-                    break
-        except (EOFError, OSError):
-            pass  # the worker answered its last batch and left
-        self.process.join(timeout)
-        if self.process.is_alive():
-            self.process.kill()
-        self.conn.close()
-        return found
-
-    @property
-    def violations(self) -> int:
-        return self.counts["violations"]
-
-    @property
-    def unaudited(self) -> int:
-        return self.counts["unaudited"] + self.lost
-
-    def to_json(self) -> dict:
-        return {**self.counts, "unaudited": self.unaudited}
-
+    def close(self, timeout: float = 10.0) -> list[Answer]:
+        """Close the audit: what still waits becomes unaudited."""
+        self.submit((CLOSE, 0, "", b"", 0))
+        return self.flush()

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from tether import geometry
@@ -24,29 +25,44 @@ class Connectivity:
                 "broken_links": self.broken.tolist(), "lambda2": self.lambda2}
 
 
+SMALL = 256
+"""Groups up to this size get components and λ2 from one dense eigendecomposition of their
+Laplacian (the multiplicity of eigenvalue 0 is the number of components); larger ones use sparse
+graph search, and geometry.lambda2 for λ2."""
+
+
 def check(tick: int, positions: np.ndarray, d_max: float, previous: np.ndarray | None,
           with_lambda2: bool = True) -> Connectivity:
     """Check one tick; `previous` are the links of the tick before (None at the first)."""
     robots = len(positions)
     pairs = geometry.links(positions, d_max)
-    count = int(connected_components(geometry.adjacency(robots, pairs), directed=False)[0]) if robots else 0
     broken = geometry.broken(robots, previous, pairs) if previous is not None else np.zeros((0, 2), np.int64)
-    value = lambda2(robots, pairs, count) if with_lambda2 else float("nan")
+    if with_lambda2 and 1 < robots <= SMALL:
+        count, value = _spectrum(robots, pairs)
+    else:
+        count = int(connected_components(_adjacency(robots, pairs), directed=False)[0]) if robots else 0
+        value = (0.0 if count > 1 else geometry.lambda2(robots, pairs)) if with_lambda2 else float("nan")
     return Connectivity(tick, int(len(pairs)), count, broken, value, pairs)
 
 
-def lambda2(robots: int, pairs: np.ndarray, components: int) -> float:
-    """geometry.lambda2 without its second component search; small groups get their dense
-    Laplacian straight from the pairs (no sparse matrices), large ones the sparse solver."""
-    if robots < 2 or components > 1:
-        return 0.0
-    if robots > geometry.DENSE_LAMBDA2_MAX:
-        return geometry.lambda2(robots, pairs)
+def _spectrum(robots: int, pairs: np.ndarray) -> tuple[int, float]:
     lap = np.zeros((robots, robots))
     i, j = pairs[:, 0], pairs[:, 1]
     lap[i, j] = lap[j, i] = -1.0
     lap[np.diag_indices(robots)] = np.bincount(pairs.ravel(), minlength=robots)
-    return float(max(0.0, np.linalg.eigvalsh(lap)[1]))
+    values = np.linalg.eigvalsh(lap)
+    count = int((values < 1e-9 * max(1.0, float(values[-1]))).sum())
+    return count, (float(max(0.0, values[1])) if count == 1 else 0.0)
+
+
+def _adjacency(robots: int, pairs: np.ndarray) -> csr_matrix:
+    """The symmetric link graph as CSR, built directly (O(N + L log L))."""
+    rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    order = np.argsort(rows, kind="stable")
+    indptr = np.zeros(robots + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=robots), out=indptr[1:])
+    return csr_matrix((np.ones(len(rows), dtype=np.int8), cols[order], indptr), shape=(robots, robots))
 
 
 @dataclass

@@ -39,7 +39,7 @@ def _part(ax, series: Series, frames: np.ndarray, lo: int, hi: int, title: str) 
     part = frames[lo:hi + 1]
     ticks = series.frame_ticks[lo], series.frame_ticks[hi]
     paths = np.swapaxes(part[:, :, :2], 0, 1)
-    ax.add_collection(LineCollection(paths, colors="tab:blue", linewidths=0.5, alpha=0.55))
+    ax.add_collection(LineCollection(paths, colors="tab:blue", linewidths=0.4, alpha=0.45))
     ax.scatter(*part[0, :, :2].T, s=14, c="0.65", edgecolors="0.45", linewidths=0.4, zorder=3, label="initial")
     ax.scatter(*part[-1, :, :2].T, s=14, c="tab:blue", edgecolors="k", linewidths=0.4, zorder=4, label="final")
     if series.leader >= 0 and series.leader_path:
@@ -81,29 +81,32 @@ def trajectories(series: Series, out: Path, name: str) -> list[Path]:
 
 
 def links(series: Series, out: Path, name: str, robots: int) -> Path:
+    """Fig. 6: links over time; below, λ2 and the links broken at each tick."""
     plt = _pyplot()
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), dpi=130, sharex=True,
-                                      gridspec_kw={"height_ratios": [3, 1.4]})
+    fig, (top, middle, bottom) = plt.subplots(3, 1, figsize=(8, 7), dpi=130, sharex=True,
+                                              gridspec_kw={"height_ratios": [3, 1.3, 1]})
     ticks = np.asarray(series.ticks)
-    top.plot(ticks, series.links, color="tab:blue", linewidth=1.2, label="links")
-    top.axhline(robots * (robots - 1) / 2, color="0.5", linestyle=":", linewidth=1,
-                label=f"maximum N(N−1)/2 = {robots * (robots - 1) // 2}")
-    breaks = ticks[np.asarray(series.breaks) > 0]
-    if len(breaks):
-        top.plot(breaks, np.asarray(series.links)[np.asarray(series.breaks) > 0], "|", color="tab:red",
-                 markersize=7, label=f"ticks with link breaks ({len(breaks)})")
+    top.plot(ticks, series.links, color="tab:blue", linewidth=1.0, label="links")
+    if robots > 1:
+        top.axhline(robots * (robots - 1) / 2, color="0.5", linestyle=":", linewidth=1,
+                    label=f"maximum N(N−1)/2 = {robots * (robots - 1) // 2}")
     split = np.asarray(series.components) > 1
-    if split.any():
-        top.fill_between(ticks, 0, 1, where=split, color="tab:red", alpha=0.15, transform=top.get_xaxis_transform(),
-                         label="disconnected")
+    for ax in (top, middle, bottom):
+        if split.any():
+            ax.fill_between(ticks, 0, 1, where=split, color="tab:red", alpha=0.15, linewidth=0,
+                            transform=ax.get_xaxis_transform())
+        ax.grid(True, linewidth=0.3, alpha=0.5)
     top.set_ylabel("links")
-    top.set_title(f"{name}: connectivity of the group of {robots} robots (Fig. 6)", fontsize=11)
+    top.set_title(f"{name}: connectivity of the group of {robots} robots (Fig. 6)"
+                  + (" — shaded: disconnected" if split.any() else ""), fontsize=11)
     top.legend(loc="lower right", fontsize=8)
-    top.grid(True, linewidth=0.3, alpha=0.5)
-    bottom.plot(ticks, series.lambda2, color="tab:green", linewidth=1.0)
-    bottom.set_ylabel("λ2")
+    middle.plot(ticks, series.lambda2, color="tab:green", linewidth=0.8)
+    middle.set_ylabel("λ2")
+    breaks = np.asarray(series.breaks)
+    bottom.vlines(ticks[breaks > 0], 0, breaks[breaks > 0], color="tab:red", linewidth=0.6)
+    bottom.set_ylim(bottom=0)
+    bottom.set_ylabel("breaks")
     bottom.set_xlabel("iteration")
-    bottom.grid(True, linewidth=0.3, alpha=0.5)
     fig.tight_layout()
     path = out / FIG6
     fig.savefig(path)

@@ -38,9 +38,10 @@ def feed(monitor: Monitor, messages) -> list:
 def test_a_well_behaved_run_has_every_step_audited_and_no_violation(strict):
     monitor = Monitor(info_of(strict, TICKS))
     feed(monitor, traffic(strict, TICKS))
-    monitor.audit.close()
-    assert monitor.audit.audited == strict.robots * TICKS
-    assert monitor.audit.violations == 0 and monitor.audit.unaudited == 0
+    monitor.close_audit()
+    counts = monitor.robots.counts
+    assert counts["audited"] == strict.robots * TICKS
+    assert counts["violations"] == 0 and counts["unaudited"] == 0
 
 
 def test_a_misbehaving_robot_is_caught_and_named(strict):
@@ -60,24 +61,52 @@ def test_a_misbehaving_robot_is_caught_and_named(strict):
 def test_held_robots_are_unaudited_not_violations(strict):
     monitor = Monitor(info_of(strict, TICKS))
     feed(monitor, traffic(strict, TICKS, silent=frozenset({3})))
-    monitor.audit.close()
-    assert monitor.audit.violations == 0
-    assert monitor.audit.unaudited == TICKS and monitor.audit.audited == (strict.robots - 1) * TICKS
+    monitor.close_audit()
+    counts = monitor.robots.counts
+    assert counts["violations"] == 0
+    assert counts["unaudited"] == TICKS and counts["audited"] == (strict.robots - 1) * TICKS
 
 
 def test_the_audit_pairs_a_command_that_arrives_before_its_reading(strict):
     params = Params.from_dict(strict.params.to_dict())
     audit = Audit(params, ["r000", "r001"])
     reading = Reading(4, 2, np.array([12.0]), np.array([[0.0]]))  # bound (12.87 - 12) / 2 = 0.435
-    assert audit.command(0, Command(4, np.array([0.5, 0.0]), "a")) is None
-    violation = audit.reading(0, reading)
-    assert violation is not None and violation.rid == "r000" and violation.tick == 4
-    assert audit.command(0, Command(4, np.array([9.0, 0.0]), "a")) is None  # a second command: ignored
-    assert audit.reading(1, reading) is None and audit.command(1, Command(4, np.array([0.4, 0.0]), "a")) is None
+    audit.command(0, Command(4, np.array([0.5, 0.0]), "a"))
+    audit.reading(0, reading)
+    [violation] = audit.settle()
+    assert violation.rid == "r000" and violation.tick == 4 and violation.length == 0.5
+    audit.command(0, Command(4, np.array([9.0, 0.0]), "a"))  # a second command: ignored
+    audit.reading(1, reading)
+    audit.command(1, Command(4, np.array([0.4, 0.0]), "a"))
     audit.reading(1, Reading(5, 2, np.array([12.0]), np.array([[0.0]])))
-    audit.advance(7)  # tick 5's reading never got its command
-    assert audit.command(1, Command(5, np.array([0.0, 0.0]), "a")) is None  # too late to pair
-    assert (audit.audited, audit.violations, audit.unaudited) == (2, 1, 2)
+    audit.command(1, Command(6, np.array([0.0, 0.0]), "a"))  # tick 5's command will never come
+    audit.reading(1, Reading(6, 2, np.array([12.0]), np.array([[0.0]])))  # paired, admissible
+    audit.reading(0, Reading(7, 2, np.array([12.0]), np.array([[0.0]])))
+    audit.advance(7 + 2 * Audit.LAG)  # robot 0 was held: its reading is retired ...
+    audit.command(0, Command(7, np.array([0.0, 0.0]), "a"))  # ... and a late command too
+    assert audit.settle() == []
+    assert (audit.audited, audit.violations, audit.unaudited) == (3, 1, 3)
+
+
+@pytest.mark.parametrize("mode", ["strict", "corner", "corner-all", "safe"])
+def test_the_batched_screen_never_overrules_admissible(mode):
+    from agents.steering import admissible
+
+    scenario = resolve("paper", bound=mode)
+    params = Params.from_dict(scenario.params.to_dict())
+    rng = np.random.default_rng(7)
+    messages = list(traffic(scenario, 6))
+    readings = [Reading.decode(p) for k, p in messages if k.endswith("/reading")]
+    audit = Audit(params, [keys.rid(i, scenario.robots) for i in range(scenario.robots)])
+    expected = 0
+    for n, reading in enumerate(readings):
+        robot = n % scenario.robots
+        step = rng.normal(size=2) * rng.choice([0.01, 0.1, 0.5, 2.0])
+        expected += not admissible(params, reading, step)
+        audit.reading(robot, reading)
+        audit.command(robot, Command(reading.tick, step, "a"))
+    assert len(audit.settle()) == audit.violations == expected and audit.screen
+    assert audit.audited == len(readings) and expected > 0
 
 
 def test_record_options_thin_the_mirror_and_the_scene(strict):
