@@ -35,8 +35,9 @@ def backlog(robots: int, ticks: int = BACKLOG_TICKS) -> int:
 
 def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | None = None,
          info_timeout: float = 30.0, grace: float = 2.0, name: str | None = None,
-         recording: Recording = Recording()) -> dict:
-    """Record one run until the world's final status (plus `grace` s for agents' stats)."""
+         recording: Recording = Recording(), orphan_timeout: float = 10.0) -> dict:
+    """Record one run until the world's final status (plus `grace` s for agents' stats), or until
+    the world has been gone for `orphan_timeout` seconds (the log then says it is incomplete)."""
     keys.check_run(run)
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     with bus.open_session(conf) as session:
@@ -63,6 +64,7 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
         claims = session.liveliness().declare_subscriber(
             keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True)
         token = session.liveliness().declare_token(keys.monitor(run, name or f"m{session.zid()}"))
+        world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         idle, until = bus.Idle(), None
         try:
             while until is None or time.monotonic() < until:
@@ -80,6 +82,9 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
                     until = time.monotonic() + grace
                 if until is not None and monitor.claimants <= set(monitor.agents):
                     until = min(until, time.monotonic() + 0.05)
+                if until is None and world.lost():
+                    log.warning("the world of run %s is gone for %g s; closing the log", run, orphan_timeout)
+                    break
                 idle.busy() if samples else idle.wait()
         except KeyboardInterrupt:
             log.info("monitor interrupted; closing the log")

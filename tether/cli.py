@@ -172,7 +172,9 @@ def monitor(run_name: str = RUN, out: Path = typer.Option(Path("runs/run.mcap"),
             listen: list[str] = LISTEN, connect: list[str] = CONNECT, mode: str = MODE,
             zenoh_config_file: Optional[Path] = ZCONF,
             info_timeout: float = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world."),
-            mirror: bool = MIRROR, every: int = EVERY, ranges: bool = RANGES, verbose: bool = VERBOSE):
+            mirror: bool = MIRROR, every: int = EVERY, ranges: bool = RANGES,
+            orphan_timeout: float = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back."),
+            verbose: bool = VERBOSE):
     """The monitor alone: checks connectivity of every tick, audits every step, writes the MCAP log."""
     from monitor import node
     from tether import bus
@@ -181,7 +183,7 @@ def monitor(run_name: str = RUN, out: Path = typer.Option(Path("runs/run.mcap"),
     bus.stop_on_sigterm()
     with clean_errors():
         result = node.main(zenoh_config(mode, listen, connect, zenoh_config_file), run_name, out, summary, info_timeout,
-                           recording=node.Recording(mirror, every, ranges))
+                           recording=node.Recording(mirror, every, ranges), orphan_timeout=orphan_timeout)
         typer.echo(summary_text(result, AUDIT))
 
 

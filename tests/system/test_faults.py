@@ -59,12 +59,15 @@ def test_killing_an_agent_mid_run_holds_its_robots_and_keeps_connectivity(tmp_pa
     assert processes_of(run) == []
 
 
-def test_an_agent_leaves_when_its_world_dies():
+def test_agent_and_monitor_leave_when_their_world_dies(tmp_path):
     run, world_at = "orphan1", f"tcp/127.0.0.1:{free_port()}"
     world = start("world", "paper", "--ticks", 100000, "--run", run, "--listen", world_at, "--progress",
-                  stdout=subprocess.PIPE, text=True)
+                  "--monitors", 1, stdout=subprocess.PIPE, text=True)
     agent = start("agent", "--run", run, "--listen", "tcp/127.0.0.1:0", "--connect", world_at,
                   "--orphan-timeout", 1.0, stdout=subprocess.DEVNULL)
+    monitor = start("monitor", "--run", run, "--listen", "tcp/127.0.0.1:0", "--connect", world_at,
+                    "--out", tmp_path / "o.mcap", "--summary", tmp_path / "o.json", "--orphan-timeout", 1.0,
+                    stdout=subprocess.DEVNULL)
     try:
         for line in world.stdout:
             if int(line.split()[1]) >= 20:
@@ -72,9 +75,12 @@ def test_an_agent_leaves_when_its_world_dies():
         world.send_signal(signal.SIGKILL)
         world.wait(10)
         assert agent.wait(30) == 0
+        assert monitor.wait(30) == 0
     finally:
-        for p in (world, agent):
+        for p in (world, agent, monitor):
             if p.poll() is None:
                 p.kill()
                 p.wait()
     assert processes_of(run) == []
+    result = json.loads((tmp_path / "o.json").read_text())
+    assert result["phase"] == "incomplete" and result["states_recorded"] >= 20
