@@ -1,5 +1,7 @@
 """An agent process: hosts controllers for the robots it claims (liveliness tokens), each
-subscribed only to its own robot's readings and publishing only that robot's commands."""
+subscribed only to its own robot's readings and publishing only that robot's commands. Each pass
+drains every owned robot's readings, decodes them, steers them all in one batch (each from its
+own reading alone) and publishes the commands."""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ import time
 
 import zenoh
 
-from agents.controller import Controller
+from agents.controller import Controller, Controllers
 from tether import bus
 from tether.profile import Stages
 from tether.errors import RunError, WireError
@@ -21,8 +23,8 @@ log = logging.getLogger("tether.agent")
 class Robot:
     """The bus ends of one controller: its reading subscriber, command publisher and claim."""
 
-    def __init__(self, session, run: str, rid: str, agent: str, controller: Controller):
-        self.rid, self.controller = rid, controller
+    def __init__(self, session, run: str, rid: str, agent: str):
+        self.rid = rid
         self.readings = bus.subscriber(session, keys.reading(run, rid), capacity=1024)
         self.commands = bus.publisher(session, keys.command(run, rid))
         self.token = None
@@ -70,12 +72,14 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
             raise RunError(f"run {run!r} has {info.robots} robots; no robot {unknown[0]}")
         taken = claimed(session, run)
         mine: dict[str, Robot] = {}
+        controllers = Controllers(params, agent, info.dim, Controller)
         for index in wanted:
             rid = keys.rid(index, info.robots)
             if taken.get(rid):
                 log.warning("robot %s is already claimed by %s; leaving it", rid, sorted(taken[rid]))
                 continue
-            mine[rid] = Robot(session, run, rid, agent, Controller(params, agent, info.dim))
+            mine[rid] = Robot(session, run, rid, agent)
+            controllers.add(rid)
         status = bus.subscriber(session, keys.status(run), capacity=1024)
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         rivals = session.liveliness().declare_subscriber(keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY))
@@ -86,26 +90,28 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
         idle = bus.Idle()
         try:
             while True:
-                busy = False
-                for robot in list(mine.values()):
-                    for sample in bus.drain(robot.readings):
-                        busy = True
-                        readings += 1
-                        try:
-                            with stages.stage("steering"):
-                                command = robot.controller.handle(sample.payload.to_bytes())
-                        except WireError as exc:
-                            rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
-                            continue
-                        with stages.stage("publishing"):
-                            robot.commands.put(command.encode())
-                        commands += 1
+                pending = [(robot, sample) for robot in mine.values() for sample in bus.drain(robot.readings)]
+                busy = bool(pending)
+                if pending:
+                    readings += len(pending)
+                    with stages.stage("decoding"):
+                        decoded = controllers.decode_many((robot.rid, sample.payload.to_bytes()) for robot, sample in pending)
+                    with stages.stage("steering"):
+                        results = controllers.steer_many(decoded)
+                    with stages.stage("publishing"):
+                        for (robot, sample), (_, result) in zip(pending, results):
+                            if isinstance(result, WireError):
+                                rejections.add(WireError(result.reason, result.detail, str(sample.key_expr)))
+                                continue
+                            robot.commands.put(result.encode())
+                            commands += 1
                 for sample in bus.drain(rivals):
                     parts = str(sample.key_expr).split("/")
                     rid, other = parts[-3], parts[-1]
                     if rid in mine and other < agent and sample.kind == zenoh.SampleKind.PUT:
                         log.warning("robot %s is also claimed by %s, which owns it; releasing", rid, other)
                         mine.pop(rid).release()
+                        controllers.remove(rid)
                 if any(ended(sample, rejections) for sample in bus.drain(status)):
                     break
                 if world.lost():

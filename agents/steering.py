@@ -6,6 +6,10 @@ deterministic, and independent of the order in which the reading lists the neigh
 of (4), or the centre of the smallest enclosing ball), then the bound of eq. 3 / eq. 10, then v_max.
 Mode 'safe' (docs/safe-bound.md) instead caps the desired step at v_max and takes the largest
 fraction of it that lies, for every neighbour, in the ball of eq. 3 or in the midpoint disk.
+
+`steer` is `agents.batch.steer_batch` on a batch of one, and the row-wise pieces here (eq. 14, the
+leader's step, the 2D corner test, `limit`, `safe_length`) run the batch code on one reading, so
+a robot's step is the same bit for bit however its reading is batched with others'.
 """
 
 from __future__ import annotations
@@ -118,7 +122,9 @@ def gradient_step(x: np.ndarray, ranges: np.ndarray, params: Params, *, directio
         units = np.asarray(directions, dtype=float).reshape(x.shape)
     else:
         units = np.divide(x, ranges[:, None], out=np.zeros_like(x), where=(ranges > 0)[:, None])
-    return 2.0 * params.gain * ((ranges - params.d0)[:, None] * units).sum(axis=0)
+    from agents import batch
+
+    return batch.gradient_rows(batch.Layout([len(x)]), ranges, units, params)[0]
 
 
 def spacing_cost(point: np.ndarray, x: np.ndarray, params: Params) -> float:
@@ -323,11 +329,9 @@ def farthest_target(x: np.ndarray) -> np.ndarray:
 
 def leader_step(goal: np.ndarray, params: Params) -> np.ndarray:
     """The leader's desired step (§III, rule 2): v = leader_speed · ĝ (zero for a zero goal)."""
-    goal = np.asarray(goal, dtype=float).reshape(-1)
-    length = float(np.linalg.norm(goal))
-    if length == 0.0:
-        return np.zeros_like(goal)
-    return params.leader_speed * goal / length
+    from agents import batch
+
+    return batch.leader_rows(np.asarray(goal, dtype=float).reshape(1, -1), params)[0]
 
 
 # ---------------------------------------------------------------- corner test and bounds
@@ -359,27 +363,24 @@ def apex_angle(x: np.ndarray) -> float:
     x = _rows(x)
     if len(x) == 0:
         return 0.0
-    lengths = np.linalg.norm(x, axis=1)
-    if (lengths == 0).any():
-        return math.pi
-    units = x / lengths[:, None]
+    from agents import batch
+
     if x.shape[1] == 2:
-        angles = np.sort(np.arctan2(units[:, 1], units[:, 0]))
-        gaps = np.append(np.diff(angles), 2.0 * math.pi - (angles[-1] - angles[0]))
-        return float(2.0 * math.pi - gaps.max())
-    cosine = _ldp_cone(units[_lex_order(units)])
-    if cosine <= 0.0:
-        return math.pi
-    return 2.0 * math.acos(min(cosine, 1.0))
+        return float(batch.apex_2d(batch.Layout([len(x)]), x)[0])
+    return batch.cone_apex(x)
 
 
 def is_corner(x: np.ndarray, params: Params) -> bool:
     """Definition 4 / eq. 9: all neighbour directions fit in a sector (2D) or cone (3D) of apex
-    angle < 180° − Δθ (by CORNER_SLACK). A single neighbour is a corner; no neighbours is not."""
+    angle < 180° − Δθ (by CORNER_SLACK). A single neighbour is a corner; no neighbours is not.
+    (`agents.batch.corners_of`: in 3D a screen proves clear non-corners before the cone program of
+    `apex_angle` decides the rest; the answer is the program's.)"""
+    from agents import batch
+
     x = _rows(x)
     if len(x) == 0:
         return False
-    return apex_angle(x) < math.pi - params.angle_error - CORNER_SLACK
+    return bool(batch.corners_of(batch.Layout([len(x)]), x, params)[0])
 
 
 def bound(ranges: np.ndarray, params: Params) -> float:
@@ -390,13 +391,6 @@ def bound(ranges: np.ndarray, params: Params) -> float:
     return max(0.0, (params.d_m - float(ranges.max())) / 2.0 - params.margin)
 
 
-def _applicable_bound(params: Params, ranges: np.ndarray, corner: bool, leader: bool) -> float:
-    if not leader and len(ranges) == 0:
-        return 0.0
-    skipped = corner and (params.bound == "corner-all" or (params.bound == "corner" and not leader))
-    return math.inf if skipped else bound(ranges, params)
-
-
 def bound_for(params: Params, reading: Reading) -> float:
     """The bound on |step| for this reading under params.bound: 'strict' → eq. 3 for all; 'corner' →
     inf for corner followers (eq. 10), eq. 3 for the leader; 'corner-all' → inf for any corner
@@ -405,8 +399,12 @@ def bound_for(params: Params, reading: Reading) -> float:
     is the per-neighbour set test of `admissible`, not a scalar bound."""
     if params.bound == "safe":
         return steer(params, reading).bound
-    ranges, units, _ = _neighbours(reading)
-    return _applicable_bound(params, ranges, is_corner(units, params), reading.goal is not None)
+    from agents import batch
+
+    result = batch.bounds_batch(params, [reading])[0]
+    if isinstance(result, WireError):
+        raise result
+    return result
 
 
 # ---------------------------------------------------------------- mode 'safe' (docs/safe-bound.md)
@@ -447,91 +445,35 @@ def safe_length(v: np.ndarray, ranges: np.ndarray, x: np.ndarray, params: Params
     (0 is always admissible since b_k ≥ 0). It need not be connected to 0: only the end position
     of a discrete step matters, and by convexity of each pair's safe ball (docs/safe-bound.md) the
     straight path to any admissible point is safe too."""
-    v = np.asarray(v, dtype=float).reshape(-1)
-    length = float(np.linalg.norm(v))
-    if length == 0.0 or len(ranges) == 0:
-        return 0.0
-    w = v / length
-    ball, disk = safe_radii(ranges, params, len(v))
-    centre = np.asarray(x, dtype=float) / 2.0
-    along = centre @ w
-    across = centre - along[:, None] * w
-    reach = disk * disk - np.einsum("kd,kd->k", across, across)
-    chord = (disk >= 0.0) & (reach >= 0.0)
-    root = np.sqrt(np.where(chord, reach, 0.0))
-    lo = np.where(chord, along - root, math.inf)
-    hi = np.where(chord, along + root, -math.inf)
-    candidates = np.concatenate([[length, 0.0], ball, hi])
-    candidates = candidates[(candidates >= 0.0) & (candidates <= length)]
-    inside = (candidates[:, None] <= ball[None, :]) | ((candidates[:, None] >= lo[None, :]) & (candidates[:, None] <= hi[None, :]))
-    return float(candidates[inside.all(axis=1)].max())
+    from agents import batch
 
-
-def _safe_decision(params: Params, ranges: np.ndarray, x: np.ndarray, desired: np.ndarray,
-                   corner: bool, leader: bool) -> Decision:
-    """Mode 'safe': v = desired capped at v_max first (a disk is not star-shaped about 0, so capping
-    after α could leave it), then α·v with α = safe_length / |v|; bound = α·|v|."""
-    capped = desired if params.v_max is None else limit(desired, params.v_max)
-    if len(ranges) == 0:
-        applied = bound(ranges, params) if leader else 0.0
-        step = limit(capped, applied)
-        return Decision(step=step, desired=desired, bound=min(applied, float(np.linalg.norm(capped))),
-                        corner=corner, leader=leader)
-    allowed = safe_length(capped, ranges, x, params)
-    full = float(np.linalg.norm(capped))
-    step = capped.copy() if allowed == full else capped * (allowed / full)  # full == 0 → allowed == 0
-    return Decision(step=step, desired=desired, bound=allowed, corner=corner, leader=leader)
+    v = np.asarray(v, dtype=float).reshape(1, -1)
+    ranges = np.asarray(ranges, dtype=float).reshape(-1)
+    x = np.asarray(x, dtype=float).reshape(len(ranges), v.shape[1])
+    return float(batch.safe_lengths(batch.Layout([len(ranges)]), v, ranges, x, params)[0])
 
 
 def limit(v: np.ndarray, length: float) -> np.ndarray:
     """v scaled down to `length` if it is longer (never longer than `length` after rounding)."""
-    v = np.array(v, dtype=float)
-    if math.isinf(length):
-        return v
-    norm = float(np.linalg.norm(v))
-    if norm <= length:
-        return v
-    if length <= 0.0:
-        return np.zeros_like(v)
-    out = v * (length / norm)
-    while float(np.linalg.norm(out)) > length:
-        out = out * (1.0 - 2.0**-52)
-    return out
+    from agents import batch
 
-
-def _desired(params: Params, reading: Reading, ranges: np.ndarray, units: np.ndarray, x: np.ndarray) -> np.ndarray:
-    if reading.goal is not None:
-        goal = np.asarray(reading.goal, dtype=float)
-        if goal.shape != (reading.dim,):
-            raise WireError(Rejection.SCHEMA, f"goal must have shape ({reading.dim},), got {goal.shape}")
-        if not np.isfinite(goal).all():
-            raise WireError(Rejection.NON_FINITE, "goal holds NaN or inf")
-        return leader_step(goal, params)
-    if len(ranges) == 0:
-        return np.zeros(reading.dim)
-    if params.cost == "gradient":
-        return gradient_step(x, ranges, params, directions=units)
-    if params.cost == "exact":
-        return exact_target(x, params)
-    return farthest_target(x)
+    v = np.asarray(v, dtype=float)
+    return batch.limit_rows(v.reshape(1, -1), float(length))[0].reshape(v.shape)
 
 
 def steer(params: Params, reading: Reading) -> Decision:
     """The Local Steering Strategy for one reading: the leader (reading with a goal) heads for the
     goal, a follower for its cost's target (eq. 14, minimiser of (4), or of max-distance); the step
     is then scaled to bound_for (eq. 3 / eq. 10) and to v_max if set. Mode 'safe': the desired
-    step capped at v_max, then scaled by the largest admissible α ∈ [0, 1] (`safe_length`)."""
-    ranges, units, x = _neighbours(reading)
-    leader = reading.goal is not None
-    corner = is_corner(units, params)
-    desired = _desired(params, reading, ranges, units, x)
-    if params.bound == "safe":
-        return _safe_decision(params, ranges, x, desired, corner, leader)
-    applied = _applicable_bound(params, ranges, corner, leader)
-    step = limit(desired, applied)
-    if params.v_max is not None:
-        step = limit(step, params.v_max)
-    return Decision(step=step, desired=desired, bound=applied, corner=corner, leader=leader)
+    step capped at v_max, then scaled by the largest admissible α ∈ [0, 1] (`safe_length`); with no
+    neighbour, the leader's step obeys d_m/2 (eq. 3) and a follower's is zero.
+    Raises WireError for a malformed reading. The batch of one of `agents.batch.steer_batch`."""
+    from agents import batch
+
+    result = batch.steer_batch(params, [reading])[0]
+    if isinstance(result, WireError):
+        raise result
+    return result
 
 
 def admissible(params: Params, reading: Reading, step: np.ndarray, tolerance: float = 1e-9) -> bool:

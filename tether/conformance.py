@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from agents.steering import admissible, apex_angle, bound_for, directions, steer
+from tether.errors import WireError
 from tether.params import Params
 from tether.wire.messages import Reading
 
@@ -134,3 +135,76 @@ def check_determinism(scenario, ticks: int, seed: int | None = None) -> None:
         other = simulate(scenario, ticks, (seed if seed is not None else scenario.seed) + 1, keep_positions=True)
         if np.array_equal(first[1:], other.positions[1:]):
             raise AssertionError(f"{scenario.name}: the seed has no effect on the trajectory")
+
+
+def _same_decision(what: str, reading: Reading, got, expected) -> None:
+    if isinstance(expected, WireError) or isinstance(got, WireError):
+        if not (isinstance(expected, WireError) and isinstance(got, WireError) and got.reason == expected.reason):
+            _fail(what, reading, f"got {got!r}, expected {expected!r}")
+        return
+    if got.step.tobytes() != expected.step.tobytes() or got.desired.tobytes() != expected.desired.tobytes():
+        _fail(what, reading, f"step {got.step!r} (desired {got.desired!r}), expected {expected.step!r} "
+                             f"(desired {expected.desired!r})")
+    if (got.bound, got.corner, got.leader) != (expected.bound, expected.corner, expected.leader):
+        _fail(what, reading, f"bound/corner/leader {(got.bound, got.corner, got.leader)}, "
+                             f"expected {(expected.bound, expected.corner, expected.leader)}")
+
+
+def check_batch_equivalence(params: Params, readings: list[Reading], seed: int = 0) -> None:
+    """`agents.batch` steers each reading as if it were alone, bit for bit: steer_batch equals
+    `steer` on every reading (a malformed one: the same rejection, and only for it); permuting the
+    batch permutes the results; splitting it in two (at every cut, or a sample of cuts) gives the
+    same results; steps_batch gives the same steps; and steer_rows on the concatenated rows of
+    the well-formed readings of each dimension (the in-process simulator's path) gives them too."""
+    from agents.batch import steer_batch, steer_rows, steps_batch
+
+    readings = list(readings)
+    alone = []
+    for reading in readings:
+        try:
+            alone.append(steer(params, reading))
+        except WireError as exc:
+            alone.append(exc)
+    together = steer_batch(params, readings)
+    if len(together) != len(readings):
+        raise AssertionError(f"steer_batch gave {len(together)} results for {len(readings)} readings")
+    for reading, got, expected in zip(readings, together, alone):
+        _same_decision("batch equals steering alone", reading, got, expected)
+
+    for reading, step, expected in zip(readings, steps_batch(params, readings), alone):
+        if isinstance(expected, WireError):
+            if not (isinstance(step, WireError) and step.reason == expected.reason):
+                _fail("steps_batch rejects what steer rejects", reading, f"got {step!r}, expected {expected!r}")
+        elif isinstance(step, WireError) or step.tobytes() != expected.step.tobytes():
+            _fail("steps_batch equals steering alone", reading, f"got {step!r}, expected {expected.step!r}")
+
+    rng = np.random.default_rng(seed)
+    for order in (_orders(len(readings)) + [rng.permutation(len(readings))] if len(readings) > 1 else []):
+        for i, got in zip(order, steer_batch(params, [readings[i] for i in order])):
+            _same_decision(f"permuting the batch ({order.tolist()}) permutes the results", readings[i], got, alone[i])
+
+    cuts = range(1, len(readings))
+    if len(cuts) > 4:
+        cuts = sorted({1, len(readings) - 1, *rng.choice(np.arange(1, len(readings)), 2, replace=False).tolist()})
+    for cut in cuts:
+        halves = steer_batch(params, readings[:cut]) + steer_batch(params, readings[cut:])
+        for reading, got, expected in zip(readings, halves, alone):
+            _same_decision(f"splitting the batch at {cut}", reading, got, expected)
+
+    for dim in (2, 3):
+        chosen = [i for i, (r, e) in enumerate(zip(readings, alone)) if r.dim == dim and not isinstance(e, WireError)]
+        if not chosen:
+            continue
+        group = [readings[i] for i in chosen]
+        leaders = np.array([r.goal is not None for r in group])
+        goals = np.array([np.asarray(r.goal, dtype=float) if r.goal is not None else np.zeros(dim) for r in group])
+        rows = steer_rows(params, dim, [len(r.ranges) for r in group],
+                          np.concatenate([np.asarray(r.ranges, dtype=float) for r in group]),
+                          np.concatenate([np.asarray(r.bearings, dtype=float).reshape(-1, dim - 1) for r in group]),
+                          goals, leaders)
+        for j, i in enumerate(chosen):
+            expected = alone[i]
+            if (rows.steps[j].tobytes() != expected.step.tobytes() or rows.bounds[j] != expected.bound
+                    or bool(rows.corners[j]) != expected.corner):
+                _fail("steer_rows equals steering alone", readings[i],
+                      f"step {rows.steps[j]!r} bound {rows.bounds[j]!r}, expected {expected.step!r} bound {expected.bound!r}")

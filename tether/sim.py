@@ -9,7 +9,7 @@ from typing import Callable
 
 import numpy as np
 
-from agents.steering import steer
+from agents.batch import steer_rows
 from monitor.check import Connectivity, Tally, check
 from world.model import initial, observation, setup, transition
 
@@ -34,15 +34,17 @@ class Result:
 
 
 def steps_of(params, sensed, state, leader) -> tuple[np.ndarray, int]:
-    """Every robot's body-frame step for this tick, each from its own reading alone."""
+    """Every robot's body-frame step for this tick, each from its own reading alone: one batch
+    (agents.batch) over the observation's rows, bit-identical to steering each reading by itself."""
     robots, dim = state.positions.shape
-    steps = np.zeros((robots, dim))
-    corners = 0
-    for robot in range(robots):
-        decision = steer(params, sensed.reading(robot, state.tick, leader))
-        steps[robot] = decision.step
-        corners += int(decision.corner)
-    return steps, corners
+    obs = sensed.observation
+    leaders = np.zeros(robots, dtype=bool)
+    goals = np.zeros((robots, dim))
+    if leader is not None and sensed.goal is not None:
+        leaders[leader] = True
+        goals[leader] = sensed.goal
+    batch = steer_rows(params, dim, np.diff(obs.offsets), obs.ranges, obs.bearings, goals, leaders)
+    return batch.steps, int(batch.corners.sum())
 
 
 def simulate(scenario, ticks: int | None = None, seed: int | None = None, keep_positions: bool = False,
