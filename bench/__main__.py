@@ -19,9 +19,11 @@ from importlib import metadata
 from pathlib import Path
 
 from bench import ceiling
+from bench.rss import Sampler
 
 RESULTS = Path(__file__).resolve().parent / "results"
 TICKS = {32: 400, 256: 100, 1024: 30, 10000: 6}
+DECIMATE_FROM = 5000  # from this size on, the per-robot mirror and /scene are recorded every 10th tick
 
 
 def scenario_args(robots: int) -> list[str]:
@@ -38,10 +40,16 @@ def tether_run(robots: int, agents: int, ticks: int) -> dict:
         out, summary = Path(tmp) / "bench.mcap", Path(tmp) / "bench.json"
         cmd = [sys.executable, "-m", "tether", "run", *scenario_args(robots), "--agents", str(agents), "--ticks",
                str(ticks), "--out", str(out), "--summary", str(summary), "--quiet", "--deadline", "30"]
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
+        if robots >= DECIMATE_FROM:
+            cmd += ["--every", "10"]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        sampler = Sampler(proc.pid)
+        _, err = proc.communicate(timeout=3600)
+        peaks = sampler.stop()
         if proc.returncode != 0:
-            raise RuntimeError(f"tether run failed: {proc.stderr[-2000:]}")
+            raise RuntimeError(f"tether run failed: {err[-2000:]}")
         result = json.loads(summary.read_text())
+        result["peak_rss_mb"] = peaks
         result["mcap_bytes"] = out.stat().st_size
         result["mcap_bytes_per_tick"] = out.stat().st_size / max(1, result["ticks"])
         return result
@@ -82,20 +90,52 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         log(f"  N={robots} run {k + 1}/{repeats}: tether {runs['tether'][-1]['ticks_per_second']:.1f}, "
             f"ceiling {runs['ceiling'][-1]['ticks_per_second']:.1f}, floor {runs['floor'][-1]['ticks_per_second']:.1f} ticks/s")
     t, c, f = (median_of(runs[name], "ticks_per_second") for name in ("tether", "ceiling", "floor"))
+    peaks: dict[str, float] = {}
+    for r in runs["tether"]:
+        for name, mb in r["peak_rss_mb"].items():
+            kind = name.split(":")[0]
+            peaks[kind] = max(peaks.get(kind, 0.0), mb)
+    stages = breakdown(runs["tether"])
     return {"robots": robots, "agents": agents, "ticks": ticks, "repeats": repeats,
             "tether_ticks_per_second": t, "ceiling_ticks_per_second": c, "floor_ticks_per_second": f,
             "tether_over_ceiling": t / c, "tether_over_floor": t / f,
             "tether_us_per_robot_tick": 1e6 / (t * robots),
-            "mcap_bytes_per_tick": median_of(runs["tether"], "mcap_bytes_per_tick"), "runs": runs}
+            "mcap_bytes_per_tick": median_of(runs["tether"], "mcap_bytes_per_tick"),
+            "peak_rss_mb": peaks, "breakdown_ms_per_tick": stages, "runs": runs}
+
+
+def breakdown(runs: list[dict]) -> dict:
+    """Median per-tick milliseconds of each stage: the world's sensing, publishing, waiting and
+    applying; the agents' decoding, steering and publishing (summed over agent processes)."""
+    rows = []
+    for r in runs:
+        ticks = max(1, r["ticks"])
+        world = r.get("profile", {}).get("world", {})
+        row = {f"world_{k[:-8]}": 1e3 * v / ticks for k, v in world.items() if k.endswith("_seconds")}
+        for profile in r.get("profile", {}).get("agents", {}).values():
+            for k, v in profile.items():
+                if k.endswith("_seconds"):
+                    row[f"agents_{k[:-8]}"] = row.get(f"agents_{k[:-8]}", 0.0) + 1e3 * v / ticks
+        rows.append(row)
+    names = sorted({k for row in rows for k in row})
+    return {k: round(statistics.median(row.get(k, 0.0) for row in rows), 3) for k in names}
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| N | ticks | tether ticks/s | ceiling ticks/s | floor ticks/s | tether ÷ ceiling | tether ÷ floor | µs per robot-tick | MCAP bytes/tick |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| N | ticks | tether ticks/s | ceiling ticks/s | floor ticks/s | tether ÷ ceiling | tether ÷ floor | µs per robot-tick | MCAP bytes/tick | peak RSS MB (world / agent / monitor / monitor worker) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        p = r["peak_rss_mb"]
+        rss = " / ".join(f"{p.get(k, 0):.0f}" for k in ("world", "agent", "monitor", "monitor-worker"))
         lines.append(f"| {r['robots']} | {r['ticks']} | {r['tether_ticks_per_second']:.1f} | {r['ceiling_ticks_per_second']:.1f} | "
                      f"{r['floor_ticks_per_second']:.1f} | {r['tether_over_ceiling']:.2f} | {r['tether_over_floor']:.2f} | "
-                     f"{r['tether_us_per_robot_tick']:.1f} | {r['mcap_bytes_per_tick']:.0f} |")
+                     f"{r['tether_us_per_robot_tick']:.1f} | {r['mcap_bytes_per_tick']:.0f} | {rss} |")
+    lines += ["", "Per-tick breakdown (ms, medians):", ""]
+    names = sorted({k for r in rows for k in r["breakdown_ms_per_tick"]})
+    lines.append("| N | " + " | ".join(names) + " |")
+    lines.append("|---|" + "---|" * len(names))
+    for r in rows:
+        lines.append(f"| {r['robots']} | " + " | ".join(f"{r['breakdown_ms_per_tick'].get(k, 0):.2f}" for k in names) + " |")
     return "\n".join(lines)
 
 

@@ -15,6 +15,7 @@ from monitor import foxglove, mirror, schemas
 from monitor.audit import Violation
 from monitor.auditor import Inline
 from monitor.check import Tally, check
+from tether.profile import peak_rss_mb
 from monitor.events import Events
 from monitor.process import Shards, Worker
 from monitor.robots import SCHEMAS, Answer
@@ -205,4 +206,11 @@ class Monitor:
                 "reason": final.reason if final else "no final status from the world",
                 "world_seconds": round(seconds, 3),
                 "ticks_per_second": round(ticks / seconds, 2) if seconds else None,
-                "seed": self.info.seed, "recording": asdict(self.recording), "mcap": mcap}
+                "seed": self.info.seed, "recording": asdict(self.recording), "mcap": mcap,
+                "profile": {"world": dict(final.profile) if final else {},
+                            "agents": {a: dict(s.profile) for a, s in sorted(self.agents.items())},
+                            "monitor": self.profile()}}
+
+    def profile(self) -> dict:
+        """This process's own peak memory (the monitor's workers report theirs in their logs)."""
+        return {"peak_rss_mb": round(peak_rss_mb(), 1)}

@@ -122,3 +122,31 @@ def figures(series: Series, summary: dict, out: str | Path) -> list[Path]:
         raise TetherError(f"{summary['file']} holds no states to plot")
     name = summary.get("scenario") or summary.get("run") or "run"
     return [*trajectories(series, out, name), links(series, out, name, int(summary.get("robots") or 0))]
+
+
+FIG6_COMPARE = "fig6-compare.png"
+
+
+def compare(runs: list[tuple[str, Series]], out: str | Path, title: str = "links over time") -> Path:
+    """Fig. 6 of several runs on one axis (e.g. one per bound mode); labels name each run."""
+    plt = _pyplot()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), dpi=130, sharex=True,
+                                      gridspec_kw={"height_ratios": [3, 1.2]})
+    for label, series in runs:
+        ticks = np.asarray(series.ticks)
+        top.plot(ticks, series.links, linewidth=1.0, label=label)
+        bottom.plot(ticks, np.cumsum(series.breaks), linewidth=1.0, label=label)
+    top.set_ylabel("links")
+    top.set_title(title, fontsize=11)
+    top.legend(loc="lower right", fontsize=8)
+    bottom.set_ylabel("links broken (cumulative)")
+    bottom.set_xlabel("iteration")
+    for ax in (top, bottom):
+        ax.grid(True, linewidth=0.3, alpha=0.5)
+    fig.tight_layout()
+    path = out / FIG6_COMPARE
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -219,19 +219,30 @@ def sim(scenario: str = SCENARIO, ticks: Optional[int] = TICKS, seed: Optional[i
 @app.command()
 def inspect(file: Path = typer.Argument(..., help="An MCAP log written by `tether run` or `tether monitor`."),
             plots: Optional[Path] = typer.Option(None, "--plots", help="Write the paper's figures (PNG) into this folder."),
-            as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON.")):
+            as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
+            compare: list[Path] = typer.Option([], "--compare", help="Other logs to draw beside this one in fig6-compare.png (with --plots).")):
     """Summarise a recorded run (also one cut short) and optionally plot Figs. 4-6 of the paper."""
     from monitor import inspect as reader
 
     with clean_errors():
         summary, series = reader.read(file)
         if plots is not None:
-            from monitor.plots import figures
+            from monitor import plots as figures
 
-            summary["plots"] = [str(p) for p in figures(series, summary, plots)]
+            summary["plots"] = [str(p) for p in figures.figures(series, summary, plots)]
+            if compare:
+                runs = [(label_of(summary), series)]
+                for other in compare:
+                    other_summary, other_series = reader.read(other)
+                    runs.append((label_of(other_summary), other_series))
+                summary["plots"].append(str(figures.compare(runs, plots, f"{summary.get('scenario')}: links by run")))
         typer.echo(json.dumps(summary, indent=2) if as_json else reader.text(summary))
         if plots is not None and not as_json:
             typer.echo("  plots: " + ", ".join(summary["plots"]))
+
+
+def label_of(summary: dict) -> str:
+    return f"{summary.get('bound') or summary.get('run')}: {summary.get('links_first')} → {summary.get('links_last')} links, {summary.get('link_breaks')} breaks"
 
 
 @app.command()
