@@ -82,7 +82,7 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
                     until = time.monotonic() + grace
                 if until is not None and monitor.claimants <= set(monitor.agents):
                     until = min(until, time.monotonic() + 0.05)
-                if until is None and world.lost():
+                if until is None and not samples and world.lost():  # a backlog still holds the world's words
                     log.warning("the world of run %s is gone for %g s; closing the log", run, orphan_timeout)
                     break
                 idle.busy() if samples else idle.wait()

@@ -160,4 +160,6 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
     result.update(wall_seconds=round(time.perf_counter() - started, 3), agent_processes=plan.agents,
                   exit_codes=codes, logs=str(logs))
     summary.write_text(json.dumps(result, indent=2) + "\n")
+    if result.get("phase") != "done":
+        raise RunError(f"the monitor's log of the run is incomplete ({result.get('reason')}); see {logs}")
     return result
