@@ -105,6 +105,19 @@ class Processes:
         return {name: child.returncode for name, child in self.children.items()}
 
 
+def wait_while_growing(procs: Processes, name: str, log: Path, stall: float) -> bool:
+    """Wait for a child that is still working through a backlog: as long as its log file keeps
+    growing; False if it neither grew nor exited for `stall` seconds."""
+    size, since = -1, time.monotonic()
+    while procs.wait(name, 1.0) is None:
+        now = log.stat().st_size if log.exists() else 0
+        if now != size:
+            size, since = now, time.monotonic()
+        elif time.monotonic() - since > stall:
+            return False
+    return True
+
+
 def follow_progress(stream, on_progress: Callable[[int, int, float], None]) -> threading.Thread:
     def pump():
         for line in stream:
@@ -148,8 +161,8 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
         while procs.wait("world", 0.5) is None:
             if procs.children["monitor"].poll() not in (None, 0):
                 raise RunError(f"the monitor failed; see {logs}/monitor.log")
-        if procs.wait("monitor", 30.0) is None:
-            raise RunError(f"the monitor did not finish; see {logs}/monitor.log")
+        if not wait_while_growing(procs, "monitor", plan.out, stall=30.0):
+            raise RunError(f"the monitor stopped recording and did not finish; see {logs}/monitor.log")
     finally:
         codes = procs.stop()
     if codes.get("world") != 0:

@@ -27,6 +27,7 @@ class Timing:
     start_timeout: float = 30.0  # seconds to wait for every robot to have a live controller
     monitors: int = 0            # monitors to wait for before tick 0
     linger: float = 0.3          # seconds to keep the session open after the last message
+    drain_timeout: float = 600.0  # seconds to wait for the monitors to take in the whole run
 
 
 class World:
@@ -95,6 +96,16 @@ class World:
             idle.busy() if self.service() else idle.wait()
         log.info("all %d robots have a live controller; starting", n)
 
+    def wait_for_monitors(self) -> None:
+        """Keep the session open until every monitor has taken in the run and left (or timeout):
+        closing it earlier would drop what a lagging monitor's back-pressure still holds here."""
+        idle, until = bus.Idle(high=5e-3), time.monotonic() + self.timing.drain_timeout
+        while self.monitors and time.monotonic() < until:
+            idle.busy() if self.service() else idle.wait()
+        if self.monitors:
+            log.warning("monitors %s still recording after %g s; closing", sorted(self.monitors),
+                        self.timing.drain_timeout)
+
     def collect(self, tick: int) -> Collector:
         collector = Collector(self.run, tick, self.scenario.dim, self.claims)
         idle, until = bus.Idle(), time.monotonic() + self.timing.deadline
@@ -157,6 +168,7 @@ def main(conf: zenoh.Config, scenario, run: str, ticks: int | None = None, seed:
             world.status("aborted", state.tick, f"world failed: {exc}", time.perf_counter() - started)
             raise RunError(f"world failed at tick {state.tick}: {exc}") from exc
         finally:
+            world.wait_for_monitors()
             time.sleep(timing.linger)
         if on_progress is not None:
             on_progress(state.tick, ticks, final.tick / max(final.seconds, 1e-9))
