@@ -34,6 +34,7 @@ test-fast: $(STAMP) ## unit tests only
 	$(BIN)/python -m pytest -m "not process and not network and not slow" $(ARGS)
 
 bench: $(STAMP) ## benchmarks; writes bench/results/*.json
+	$(BIN)/python -m bench.steering
 	$(BIN)/python -m bench $(ARGS)
 
 clean: ## remove the venv, runs and caches

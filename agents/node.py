@@ -86,6 +86,7 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
         for robot in mine.values():
             robot.claim(session, run, agent)
         log.info("agent %s steers %d robots of run %s", agent, len(mine), run)
+        bus.settle()
         rejections, readings, commands, stages = Rejections(log), 0, 0, Stages()
         idle = bus.Idle()
         try:

@@ -51,6 +51,7 @@ def world(args) -> dict:
             seen.update(str(s.key_expr) for s in bus.drain(ready))
             time.sleep(0.01)
         time.sleep(0.2)
+        bus.settle()
         idle, started = bus.Idle(), None
         for tick in range(args.ticks + args.warmup):
             if tick == args.warmup:
@@ -78,6 +79,7 @@ def agent(args) -> None:
         pubs = [bus.publisher(session, keys.command(run, keys.rid(i, n))) for i in mine]
         done = bus.subscriber(session, f"{keys.ROOT}/{run}/bench/done", 4)
         token = session.liveliness().declare_token(f"{keys.ROOT}/{run}/bench/agent{args.mine}")
+        bus.settle()
         idle = bus.Idle()
         while done.try_recv() is None:
             busy = False
@@ -98,6 +100,7 @@ def monitor(args) -> None:
         traffic = bus.subscriber(session, keys.everything(run))
         done = bus.subscriber(session, f"{keys.ROOT}/{run}/bench/done", 4)
         token = session.liveliness().declare_token(f"{keys.ROOT}/{run}/bench/monitor")
+        bus.settle()
         idle, count = bus.Idle(), 0
         while done.try_recv() is None:
             got = bus.drain(traffic)

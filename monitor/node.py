@@ -65,6 +65,7 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
             keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True)
         token = session.liveliness().declare_token(keys.monitor(run, name or f"m{session.zid()}"))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
+        bus.settle()
         idle, until = bus.Idle(), None
         try:
             while until is None or time.monotonic() < until:

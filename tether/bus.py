@@ -80,6 +80,17 @@ class Idle:
         self.delay = min(self.high, self.delay * 2)
 
 
+def settle() -> None:
+    """Call once a process has declared everything: move what exists to the permanent generation
+    and make young collections rarer, so the garbage collector stops rescanning thousands of
+    long-lived zenoh handles on the hot path."""
+    import gc
+
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(50_000, 50, 100)
+
+
 def stop_on_sigterm() -> None:
     """Turn SIGTERM into KeyboardInterrupt so every process loop shuts down the same clean way."""
 

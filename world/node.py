@@ -147,6 +147,7 @@ def main(conf: zenoh.Config, scenario, run: str, ticks: int | None = None, seed:
         world = World(session, scenario, run, ticks, seed if seed is not None else scenario.seed, timing)
         state = initial(scenario, world.setup)
         held = np.zeros(0, dtype=np.int64)
+        bus.settle()
         started = time.perf_counter()
         try:
             world.wait_for_start()
