@@ -40,8 +40,7 @@ def world(args) -> dict:
     run, n = args.run, args.robots
     with bus.open_session(conf([args.listen], [])) as session:
         rids = [keys.rid(i, n) for i in range(n)]
-        for rid in rids:
-            session.declare_keyexpr(keys.command(run, rid))
+        declared = bus.declare_keys(session, (keys.command(run, rid) for rid in rids))  # noqa: F841 (kept alive)
         pubs = [bus.publisher(session, keys.reading(run, rid)) for rid in rids]
         commands = bus.subscriber(session, keys.commands(run))
         ready = session.liveliness().declare_subscriber(f"{keys.ROOT}/{run}/bench/*", zenoh.handlers.FifoChannel(64),
@@ -94,9 +93,8 @@ def agent(args) -> None:
 def monitor(args) -> None:
     run, n = args.run, args.robots
     with bus.open_session(conf([args.listen], args.connect)) as session:
-        for i in range(n):
-            session.declare_keyexpr(keys.reading(run, keys.rid(i, n)))
-            session.declare_keyexpr(keys.command(run, keys.rid(i, n)))
+        declared = bus.declare_keys(session, (key for i in range(n)  # noqa: F841 (kept alive)
+                                              for key in (keys.reading(run, keys.rid(i, n)), keys.command(run, keys.rid(i, n)))))
         traffic = bus.subscriber(session, keys.everything(run))
         done = bus.subscriber(session, f"{keys.ROOT}/{run}/bench/done", 4)
         token = session.liveliness().declare_token(f"{keys.ROOT}/{run}/bench/monitor")

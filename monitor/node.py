@@ -57,9 +57,8 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
         monitor = Monitor(info, recording, audit=audit)
         for record_name, data in metadata(info, asdict(recording)).items():
             recorder.metadata(record_name, data)
-        for rid in monitor.rids:
-            session.declare_keyexpr(keys.reading(run, rid))
-            session.declare_keyexpr(keys.command(run, rid))
+        declared = bus.declare_keys(session, (key for rid in monitor.rids  # noqa: F841 (kept alive)
+                                              for key in (keys.reading(run, rid), keys.command(run, rid))))
         traffic = bus.subscriber(session, keys.everything(run), capacity=backlog(info.robots))
         claims = session.liveliness().declare_subscriber(
             keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True)

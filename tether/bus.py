@@ -51,6 +51,13 @@ def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
     return session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK, express=False)
 
 
+def declare_keys(session: zenoh.Session, names) -> list:
+    """Declare concrete key expressions a wildcard subscriber will receive on, so zenoh resolves
+    each route once. Keep the returned list alive for the session's life: a dropped KeyExpr is
+    undeclared, and routes fall back to a per-message resolution whose cost grows with N."""
+    return [session.declare_keyexpr(name) for name in names]
+
+
 def subscriber(session: zenoh.Session, key: str, capacity: int = FIFO_CAPACITY):
     return session.declare_subscriber(key, zenoh.handlers.FifoChannel(capacity))
 

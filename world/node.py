@@ -44,8 +44,7 @@ class World:
         self.monitors: set[str] = set()
         self.held_steps = 0
         self.stages = Stages()
-        for rid in self.rids:
-            session.declare_keyexpr(keys.command(run, rid))
+        self.declared = bus.declare_keys(session, (keys.command(run, rid) for rid in self.rids))
         self.readings = [bus.publisher(session, keys.reading(run, rid)) for rid in self.rids]
         self.state_pub = bus.publisher(session, keys.state(run))
         self.status_pub = bus.publisher(session, keys.status(run))
