@@ -27,7 +27,7 @@ sim: $(STAMP) ## run the paper scenario in-process (no bus); writes runs/paper-s
 	mkdir -p $(RUNS)
 	$(BIN)/tether sim paper --summary $(RUNS)/paper-sim.json $(ARGS)
 
-test: $(STAMP) ## run the whole test suite (unit, process and network tests)
+test: $(STAMP) ## run the whole test suite (unit tests and real-process tests)
 	$(BIN)/python -m pytest $(ARGS)
 
 test-fast: $(STAMP) ## unit tests only
