@@ -24,6 +24,11 @@ READING_BYTES = 8 + 16 * 10 + 40   # tick + ~10 neighbours (range, bearing) + fr
 COMMAND_BYTES = 8 + 16 + 40
 
 
+def control(run: str, name: str) -> str:
+    """The harness's own start/stop keys, beside the run's real ones (never used by tether)."""
+    return f"{keys.ROOT}/{run}/bench/{name}"
+
+
 def payload(tick: int, size: int) -> bytes:
     return struct.pack("<q", tick) + bytes(size - 8)
 
@@ -43,7 +48,7 @@ def world(args) -> dict:
         declared = bus.declare_keys(session, (keys.command(run, rid) for rid in rids))  # noqa: F841 (kept alive)
         pubs = [bus.publisher(session, keys.reading(run, rid)) for rid in rids]
         commands = bus.subscriber(session, keys.commands(run))
-        ready = session.liveliness().declare_subscriber(f"{keys.ROOT}/{run}/bench/*", zenoh.handlers.FifoChannel(64),
+        ready = session.liveliness().declare_subscriber(control(run, "*"), zenoh.handlers.FifoChannel(64),
                                                         history=True)
         seen, until = set(), time.monotonic() + 60
         while len(seen) < args.agents + 1 and time.monotonic() < until:
@@ -64,7 +69,7 @@ def world(args) -> dict:
                 answered += sum(1 for s in got if tick_of(s) == tick)
                 idle.busy() if got else idle.wait()
         seconds = time.perf_counter() - started
-        session.put(f"{keys.ROOT}/{run}/bench/done", b"", congestion_control=zenoh.CongestionControl.BLOCK)
+        session.put(control(run, "done"), b"", congestion_control=zenoh.CongestionControl.BLOCK)
         time.sleep(0.3)
     return {"ticks": args.ticks, "seconds": seconds, "ticks_per_second": args.ticks / seconds,
             "peak_rss_mb": peak_rss_mb()}
@@ -76,8 +81,8 @@ def agent(args) -> None:
         mine = parse_robots(args.mine)
         subs = [bus.subscriber(session, keys.reading(run, keys.rid(i, n)), 1024) for i in mine]
         pubs = [bus.publisher(session, keys.command(run, keys.rid(i, n))) for i in mine]
-        done = bus.subscriber(session, f"{keys.ROOT}/{run}/bench/done", 4)
-        token = session.liveliness().declare_token(f"{keys.ROOT}/{run}/bench/agent{args.mine}")
+        done = bus.subscriber(session, control(run, "done"), 4)
+        token = session.liveliness().declare_token(control(run, f"agent{args.mine}"))
         bus.settle()
         idle = bus.Idle()
         while done.try_recv() is None:
@@ -96,8 +101,8 @@ def monitor(args) -> None:
         declared = bus.declare_keys(session, (key for i in range(n)  # noqa: F841 (kept alive)
                                               for key in (keys.reading(run, keys.rid(i, n)), keys.command(run, keys.rid(i, n)))))
         traffic = bus.subscriber(session, keys.everything(run))
-        done = bus.subscriber(session, f"{keys.ROOT}/{run}/bench/done", 4)
-        token = session.liveliness().declare_token(f"{keys.ROOT}/{run}/bench/monitor")
+        done = bus.subscriber(session, control(run, "done"), 4)
+        token = session.liveliness().declare_token(control(run, "monitor"))
         bus.settle()
         idle, count = bus.Idle(), 0
         while done.try_recv() is None:

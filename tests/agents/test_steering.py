@@ -30,6 +30,7 @@ from agents.steering import (
 from tether.conformance import check_steering_contract
 from tether.errors import WireError
 from tether.params import Params
+from strategies import readings as random_readings
 from tether.wire.messages import Reading
 
 P = Params()
@@ -449,27 +450,8 @@ def test_conformance_catches_broken_steering(monkeypatch):
 # ---------------------------------------------------------------- the contract on random readings
 
 
-RANGE = st.one_of(st.floats(0.0, P.d_max + P.range_error), st.sampled_from([0.0, D0, P.d_m, P.d_max + P.range_error]))
-ANGLE = st.floats(-math.pi, math.pi)
-ZENITH = st.floats(0.0, math.pi)
-
-
-@st.composite
-def readings(draw, dim: int) -> Reading:
-    count = draw(st.integers(0, 6))
-    ranges = np.array(draw(st.lists(RANGE, min_size=count, max_size=count)), dtype=float)
-    if dim == 2:
-        bearings = np.array(draw(st.lists(ANGLE, min_size=count, max_size=count)), dtype=float).reshape(count, 1)
-    else:
-        pairs = draw(st.lists(st.tuples(ANGLE, ZENITH), min_size=count, max_size=count))
-        bearings = np.array(pairs, dtype=float).reshape(count, 2)
-    if count > 1 and draw(st.booleans()):  # duplicated rows: coincident neighbours
-        ranges[-1], bearings[-1] = ranges[0], bearings[0]
-    goal = None
-    if draw(st.integers(0, 3)) == 0:
-        raw = np.array(draw(st.lists(st.floats(-1.0, 1.0), min_size=dim, max_size=dim)))
-        goal = raw / np.linalg.norm(raw) if np.linalg.norm(raw) > 1e-3 else np.eye(dim)[0]
-    return Reading(draw(st.integers(0, 10**6)), dim, ranges, bearings, goal)
+def readings(dim: int):
+    return random_readings(dim, most=6, clustered=False)
 
 
 PARAMS = st.builds(
