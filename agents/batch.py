@@ -640,3 +640,19 @@ def steer_rows(params: Params, dim: int, counts: np.ndarray, ranges: np.ndarray,
         if error is not None:
             raise error
     return solve(params, segs, corners)
+
+
+def steps_rows(params: Params, dim: int, counts: np.ndarray, ranges: np.ndarray, bearings: np.ndarray,
+               goals: np.ndarray, leaders: np.ndarray) -> tuple[np.ndarray, list[WireError | None]]:
+    """The steps (B, dim) of B readings given as `steer_rows` takes them, bit for bit those of
+    `steps_batch`; a malformed reading gets a zero row and its WireError in the list instead of
+    raising (the goals are taken as already checked)."""
+    counts = np.asarray(counts, dtype=np.int64).reshape(-1)
+    segs, kept, errors = _valid(dim, counts, np.asarray(ranges, dtype=float).reshape(-1),
+                                np.asarray(bearings, dtype=float).reshape(-1, dim - 1),
+                                np.asarray(goals, dtype=float).reshape(len(counts), dim),
+                                np.asarray(leaders, dtype=bool).reshape(-1), [None] * len(counts))
+    steps = np.zeros((len(counts), dim))
+    if len(kept):
+        steps[kept] = solve(params, segs, corners=False).steps
+    return steps, errors

@@ -8,13 +8,17 @@ as if it were steered by itself."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Callable, Iterable
 
-from agents.batch import steps_batch
+import numpy as np
+
+from agents.batch import steps_rows
 from agents.steering import steer
 from tether.errors import WireError
 from tether.params import Params
 from tether.wire import Command, Reading, Rejection
+from tether.wire.batch import Rows, decode_readings
 
 
 class Controller:
@@ -64,34 +68,61 @@ class Controllers:
     def __len__(self) -> int:
         return len(self.by_robot)
 
-    def decode_many(self, items: Iterable[tuple[str, bytes]]) -> list[tuple[str, Reading | Result]]:
-        """Each (robot id, payload) decoded by its robot's controller, in order (so two readings of
-        one robot are tick-checked one after the other): the Reading, or the WireError that
-        rejects it; a controller that overrides `handle` answers at once with its Command or error."""
-        out: list = []
-        for rid, payload in items:
+    def decode_many(self, items: Iterable[tuple[str, bytes]]) -> "Decoded":
+        """Each (robot id, payload) decoded and tick-checked by its robot's controller, in order (so
+        two readings of one robot are checked one after the other), all readings in one batch
+        (tether.wire.batch); a controller that overrides `handle` answers at once."""
+        items = list(items)
+        decoded = Decoded(items, [None] * len(items))
+        places, payloads = [], []
+        for k, (rid, payload) in enumerate(items):
             controller = self.by_robot.get(rid)
-            try:
-                if controller is None:
-                    raise WireError(Rejection.UNKNOWN_ROBOT, f"no controller for robot {rid!r}")
-                if type(controller).handle is not Controller.handle:
-                    out.append((rid, controller.handle(payload)))
-                else:
-                    out.append((rid, controller.decode(payload)))
-            except WireError as exc:
-                out.append((rid, exc))
-        return out
+            if controller is None:
+                decoded.results[k] = WireError(Rejection.UNKNOWN_ROBOT, f"no controller for robot {rid!r}")
+            elif type(controller).handle is not Controller.handle:
+                try:
+                    decoded.results[k] = controller.handle(payload)
+                except WireError as exc:
+                    decoded.results[k] = exc
+            else:
+                places.append(k)
+                payloads.append(payload)
+        rows = decode_readings(payloads, self.dim)
+        for j, exc in rows.errors.items():
+            decoded.results[places[j]] = exc
+        keep = np.ones(len(rows.index), dtype=bool)
+        for b, (j, tick) in enumerate(zip(rows.index, rows.ticks)):
+            controller = self.by_robot[items[places[j]][0]]
+            if tick <= controller.last_tick:
+                decoded.results[places[j]] = WireError(Rejection.WRONG_TICK, f"tick {tick} after tick {controller.last_tick}")
+                keep[b] = False
+            else:
+                controller.last_tick = tick
+        decoded.rows = rows if keep.all() else rows.select(keep)
+        decoded.places = [places[j] for j in decoded.rows.index]
+        return decoded
 
-    def steer_many(self, decoded: list[tuple[str, Reading | Result]]) -> list[tuple[str, Result]]:
-        """Steer every decoded Reading in one batch; commands and errors keep their places."""
-        places = [i for i, (_, item) in enumerate(decoded) if isinstance(item, Reading)]
-        readings = [decoded[i][1] for i in places]
-        out: list = list(decoded)
-        for i, reading, step in zip(places, readings, steps_batch(self.params, readings)):
-            rid = decoded[i][0]
-            out[i] = (rid, step if isinstance(step, WireError) else Command(reading.tick, step, self.agent))
-        return out
+    def steer_many(self, decoded: "Decoded") -> list[tuple[str, Result]]:
+        """Steer every decoded reading in one batch; commands and errors keep their places."""
+        rows, results = decoded.rows, list(decoded.results)
+        if rows is not None and rows.index:
+            steps, errors = steps_rows(self.params, self.dim, rows.counts, rows.ranges, rows.bearings,
+                                       rows.goals, rows.leaders)
+            for b, (k, tick, error) in enumerate(zip(decoded.places, rows.ticks, errors)):
+                results[k] = error if error is not None else Command(tick, steps[b], self.agent)
+        return [(rid, result) for (rid, _), result in zip(decoded.items, results)]
 
     def handle_many(self, items: Iterable[tuple[str, bytes]]) -> list[tuple[str, Result]]:
         """Decode and steer many readings at once: (robot id, Command or WireError) per item, in order."""
         return self.steer_many(self.decode_many(items))
+
+
+@dataclass
+class Decoded:
+    """Readings of a batch, decoded: the items, a result per item so far (a Command or WireError
+    already decided, or None), and the rows still to steer with their items' places."""
+
+    items: list
+    results: list
+    rows: Rows | None = None
+    places: list = field(default_factory=list)

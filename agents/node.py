@@ -18,6 +18,12 @@ from tether.params import Params
 from tether.wire import AgentStats, Rejections, Status, keys
 
 log = logging.getLogger("tether.agent")
+FULL_SCAN = 5e-3
+SCAN_PER_ROBOT = 20e-6
+"""The loop sleeps until its last robot's reading arrives (a `bus.Pump` on that one subscriber):
+the world publishes a tick's readings in robot order, so by then the others are in too, and the
+whole tick is steered as one batch. While idle it also looks at every robot's readings every
+max(FULL_SCAN, SCAN_PER_ROBOT × robots) seconds, and at the run's status every FULL_SCAN."""
 
 
 class Robot:
@@ -88,11 +94,20 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
         log.info("agent %s steers %d robots of run %s", agent, len(mine), run)
         bus.settle()
         rejections, readings, commands, stages = Rejections(log), 0, 0, Stages()
-        idle = bus.Idle()
+        last, bell, scan = None, None, 0.0
         try:
             while True:
-                pending = [(robot, sample) for robot in mine.values() for sample in bus.drain(robot.readings)]
-                busy = bool(pending)
+                if mine and (last is None or mine.get(last.rid) is not last):  # ids are zero-padded: the highest index
+                    last = mine[max(mine)]
+                    bell = bus.Pump(last.readings, name="tether-bell")
+                waiting = bell.take(timeout=FULL_SCAN) if bell is not None else []
+                if bell is None:
+                    time.sleep(FULL_SCAN)
+                pending = []
+                if waiting or time.monotonic() >= scan:
+                    pending = [(robot, sample) for robot in mine.values() if robot is not last
+                               for sample in bus.drain(robot.readings)] + [(last, s) for s in waiting]
+                    scan = time.monotonic() + max(FULL_SCAN, SCAN_PER_ROBOT * len(mine))
                 if pending:
                     readings += len(pending)
                     with stages.stage("decoding"):
@@ -118,7 +133,6 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
                 if world.lost():
                     log.warning("the world of run %s is gone for %g s; leaving", run, orphan_timeout)
                     break
-                idle.busy() if busy else idle.wait()
         except KeyboardInterrupt:
             log.info("agent %s interrupted", agent)
         stats = AgentStats(agent, sorted(mine), readings, commands, dict(rejections.counts), stages.report())

@@ -1,47 +1,73 @@
 """What the monitor's helper processes do (monitor/process.py runs them). The *auditor*
 decodes, audits and mirrors as JSON every reading and command (monitor/robots.py); robot r goes
-to auditor r % K. The *log writer* writes the MCAP log: the loop hands it its own records and the
-auditors' mirror. If the monitor dies, the log writer writes what it has and leaves the log
-without its summary, as a SIGKILL of both would: readable, and marked cut short. `Inline` is both
-in-process, returning the records instead (tests). Per-robot work is what costs (2N messages a
-tick); split over processes, it keeps pace with the agents on a loaded machine."""
+to auditor r % K, which sends its mirror straight to the log writer down a pipe of its own (a
+*feed*) and answers the loop only with violations, rejections and counts. The *log writer*
+writes the MCAP log: the loop's own records and the auditors' feeds. If the monitor dies, the log
+writer writes what it has and leaves the log without its summary, as a SIGKILL of both would:
+readable, and marked cut short. `Inline` is both in-process, returning the records instead
+(tests). Per-robot work is what costs (2N messages a tick); split over processes, it keeps pace
+with the agents on a loaded machine."""
 
 from __future__ import annotations
+
+import logging
+import time
+from multiprocessing.connection import Connection, wait
 
 from monitor import foxglove, mirror, schemas
 from monitor.recorder import Recorder
 from monitor.robots import ADVANCE, CLOSE, FINISH, Answer, RobotTraffic
 
-WRITE, METADATA = "write", "metadata"  # the log writer's items besides FINISH (see monitor/process.py)
+log = logging.getLogger("tether.monitor")
+WRITE, METADATA = "write", "metadata"
+FEED_TIMEOUT = 60.0  # seconds the log writer waits, at the end, for the auditors' last records  # the log writer's items besides FINISH (see monitor/process.py)
 SCHEMAS = {s["title"]: s for s in (foxglove.SCENE_UPDATE_SCHEMA, foxglove.LOG_SCHEMA, schemas.STATE_SCHEMA,
                                    schemas.CONNECTIVITY_SCHEMA, schemas.VIOLATION_SCHEMA, mirror.READING_SCHEMA,
                                    mirror.COMMAND_SCHEMA, mirror.STATUS_SCHEMA, mirror.STATS_SCHEMA)}
 
 
 class Auditor:
-    """Helper: decodes, audits and mirrors the robots' messages; answers the mirror's records,
-    violations, rejections and counts."""
+    """Helper: decodes, audits and mirrors the robots' messages; sends the mirror down `feed`
+    (to the log writer) and answers violations, rejections and counts."""
 
-    def __init__(self, params: dict, rids: list[str], dim: int, every: int | None):
-        self.traffic = RobotTraffic(params, rids, dim, every)
+    def __init__(self, params: dict, rids: list[str], dim: int, every: int | None, feed: Connection):
+        self.traffic, self.feed, self.lost = RobotTraffic(params, rids, dim, every), feed, 0
 
     def handle(self, batch: list) -> Answer:
         answer = self.traffic.handle([item for item in batch if item[0] != FINISH])
         answer.finished = any(item[0] == FINISH for item in batch)
+        if answer.records and self.feed is not None:
+            try:
+                self.feed.send(answer.records)
+            except OSError as exc:
+                log.error("the log writer is gone (%s): the mirror is no longer recorded", exc)
+                self.feed = None
+        answer.records = []
+        if answer.finished and self.feed is not None:
+            self.feed.close()  # the log writer sees the end of this feed
         return answer
+
+    feeds: tuple = ()
 
     def idle(self) -> None:
         pass
 
     def abandon(self) -> None:
-        pass
+        if self.feed is not None:
+            self.feed.close()
 
 
 class LogWriter:
-    """Helper: the MCAP log; it writes what the loop hands it."""
+    """Helper: the MCAP log; it writes what the loop hands it and what arrives on `feeds` (the
+    auditors' mirror records)."""
 
-    def __init__(self, path: str, flush_every: float):
-        self.recorder = Recorder(path, flush_every)
+    def __init__(self, path: str, flush_every: float, feeds: tuple[Connection, ...] = ()):
+        self.recorder, self.feeds = Recorder(path, flush_every), list(feeds)
+
+    def take(self, records: list) -> None:
+        """Records from a feed: (topic, schema title, JSON, ns)."""
+        for topic, title, data, ns in records:
+            self.recorder.write(topic, SCHEMAS[title], data, ns)
 
     def handle(self, batch: list) -> Answer:
         answer = Answer()
@@ -54,14 +80,31 @@ class LogWriter:
                 answer.finished = True
         self.recorder.maybe_flush()
         if answer.finished:
+            self.drain(FEED_TIMEOUT)  # the auditors have finished: their feeds end
             self.recorder.close()
         return answer
+
+    def drain(self, timeout: float) -> None:
+        """Take in the feeds until each has ended, or `timeout` seconds."""
+        until = time.monotonic() + timeout
+        while self.feeds and time.monotonic() < until:
+            for feed in wait(self.feeds, timeout=max(0.0, until - time.monotonic())):
+                self.receive(feed)
+        if self.feeds:
+            log.error("%d auditor feeds did not end within %g s", len(self.feeds), timeout)
+
+    def receive(self, feed: Connection) -> None:
+        try:
+            self.take(feed.recv())
+        except (EOFError, OSError):
+            self.feeds.remove(feed)
 
     def idle(self) -> None:
         self.recorder.maybe_flush()
 
     def abandon(self) -> None:
-        self.recorder.flush()  # the monitor is gone: keep what arrived, leave the log cut short
+        self.drain(2.0)  # the monitor is gone: keep what arrived, leave the log cut short
+        self.recorder.flush()
 
 
 class Inline:
@@ -78,7 +121,7 @@ class Inline:
     def advance(self, tick: int) -> None:
         self.submit((ADVANCE, tick, "", b"", 0))
 
-    def flush(self, wait: float = 0.0) -> list[Answer]:
+    def flush(self, wait: float = 0.0, force: bool = False) -> list[Answer]:
         answers, self.answers = self.answers, []
         return answers
 

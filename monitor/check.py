@@ -25,15 +25,23 @@ class Connectivity:
                 "broken_links": self.broken.tolist(), "lambda2": self.lambda2}
 
 
-SMALL = 256
+SMALL = 128
 """Groups up to this size get components and λ2 from one dense eigendecomposition of their
 Laplacian (the multiplicity of eigenvalue 0 is the number of components); larger ones use sparse
 graph search, and geometry.lambda2 for λ2."""
+EVERY_TICK_UP_TO = 256
+
+
+def lambda2_every(robots: int) -> int:
+    """Default cadence of λ2 (the one check whose cost grows faster than N): every tick up to
+    EVERY_TICK_UP_TO robots, every 10th tick above. Links, components and breaks: every tick."""
+    return 1 if robots <= EVERY_TICK_UP_TO else 10
 
 
 def check(tick: int, positions: np.ndarray, d_max: float, previous: np.ndarray | None,
           with_lambda2: bool = True) -> Connectivity:
-    """Check one tick; `previous` are the links of the tick before (None at the first)."""
+    """Check one tick; `previous` are the links of the tick before (None at the first). Without
+    `with_lambda2`, λ2 is NaN (not computed)."""
     robots = len(positions)
     pairs = geometry.links(positions, d_max)
     broken = geometry.broken(robots, previous, pairs) if previous is not None else np.zeros((0, 2), np.int64)

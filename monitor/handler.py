@@ -14,7 +14,7 @@ from typing import Callable
 from monitor import foxglove, mirror, schemas
 from monitor.audit import Violation
 from monitor.auditor import Inline
-from monitor.check import Tally, check
+from monitor.check import Tally, check, lambda2_every
 from tether.profile import peak_rss_mb
 from monitor.events import Events
 from monitor.process import Shards, Worker
@@ -33,11 +33,13 @@ Record = tuple[str, dict, bytes, int]
 class Recording:
     """What the log keeps. `mirror`: the per-robot readings and commands; `every`: record those and
     /scene on every n-th tick only (/world/state, /monitor/connectivity, events and violations
-    always); `ranges`: draw each robot's sensing range on /scene."""
+    always); `ranges`: draw each robot's sensing range on /scene; `lambda2_every`: compute λ2 on
+    every n-th tick (0: monitor.check.lambda2_every's default for the group's size)."""
 
     mirror: bool = True
     every: int = 1
     ranges: bool = False
+    lambda2_every: int = 0
 
 
 class Monitor:
@@ -52,6 +54,8 @@ class Monitor:
         self.routes = {**{keys.reading(info.run, rid): ("reading", i) for i, rid in enumerate(self.rids)},
                        **{keys.command(info.run, rid): ("command", i) for i, rid in enumerate(self.rids)}}
         self.tally = Tally()
+        self.lambda2_every = recording.lambda2_every or lambda2_every(info.robots)
+        self.lambda2 = (float("nan"), -1)  # the last λ2 computed, and its tick
         self.previous = None
         self.positions = None
         self.rejections = Rejections(log)
@@ -161,7 +165,10 @@ class Monitor:
             raise WireError(Rejection.WRONG_TICK, f"state of tick {state.tick} after {self.last_tick}")
         self.last_tick, self.positions = state.tick, state.positions
         self.robots.advance(state.tick)
-        c = check(state.tick, state.positions, self.params.d_max, self.previous)
+        c = check(state.tick, state.positions, self.params.d_max, self.previous,
+                  with_lambda2=state.tick % self.lambda2_every == 0)
+        if c.lambda2 == c.lambda2:  # computed this tick (not NaN)
+            self.lambda2 = (c.lambda2, c.tick)
         self.previous = c.pairs
         self.tally.add(c)
         if len(c.broken):
@@ -169,7 +176,7 @@ class Monitor:
         ns = self.clock()
         rejected = state.rejected + self.rejections.total
         conn = schemas.connectivity_json(c, len(state.held), state.held_steps, rejected, self.violations,
-                                         self.unaudited)
+                                         self.unaudited, self.lambda2)
         out = [(schemas.STATE_TOPIC, schemas.STATE_SCHEMA, schemas.dumps(schemas.state_json(state)), ns),
                (schemas.CONNECTIVITY_TOPIC, schemas.CONNECTIVITY_SCHEMA, schemas.dumps(conn), ns)]
         if self.sampled(state.tick) or len(c.broken):

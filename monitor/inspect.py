@@ -25,6 +25,7 @@ class Series:
     ticks: list = field(default_factory=list)
     links: list = field(default_factory=list)
     lambda2: list = field(default_factory=list)
+    lambda2_ticks: list = field(default_factory=list)
     components: list = field(default_factory=list)
     breaks: list = field(default_factory=list)
     frame_ticks: list = field(default_factory=list)
@@ -62,9 +63,12 @@ def read(path: str | Path) -> tuple[dict, Series]:
                 series.leader_path.append(positions[data["leader"]])
         elif topic == schemas.CONNECTIVITY_TOPIC:
             last_conn = data
-            for name, value in (("ticks", data["tick"]), ("links", data["links"]), ("lambda2", data["lambda2"]),
+            for name, value in (("ticks", data["tick"]), ("links", data["links"]),
                                 ("components", data["components"]), ("breaks", len(data["broken_links"]))):
                 getattr(series, name).append(value)
+            if data.get("lambda2_tick", data["tick"]) == data["tick"]:  # λ2 computed on this tick
+                series.lambda2_ticks.append(data["tick"])
+                series.lambda2.append(data["lambda2"])
         elif topic == schemas.VIOLATIONS_TOPIC:
             violators[data["rid"]] += 1
         elif topic == "/world/status":

@@ -1,9 +1,14 @@
 """The bus mirror: every bus message again as JSON, under a topic that mirrors its key
 (`tether/<run>/robot/r007/reading` -> `/robot/r007/reading`), with a JSON schema per kind.
 Arrays are flat lists of numbers (Foxglove types no nested arrays): `bearings` row-major as on
-the wire, `goal` empty for every robot but the leader."""
+the wire, `goal` empty for every robot but the leader. The per-robot messages (2N a tick) are
+written from templates with DIGITS significant digits per number, three times faster than
+`json.dumps`; the audit works on the exact wire values."""
 
 from __future__ import annotations
+
+import json
+import math
 
 import numpy as np
 
@@ -13,6 +18,19 @@ COUNT = {"type": "integer", "minimum": 0}
 NUMBERS = {"type": "array", "items": {"type": "number"}}
 COUNTS = {"type": "object", "properties": {}, "additionalProperties": COUNT,
           "description": "count per rejection reason"}
+
+
+DIGITS = 9
+_LISTS: dict[int, str] = {}
+
+
+def numbers(values) -> str:
+    """A JSON list of finite floats with DIGITS significant digits (one %-format per length)."""
+    values = np.asarray(values, dtype=float).ravel().tolist()
+    template = _LISTS.get(len(values))
+    if template is None:
+        template = _LISTS[len(values)] = "[" + ",".join([f"%.{DIGITS}g"] * len(values)) + "]"
+    return template % tuple(values)
 
 
 def topic(key: str) -> str:
@@ -43,15 +61,19 @@ STATS_SCHEMA = _schema("tether.AgentStats", "An agent's totals, sent when it lea
     "commands": COUNT, "rejected": COUNTS})
 
 
-def reading_json(reading: Reading) -> dict:
-    goal = [] if reading.goal is None else np.asarray(reading.goal, float).tolist()
-    return {"tick": reading.tick, "dim": reading.dim, "ranges": reading.ranges.tolist(),
-            "bearings": reading.bearings.ravel().tolist(), "goal": goal}
+def reading_json(reading: Reading) -> bytes:
+    """The mirror of a decoded (so finite) reading."""
+    goal = "[]" if reading.goal is None else numbers(reading.goal)
+    return ('{"tick":%d,"dim":%d,"ranges":%s,"bearings":%s,"goal":%s}' % (
+        reading.tick, reading.dim, numbers(reading.ranges), numbers(reading.bearings), goal)).encode()
 
 
-def command_json(command: Command) -> dict:
-    return {"tick": command.tick, "step": command.step.tolist(), "length": float(np.linalg.norm(command.step)),
-            "agent": command.agent}
+def command_json(command: Command) -> bytes:
+    """The mirror of a decoded (so finite) command; agent ids are key chunks, so plain text."""
+    step = command.step.tolist()
+    length = math.sqrt(sum(v * v for v in step))
+    return ('{"tick":%d,"step":%s,"length":%.*g,"agent":%s}' % (
+        command.tick, numbers(step), DIGITS, length, json.dumps(command.agent))).encode()
 
 
 def status_json(status: Status) -> dict:

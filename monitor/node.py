@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import logging
+import multiprocessing
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -24,6 +25,7 @@ log = logging.getLogger("tether.monitor")
 __all__ = ["Monitor", "Recording", "main"]
 BACKLOG_TICKS = 1024
 AUDIT_SHARDS = 1  # auditor processes (robot r in shard r % AUDIT_SHARDS); one is enough below ~1000 robots
+WAKE = 2e-3  # seconds the loop sleeps at most with nothing arriving (it hands batches on meanwhile)
 FLUSH_EVERY = 0.5  # seconds between chunks written to disk: what a SIGKILL can lose
 
 
@@ -44,12 +46,17 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
         info = bus.fetch_info(session, run, info_timeout)
         rids = [keys.rid(i, info.robots) for i in range(info.robots)]
         every = recording.every if recording.mirror else None
-        recorder = Worker(LogWriter, str(out), FLUSH_EVERY)
+        feeds = [multiprocessing.get_context("spawn").Pipe(duplex=False) for _ in range(AUDIT_SHARDS)]
+        recorder = Worker(LogWriter, str(out), FLUSH_EVERY, tuple(end for end, _ in feeds))
         shards: list[Worker] = []
         try:
-            for _ in range(AUDIT_SHARDS):
-                shards.append(Worker(Auditor, info.params, rids, info.dim, every))
+            for end, feed in feeds:
+                end.close()  # the log writer holds it now; each feed ends when its auditor closes it
+                shards.append(Worker(Auditor, info.params, rids, info.dim, every, feed))
+                feed.close()
         except RunError:
+            for _, feed in feeds:
+                feed.close()
             for worker in (*shards, recorder):
                 worker.finish()
             raise
@@ -59,16 +66,17 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
             recorder.metadata(record_name, data)
         declared = bus.declare_keys(session, (key for rid in monitor.rids  # noqa: F841 (kept alive)
                                               for key in (keys.reading(run, rid), keys.command(run, rid))))
-        traffic = bus.subscriber(session, keys.everything(run), capacity=backlog(info.robots))
+        traffic = bus.Pump(bus.subscriber(session, keys.everything(run), capacity=backlog(info.robots)),
+                           capacity=backlog(info.robots), name="tether-traffic")
         claims = session.liveliness().declare_subscriber(
             keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True)
         token = session.liveliness().declare_token(keys.monitor(run, name or f"m{session.zid()}"))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         bus.settle()
-        idle, until = bus.Idle(), None
+        until = None
         try:
             while until is None or time.monotonic() < until:
-                samples = bus.drain(traffic, limit=4096)
+                samples = traffic.take(timeout=WAKE, limit=4096)
                 records = []
                 for sample in samples:
                     records += monitor.on_sample(str(sample.key_expr), sample.payload.to_bytes())
@@ -85,7 +93,6 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
                 if until is None and not samples and world.lost():  # a backlog still holds the world's words
                     log.warning("the world of run %s is gone for %g s; closing the log", run, orphan_timeout)
                     break
-                idle.busy() if samples else idle.wait()
         except KeyboardInterrupt:
             log.info("monitor interrupted; closing the log")
         finally:

@@ -100,7 +100,7 @@ def links(series: Series, out: Path, name: str, robots: int) -> Path:
     top.set_title(f"{name}: connectivity of the group of {robots} robots (Fig. 6)"
                   + (" — shaded: disconnected" if split.any() else ""), fontsize=11)
     top.legend(loc="lower right", fontsize=8)
-    middle.plot(ticks, series.lambda2, color="tab:green", linewidth=0.8)
+    middle.plot(series.lambda2_ticks, series.lambda2, color="tab:green", linewidth=0.8)
     middle.set_ylabel("λ2")
     breaks = np.asarray(series.breaks)
     bottom.vlines(ticks[breaks > 0], 0, breaks[breaks > 0], color="tab:red", linewidth=0.6)

@@ -11,6 +11,7 @@ import queue
 import signal
 import threading
 import time
+from multiprocessing.connection import wait
 
 from monitor.auditor import METADATA, WRITE, Inline
 from monitor.robots import ADVANCE, CLOSE, FINISH, Answer
@@ -18,6 +19,8 @@ from tether.errors import RunError
 
 log = logging.getLogger("tether.monitor")
 READY = "ready"
+SEND_EVERY = 2e-3  # seconds a batch may wait in the loop before it goes down the pipe
+SEND_AT = 512      # items that send a batch at once
 CONTROL = (ADVANCE, CLOSE, FINISH, WRITE, METADATA)
 
 
@@ -29,8 +32,13 @@ def serve(inbox, outbox, make, *args) -> None:
     outbox.send(READY)
     while True:
         try:
-            if not inbox.poll(0.2):
+            ready = wait([inbox, *handler.feeds], timeout=0.2)
+            if not ready:
                 handler.idle()
+                continue
+            if inbox not in ready:
+                for feed in ready:
+                    handler.receive(feed)
                 continue
             batch = inbox.recv()
         except (EOFError, OSError):
@@ -55,7 +63,7 @@ class Worker(Inline):
         self.process.start()
         inbox.close()
         outbox.close()
-        self.batch, self.alive, self.lost, self.done = [], True, 0, False
+        self.batch, self.alive, self.lost, self.done, self.sent = [], True, 0, False, 0.0
         self.answers: queue.SimpleQueue = queue.SimpleQueue()
         self.counts = {"violations": 0, "unaudited": 0, "audited": 0, "violators": {}}
         try:
@@ -84,9 +92,13 @@ class Worker(Inline):
     def metadata(self, name: str, data: dict) -> None:
         self.batch.append((METADATA, name, data))
 
-    def flush(self, wait: float = 0.0) -> list[Answer]:
-        """Send the batch so far; return the answers that have arrived (waiting up to `wait` s)."""
-        if self.batch:
+    def flush(self, wait: float = 0.0, force: bool = False) -> list[Answer]:
+        """Send the batch so far if `force`, if it is SEND_AT items long or has waited SEND_EVERY
+        seconds (fewer, larger pipe writes); return the answers that have arrived (waiting up to
+        `wait` s)."""
+        now = time.monotonic()
+        if self.batch and (force or len(self.batch) >= SEND_AT or now - self.sent >= SEND_EVERY):
+            self.sent = now
             if self.alive:
                 try:
                     self.outbox.send(self.batch)
@@ -112,9 +124,9 @@ class Worker(Inline):
         return answers
 
     def _until(self, test, timeout: float) -> list[Answer]:
-        answers, until = self.flush(), time.monotonic() + timeout
+        answers, until = self.flush(force=True), time.monotonic() + timeout
         while self.alive and not self.done and not any(test(a) for a in answers) and time.monotonic() < until:
-            answers += self.flush(wait=0.1)
+            answers += self.flush(wait=0.1, force=True)
         return answers
 
     def close(self, timeout: float = 60.0) -> list[Answer]:
@@ -158,8 +170,8 @@ class Shards:
         self.counts["violators"] = dict(sorted(violators.items(), key=lambda kv: -kv[1])[:100])
         return answers
 
-    def flush(self, wait: float = 0.0) -> list[Answer]:
-        return self._merged([a for w in self.workers for a in w.flush(wait)])
+    def flush(self, wait: float = 0.0, force: bool = False) -> list[Answer]:
+        return self._merged([a for w in self.workers for a in w.flush(wait, force)])
 
     def close(self, timeout: float = 60.0) -> list[Answer]:
         for w in self.workers:

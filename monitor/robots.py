@@ -9,10 +9,10 @@ from dataclasses import dataclass, field
 
 from monitor import mirror
 from monitor.audit import Audit
-from monitor.schemas import dumps
 from tether.errors import WireError
 from tether.params import Params
-from tether.wire import Command, Reading, Rejection
+from tether.wire import Command, Reading
+from tether.wire.batch import decode_readings
 
 READING, COMMAND, ADVANCE, CLOSE, FINISH = "reading", "command", "advance", "close", "finish"
 SCHEMAS = {s["title"]: s for s in (mirror.READING_SCHEMA, mirror.COMMAND_SCHEMA)}
@@ -37,7 +37,11 @@ class RobotTraffic:
 
     def handle(self, batch: list) -> Answer:
         answer = Answer()
-        for kind, robot, key, payload, ns in batch:
+        places = [k for k, item in enumerate(batch) if item[0] == READING]
+        rows = decode_readings([batch[k][3] for k in places], self.dim)  # all readings at once
+        readings: dict[int, Reading | WireError] = {places[j]: exc for j, exc in rows.errors.items()}
+        readings.update((places[j], rows.reading(b)) for b, j in enumerate(rows.index))
+        for k, (kind, robot, key, payload, ns) in enumerate(batch):
             if kind == ADVANCE:
                 self.audit.advance(robot)
             elif kind == CLOSE:
@@ -46,7 +50,7 @@ class RobotTraffic:
                 answer.closed = True
             else:
                 try:
-                    self.one(kind, robot, key, payload, ns, answer.records)
+                    self.one(kind, robot, key, readings.get(k, payload), ns, answer.records)
                 except WireError as exc:
                     if self.auditing:
                         answer.rejections.append((exc.reason, exc.detail, key))
@@ -54,11 +58,12 @@ class RobotTraffic:
         answer.counts = self.audit.to_json()
         return answer
 
-    def one(self, kind: str, robot: int, key: str, payload: bytes, ns: int, records: list) -> None:
+    def one(self, kind: str, robot: int, key: str, payload, ns: int, records: list) -> None:
+        """One message: a reading comes decoded (a Reading, or the WireError that rejects it)."""
         if kind == READING:
-            message = Reading.decode(payload)
-            if message.dim != self.dim:
-                raise WireError(Rejection.SCHEMA, f"reading is {message.dim}D in a {self.dim}D run")
+            if isinstance(payload, WireError):
+                raise payload
+            message = payload
             if self.auditing:
                 self.audit.reading(robot, message)
             body, schema = (mirror.reading_json, mirror.READING_SCHEMA) if self.every else (None, None)
@@ -68,4 +73,4 @@ class RobotTraffic:
                 self.audit.command(robot, message)
             body, schema = (mirror.command_json, mirror.COMMAND_SCHEMA) if self.every else (None, None)
         if body is not None and message.tick % self.every == 0:
-            records.append((mirror.topic(key), schema["title"], dumps(body(message)), ns))
+            records.append((mirror.topic(key), schema["title"], body(message), ns))

@@ -58,7 +58,8 @@ CONNECTIVITY_SCHEMA = {
         "tick": {"type": "integer", "minimum": 0},
         "links": COUNT,
         "components": COUNT,
-        "lambda2": {"type": "number", "description": "algebraic connectivity (0: disconnected)"},
+        "lambda2": {"type": "number", "description": "algebraic connectivity (0: disconnected), as of lambda2_tick"},
+        "lambda2_tick": {"type": "integer", "description": "tick λ2 was last computed at (-1: not yet)"},
         "breaks": {**COUNT, "description": "links broken in the step that led here"},
         "held": {**COUNT, "description": "robots held still in the step that led here"},
         "held_steps": {**COUNT, "description": "world total so far"},
@@ -67,7 +68,7 @@ CONNECTIVITY_SCHEMA = {
         "unaudited": {**COUNT, "description": "readings or commands the audit could not pair so far"},
     },
     "patternProperties": untyped(broken_links=rows((2, 2), {"type": "integer"}, "robot index pairs")),
-    "required": ["tick", "links", "components", "broken_links", "lambda2"],
+    "required": ["tick", "links", "components", "broken_links", "lambda2", "lambda2_tick"],
 }
 
 VIOLATION_SCHEMA = {
@@ -93,8 +94,11 @@ def state_json(state: State) -> dict:
 
 
 def connectivity_json(c: Connectivity, held: int = 0, held_steps: int = 0, rejected: int = 0,
-                      violations: int = 0, unaudited: int = 0) -> dict:
-    return {**c.to_json(), "breaks": int(len(c.broken)), "held": held, "held_steps": held_steps,
+                      violations: int = 0, unaudited: int = 0, lambda2: tuple[float, int] | None = None) -> dict:
+    """`lambda2`: the last (value, tick) computed, when λ2 is not computed on every tick."""
+    value, at = (c.lambda2, c.tick) if lambda2 is None else lambda2
+    return {**c.to_json(), "lambda2": value if value == value else 0.0, "lambda2_tick": at if value == value else -1,
+            "breaks": int(len(c.broken)), "held": held, "held_steps": held_steps,
             "rejected": rejected, "violations": violations, "unaudited": unaudited}
 
 

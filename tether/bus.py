@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import json
 import signal
+import threading
 import time
+from collections import deque
 from pathlib import Path
 from typing import Iterable
 
@@ -71,6 +73,47 @@ def drain(handler, limit: int = 1 << 30) -> list:
             break
         items.append(item)
     return items
+
+
+class Pump:
+    """A thread that waits on one FIFO subscriber, blocked in its `recv` (no polling), and moves
+    what arrives to the process's loop in bursts: `take(timeout)` returns the samples so far,
+    waiting up to `timeout` s for the first, so a loop with nothing to do sleeps in the kernel.
+    At most `capacity` samples wait here; beyond that the pump stops draining the subscriber,
+    whose FIFO then fills and holds the publishers back (BLOCK congestion control), as before."""
+
+    def __init__(self, subscriber, capacity: int = FIFO_CAPACITY, name: str = "tether-pump"):
+        self.subscriber, self.capacity = subscriber, capacity
+        self.items: deque = deque()
+        self.ready = threading.Condition()
+        self.closed = False
+        threading.Thread(target=self._run, name=name, daemon=True).start()
+
+    def _run(self) -> None:
+        while True:
+            try:
+                burst = [self.subscriber.recv()]
+            except Exception:  # the subscriber or its session closed
+                with self.ready:
+                    self.closed = True
+                    self.ready.notify_all()
+                return
+            burst += drain(self.subscriber, self.capacity)
+            with self.ready:
+                while len(self.items) >= self.capacity and not self.closed:
+                    self.ready.wait(0.1)
+                self.items.extend(burst)
+                self.ready.notify_all()
+
+    def take(self, timeout: float = 0.0, limit: int = 1 << 30) -> list:
+        with self.ready:
+            if not self.items and timeout > 0 and not self.closed:
+                self.ready.wait(timeout)
+            items = self.items
+            out = [items.popleft() for _ in range(min(limit, len(items)))]
+            if out:
+                self.ready.notify_all()
+        return out
 
 
 class Idle:

@@ -34,6 +34,8 @@ MIRROR = typer.Option(True, "--mirror/--no-mirror", help="Record every robot's r
 EVERY = typer.Option(1, "--every", min=1, help="Record the per-robot mirror and /scene on every N-th tick only "
                                                "(/world/state and /monitor/connectivity: always every tick).")
 RANGES = typer.Option(False, "--ranges/--no-ranges", help="Draw each robot's sensing range on /scene.")
+LAMBDA2_EVERY = typer.Option(0, "--lambda2-every", min=0, help="Compute λ2 on every N-th tick (0: every tick up to "
+                                                               "256 robots, every 10th above).")
 
 
 @contextmanager
@@ -88,7 +90,8 @@ def run(scenario: str = SCENARIO, agents: int = typer.Option(2, "--agents", "-k"
         deadline: float = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands."),
         run_name: Optional[str] = typer.Option(None, "--run", help="Run name (default: scenario-pid)."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line."),
-        mirror: bool = MIRROR, every: int = EVERY, ranges: bool = RANGES):
+        mirror: bool = MIRROR, every: int = EVERY, ranges: bool = RANGES,
+        lambda2_every: int = LAMBDA2_EVERY):
     """Run world, agents and monitor as separate processes on loopback, end to end."""
     from tether import launch
 
@@ -96,7 +99,8 @@ def run(scenario: str = SCENARIO, agents: int = typer.Option(2, "--agents", "-k"
         changes = overrides(robots, bound, cost, noise)
         loaded = load(scenario, changes)
         plan = launch.Plan(scenario, agents, ticks, seed, out, summary, endpoint, deadline, run=run_name,
-                           scenario_args=as_flags(changes), mirror=mirror, every=every, ranges=ranges)
+                           scenario_args=as_flags(changes), mirror=mirror, every=every, ranges=ranges,
+                           lambda2_every=lambda2_every)
         typer.echo(f"tether run: {loaded.name}, {loaded.robots} robots, {agents} agent processes -> {out}", err=True)
         result = launch.run(plan, loaded.robots, None if quiet else progress_bar)
         if not quiet:
@@ -172,7 +176,7 @@ def monitor(run_name: str = RUN, out: Path = typer.Option(Path("runs/run.mcap"),
             listen: list[str] = LISTEN, connect: list[str] = CONNECT, mode: str = MODE,
             zenoh_config_file: Optional[Path] = ZCONF,
             info_timeout: float = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world."),
-            mirror: bool = MIRROR, every: int = EVERY, ranges: bool = RANGES,
+            mirror: bool = MIRROR, every: int = EVERY, ranges: bool = RANGES, lambda2_every: int = LAMBDA2_EVERY,
             orphan_timeout: float = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back."),
             verbose: bool = VERBOSE):
     """The monitor alone: checks connectivity of every tick, audits every step, writes the MCAP log."""
@@ -183,7 +187,7 @@ def monitor(run_name: str = RUN, out: Path = typer.Option(Path("runs/run.mcap"),
     bus.stop_on_sigterm()
     with clean_errors():
         result = node.main(zenoh_config(mode, listen, connect, zenoh_config_file), run_name, out, summary, info_timeout,
-                           recording=node.Recording(mirror, every, ranges), orphan_timeout=orphan_timeout)
+                           recording=node.Recording(mirror, every, ranges, lambda2_every), orphan_timeout=orphan_timeout)
         typer.echo(summary_text(result, AUDIT))
 
 

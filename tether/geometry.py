@@ -9,7 +9,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, laplacian
 from scipy.spatial import cKDTree
 
-DENSE_LAMBDA2_MAX = 1500
+DENSE_LAMBDA2_MAX = 128  # above this, sparse shift-invert is faster
 
 
 def links(positions: np.ndarray, d_max: float) -> np.ndarray:
@@ -39,7 +39,8 @@ def components(robots: int, pairs: np.ndarray) -> tuple[int, np.ndarray]:
 
 def lambda2(robots: int, pairs: np.ndarray) -> float:
     """Algebraic connectivity: the second-smallest eigenvalue of the link graph's Laplacian
-    (0 exactly when the group is disconnected)."""
+    (0 exactly when the group is disconnected). Small groups: one dense eigendecomposition;
+    larger ones: sparse shift-invert Lanczos near 0, about O(N^1.2) on these planar-like graphs."""
     if robots < 2:
         return 0.0
     if components(robots, pairs)[0] > 1:
@@ -47,13 +48,17 @@ def lambda2(robots: int, pairs: np.ndarray) -> float:
     lap = laplacian(adjacency(robots, pairs))
     if robots <= DENSE_LAMBDA2_MAX:
         return float(max(0.0, np.linalg.eigvalsh(lap.toarray())[1]))
-    from scipy.sparse.linalg import lobpcg
+    from scipy.sparse.linalg import ArpackError, eigsh, lobpcg
 
-    rng = np.random.default_rng(0)
-    x = rng.standard_normal((robots, 1))
-    ones = np.ones((robots, 1)) / np.sqrt(robots)
-    values, _ = lobpcg(lap.astype(float), x, Y=ones, largest=False, tol=1e-6, maxiter=500)
-    return float(max(0.0, values[0]))
+    try:  # the shift below 0 keeps L - σI positive definite, so its factorisation always exists
+        values = eigsh(lap.astype(float).tocsc(), k=2, sigma=-1e-2, which="LM", return_eigenvectors=False,
+                       tol=1e-10)
+        return float(max(0.0, np.sort(values)[1]))
+    except ArpackError:  # pragma: no cover (did not converge): the slower, sturdier solver
+        x = np.random.default_rng(0).standard_normal((robots, 1))
+        ones = np.ones((robots, 1)) / np.sqrt(robots)
+        values, _ = lobpcg(lap.astype(float), x, Y=ones, largest=False, tol=1e-8, maxiter=2000)
+        return float(max(0.0, values[0]))
 
 
 def pair_codes(robots: int, pairs: np.ndarray) -> np.ndarray:

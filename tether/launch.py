@@ -35,6 +35,7 @@ class Plan:
     mirror: bool = True   # record options of the monitor (see `tether monitor --help`)
     every: int = 1
     ranges: bool = False
+    lambda2_every: int = 0
 
 
 def free_port() -> int:
@@ -152,7 +153,7 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
         if on_progress is not None:
             follow_progress(world.stdout, on_progress)
         recording = ["--mirror" if plan.mirror else "--no-mirror", "--every", str(plan.every),
-                     "--ranges" if plan.ranges else "--no-ranges"]
+                     "--ranges" if plan.ranges else "--no-ranges", "--lambda2-every", str(plan.lambda2_every)]
         procs.start("monitor", ["monitor", *common, "--listen", monitor_at, "--connect", world_at,
                                 "--out", str(plan.out), "--summary", str(summary), *recording])
         for k, spec in enumerate(blocks(robots, plan.agents)):

@@ -48,9 +48,10 @@ def steps_of(params, sensed, state, leader) -> tuple[np.ndarray, int]:
 
 
 def simulate(scenario, ticks: int | None = None, seed: int | None = None, keep_positions: bool = False,
-             lambda2: bool = False, on_tick: Callable[[Connectivity], None] | None = None,
+             lambda2: bool | int = False, on_tick: Callable[[Connectivity], None] | None = None,
              noise: str | None = None) -> Result:
-    """Run `ticks` steps; connectivity is checked on every state from tick 0 to tick `ticks`."""
+    """Run `ticks` steps; connectivity is checked on every state from tick 0 to tick `ticks`.
+    `lambda2`: compute λ2 too, on every tick (True) or every n-th tick (n)."""
     ticks = scenario.ticks if ticks is None else ticks
     world = setup(scenario, seed, noise)
     state = initial(scenario, world)
@@ -59,7 +60,8 @@ def simulate(scenario, ticks: int | None = None, seed: int | None = None, keep_p
     previous = None
     started = time.perf_counter()
     for _ in range(ticks + 1):
-        c = check(state.tick, state.positions, world.params.d_max, previous, with_lambda2=lambda2)
+        c = check(state.tick, state.positions, world.params.d_max, previous,
+                  with_lambda2=bool(lambda2) and state.tick % int(lambda2) == 0)
         previous = c.pairs
         result.tally.add(c)
         result.links.append(c.links)

@@ -15,10 +15,12 @@ from tether import bus
 from tether.profile import Stages
 from tether.errors import RunError, WireError
 from tether.wire import Rejections, RunInfo, State, Status, keys
+from tether.wire.batch import encode_readings
 from world.model import WorldState, initial, observation, setup, transition
 from world.referee import Claims, Collector
 
 log = logging.getLogger("tether.world")
+SERVICE_EVERY = 5e-3  # seconds between looks at queries and claims while a tick waits for its commands
 
 
 @dataclass(frozen=True)
@@ -44,11 +46,12 @@ class World:
         self.monitors: set[str] = set()
         self.held_steps = 0
         self.stages = Stages()
-        self.declared = bus.declare_keys(session, (keys.command(run, rid) for rid in self.rids))
+        self.routes = {keys.command(run, rid): i for i, rid in enumerate(self.rids)}
+        self.declared = bus.declare_keys(session, self.routes)
         self.readings = [bus.publisher(session, keys.reading(run, rid)) for rid in self.rids]
         self.state_pub = bus.publisher(session, keys.state(run))
         self.status_pub = bus.publisher(session, keys.status(run))
-        self.commands = bus.subscriber(session, keys.commands(run))
+        self.commands = bus.Pump(bus.subscriber(session, keys.commands(run)), name="tether-commands")
         self.liveliness = session.liveliness().declare_subscriber(
             keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True)
         self.monitor_tokens = session.liveliness().declare_subscriber(
@@ -106,17 +109,21 @@ class World:
                         self.timing.drain_timeout)
 
     def collect(self, tick: int) -> Collector:
-        collector = Collector(self.run, tick, self.scenario.dim, self.claims)
-        idle, until = bus.Idle(), time.monotonic() + self.timing.deadline
-        while not collector.complete and time.monotonic() < until:
-            samples = bus.drain(self.commands)
+        collector = Collector(self.run, tick, self.scenario.dim, self.claims, self.routes)
+        until = time.monotonic() + self.timing.deadline
+        self.service(collector)
+        while not collector.complete:
+            left = until - time.monotonic()
+            if left <= 0:
+                break
+            samples = self.commands.take(timeout=min(SERVICE_EVERY, left))  # sleeps until commands come
             for sample in samples:
                 try:
                     collector.offer(str(sample.key_expr), sample.payload.to_bytes())
                 except WireError as exc:
                     self.rejections.add(exc)
-            busy = self.service(collector) or samples
-            idle.busy() if busy else idle.wait()
+            if not samples:
+                self.service(collector)
         return collector
 
     def publish(self, state: WorldState, held: np.ndarray) -> None:
@@ -126,9 +133,13 @@ class World:
     def step(self, state: WorldState) -> tuple[WorldState, np.ndarray]:
         with self.stages.stage("sensing"):
             sensed = observation(self.setup, state)
+        with self.stages.stage("encoding"):
+            obs = sensed.observation
+            payloads = encode_readings(state.tick, self.scenario.dim, obs.offsets, obs.ranges, obs.bearings,
+                                       sensed.goal, self.setup.leader)
         with self.stages.stage("publishing"):
-            for robot, pub in enumerate(self.readings):
-                pub.put(sensed.reading(robot, state.tick, self.setup.leader).encode())
+            for pub, payload in zip(self.readings, payloads):
+                pub.put(payload)
         with self.stages.stage("waiting"):
             collector = self.collect(state.tick)
         held = collector.held()

@@ -47,20 +47,23 @@ class Claims:
 class Collector:
     """The commands of one tick."""
 
-    def __init__(self, run: str, tick: int, dim: int, claims: Claims):
-        self.run, self.tick, self.claims = run, tick, claims
+    def __init__(self, run: str, tick: int, dim: int, claims: Claims, routes: dict[str, int] | None = None):
+        """`routes`: command key -> robot index, for the run's own keys (others are parsed)."""
+        self.run, self.tick, self.claims, self.routes = run, tick, claims, routes or {}
         self.steps = np.zeros((claims.robots, dim))
         self.answered = np.zeros(claims.robots, dtype=bool)
         self.expected = {r for r in range(claims.robots) if claims.owner(r) is not None}
 
     def offer(self, key: str, payload: bytes) -> int:
         """Accept one command sample or raise WireError; returns the robot index."""
-        parsed = keys.parse(key)
-        if parsed is None or parsed[1] != "command" or parsed[0] != self.run:
-            raise WireError(Rejection.UNKNOWN_KEY, "not a command key", key)
-        robot = keys.robot_index(parsed[2])
-        if robot is None or robot >= self.claims.robots:
-            raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed[2]!r} in this run", key)
+        robot = self.routes.get(key)
+        if robot is None:
+            parsed = keys.parse(key)
+            if parsed is None or parsed[1] != "command" or parsed[0] != self.run:
+                raise WireError(Rejection.UNKNOWN_KEY, "not a command key", key)
+            robot = keys.robot_index(parsed[2])
+            if robot is None or robot >= self.claims.robots:
+                raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed[2]!r} in this run", key)
         try:
             command = Command.decode(payload)
         except WireError as exc:

@@ -81,3 +81,24 @@ def test_scene_updates_validate_and_carry_the_fields_foxglove_requires(dim):
     broken = entities["broken/5"]
     assert broken["lifetime"]["sec"] == 1 and len(broken["lines"][0]["points"]) == 4
     assert "violation/r003/5" in entities and "r003" in entities["violation/r003/5"]["texts"][0]["text"]
+
+
+@pytest.mark.parametrize("neighbours, dim, goal", [(0, 2, False), (7, 2, True), (5, 3, False)])
+def test_mirror_messages_validate_and_carry_the_wire_values(neighbours, dim, goal):
+    from tether.wire import Command, Reading
+
+    rng = np.random.default_rng(neighbours)
+    reading = Reading(12, dim, rng.uniform(0, 13, neighbours) * 10.0 ** rng.integers(-6, 3, neighbours),
+                      rng.uniform(-np.pi, np.pi, (neighbours, dim - 1)), rng.normal(size=dim) if goal else None)
+    data = json.loads(mirror.reading_json(reading))
+    jsonschema.validate(data, mirror.READING_SCHEMA)
+    assert data["tick"] == 12 and data["dim"] == dim
+    np.testing.assert_allclose(data["ranges"], reading.ranges, rtol=10.0 ** (1 - mirror.DIGITS))
+    np.testing.assert_allclose(data["bearings"], reading.bearings.ravel(), rtol=10.0 ** (1 - mirror.DIGITS))
+    assert len(data["goal"]) == (dim if goal else 0)
+    command = Command(12, np.array([3e-7, -0.25, 1.5][:dim]), "a\"b")
+    data = json.loads(mirror.command_json(command))
+    jsonschema.validate(data, mirror.COMMAND_SCHEMA)
+    assert data["agent"] == "a\"b"
+    assert data["length"] == pytest.approx(np.linalg.norm(command.step), rel=1e-8)
+    np.testing.assert_allclose(data["step"], command.step, rtol=10.0 ** (1 - mirror.DIGITS))

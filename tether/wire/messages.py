@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import math
+import struct
 from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
 from tether.errors import WireError
 from tether.wire.codec import Rejection, array, field, number, pack, to_bytes, unpack
+
+
+_STEPS = {2: struct.Struct("<2d"), 3: struct.Struct("<3d")}
 
 
 def _dim(data: dict) -> int:
@@ -71,7 +76,12 @@ class Command:
     def decode(cls, payload: bytes) -> "Command":
         data = unpack(payload, "command")
         dim = _dim(data)
-        return cls(_tick(data), array(data, "step", dim, rows=1)[0], field(data, "agent", str))
+        tick, raw = _tick(data), data.get("step")
+        if type(raw) is bytes and len(raw) == 8 * dim:  # the common case, without numpy's per-call cost
+            values = _STEPS[dim].unpack(raw)
+            if all(map(math.isfinite, values)):
+                return cls(tick, np.array(values), field(data, "agent", str))
+        return cls(tick, array(data, "step", dim, rows=1)[0], field(data, "agent", str))
 
 
 @dataclass(frozen=True, eq=False)
