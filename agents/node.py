@@ -109,6 +109,8 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
                                for sample in bus.drain(robot.readings)] + [(last, s) for s in waiting]
                     scan = time.monotonic() + max(FULL_SCAN, SCAN_PER_ROBOT * len(mine))
                 if pending:
+                    if not readings:
+                        stages.begin()  # the run's own cost starts with its first reading
                     readings += len(pending)
                     with stages.stage("decoding"):
                         decoded = controllers.decode_many((robot.rid, sample.payload.to_bytes()) for robot, sample in pending)

@@ -1,6 +1,7 @@
-"""`make bench`: for each swarm size, tether (a real `tether run`), the ceiling (raw zenoh
-lockstep of the same pattern) and the floor (in process, no bus), each in fresh processes,
-medians of --repeats runs. Writes bench/results/bench.json and bench/results/bench.md.
+"""`make bench`: for each swarm size, tether (a real `tether run`, recording everything), tether
+with the lean log (LEAN), the ceiling (raw zenoh lockstep of the same pattern) and the floor (in
+process, no bus), each in fresh processes, medians of --repeats runs, with each process's CPU
+time over the ticks. Writes bench/results/bench.json and bench/results/bench.md.
 
     python -m bench [--sizes 32,256,1024,10000] [--repeats 3] [--agents 2] [--quick]"""
 
@@ -35,13 +36,17 @@ def ticks_for(robots: int, quick: bool) -> int:
     return max(3, ticks // 4) if quick else ticks
 
 
-def tether_run(robots: int, agents: int, ticks: int) -> dict:
+LEAN = ["--no-mirror", "--every", "10"]  # the lean log: no per-robot mirror, /scene every 10th tick
+
+
+def tether_run(robots: int, agents: int, ticks: int, recording: list[str] = ()) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out, summary = Path(tmp) / "bench.mcap", Path(tmp) / "bench.json"
         cmd = [sys.executable, "-m", "tether", "run", *scenario_args(robots), "--agents", str(agents), "--ticks",
-               str(ticks), "--out", str(out), "--summary", str(summary), "--quiet", "--deadline", "30"]
-        if robots >= DECIMATE_FROM:
+               str(ticks), "--out", str(out), "--summary", str(summary), "--quiet", "--deadline", "60"]
+        if robots >= DECIMATE_FROM and not recording:
             cmd += ["--every", "10"]
+        cmd += list(recording)
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         sampler = Sampler(proc.pid)
         _, err = proc.communicate(timeout=3600)
@@ -49,17 +54,36 @@ def tether_run(robots: int, agents: int, ticks: int) -> dict:
         if proc.returncode != 0:
             raise RuntimeError(f"tether run failed: {err[-2000:]}")
         result = json.loads(summary.read_text())
+        result["command"] = cmd[2:]
         result["peak_rss_mb"] = peaks
+        result["cpu_seconds"] = cpu_of(result.get("profile", {}))
+        result["cpu_ms_per_tick"] = 1e3 * sum(result["cpu_seconds"].values()) / max(1, result["ticks"])
+        complete = (result["phase"] == "done" and result["agents"] == agents and not result["held_steps"]
+                    and result["ticks"] == ticks)
+        result["complete"] = complete
+        if not complete:
+            print(f"warning: incomplete run (phase {result['phase']}, {result['agents']} agents, "
+                  f"{result['held_steps']} held steps): {err[-500:]}", file=sys.stderr)
         result["mcap_bytes"] = out.stat().st_size
         result["mcap_bytes_per_tick"] = out.stat().st_size / max(1, result["ticks"])
         return result
 
 
+def cpu_of(profile: dict) -> dict:
+    """CPU seconds of each kind of process over the run's ticks (start-up excluded), from the
+    processes' own reports: world, agents (summed), monitor loop, monitor helpers."""
+    monitor = profile.get("monitor", {})
+    return {"world": profile.get("world", {}).get("cpu_seconds", 0.0),
+            "agents": sum(a.get("cpu_seconds", 0.0) for a in profile.get("agents", {}).values()),
+            "monitor": monitor.get("cpu_seconds", 0.0), "monitor_helpers": monitor.get("workers_cpu_seconds", 0.0)}
+
+
 def floor(robots: int, ticks: int) -> dict:
     code = ("import json, sys, time\nfrom tether.scenario import resolve\nfrom tether.sim import simulate\n"
+            "from monitor.check import lambda2_every\n"
             "from tether.profile import peak_rss_mb\n"
             f"s = resolve({scenario_args(robots)[0]!r}" + (f", robots={robots})" if robots != 32 else ")") + "\n"
-            f"r = simulate(s, ticks={ticks}, lambda2=True)\n"
+            f"r = simulate(s, ticks={ticks}, lambda2=lambda2_every({robots}))\n"
             "print(json.dumps({'ticks': r.ticks, 'seconds': r.wall_seconds, 'ticks_per_second': r.ticks / r.wall_seconds,"
             " 'peak_rss_mb': peak_rss_mb()}))\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=3600)
@@ -82,39 +106,49 @@ def median_of(runs: list[dict], key: str) -> float:
 
 def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
     ticks = ticks_for(robots, quick)
-    runs = {"tether": [], "ceiling": [], "floor": []}
-    for k in range(repeats):  # interleaved, so drift on a shared machine hits all three alike
+    runs = {"tether": [], "lean": [], "ceiling": [], "floor": []}
+    for k in range(repeats):  # interleaved, so drift on a shared machine hits all of them alike
         runs["ceiling"].append(ceiling.run(robots, agents, ticks))
         runs["tether"].append(tether_run(robots, agents, ticks))
+        runs["lean"].append(tether_run(robots, agents, ticks, LEAN))
         runs["floor"].append(floor(robots, ticks))
-        log(f"  N={robots} run {k + 1}/{repeats}: tether {runs['tether'][-1]['ticks_per_second']:.1f}, "
-            f"ceiling {runs['ceiling'][-1]['ticks_per_second']:.1f}, floor {runs['floor'][-1]['ticks_per_second']:.1f} ticks/s")
-    t, c, f = (median_of(runs[name], "ticks_per_second") for name in ("tether", "ceiling", "floor"))
+        log(f"  N={robots} run {k + 1}/{repeats}: " + ", ".join(
+            f"{name} {runs[name][-1]['ticks_per_second']:.1f}" for name in runs) + " ticks/s")
+    rate = {name: median_of(runs[name], "ticks_per_second") for name in runs}
+    cpu = {name: median_of(runs[name], "cpu_ms_per_tick") for name in ("tether", "lean", "ceiling")}
     peaks: dict[str, float] = {}
-    for r in runs["tether"]:
+    for r in runs["tether"] + runs["lean"]:
         for name, mb in r["peak_rss_mb"].items():
             kind = name.split(":")[0]
             peaks[kind] = max(peaks.get(kind, 0.0), mb)
-    stages = breakdown(runs["tether"])
     return {"robots": robots, "agents": agents, "ticks": ticks, "repeats": repeats,
-            "tether_ticks_per_second": t, "ceiling_ticks_per_second": c, "floor_ticks_per_second": f,
-            "tether_over_ceiling": t / c, "tether_over_floor": t / f,
-            "tether_us_per_robot_tick": 1e6 / (t * robots),
+            "tether_ticks_per_second": rate["tether"], "lean_ticks_per_second": rate["lean"],
+            "ceiling_ticks_per_second": rate["ceiling"], "floor_ticks_per_second": rate["floor"],
+            "tether_over_ceiling": rate["tether"] / rate["ceiling"], "lean_over_ceiling": rate["lean"] / rate["ceiling"],
+            "tether_over_floor": rate["tether"] / rate["floor"],
+            "tether_us_per_robot_tick": 1e6 / (rate["tether"] * robots),
+            "cpu_ms_per_tick": cpu, "cpu_us_per_robot_tick": {k: 1e3 * v / robots for k, v in cpu.items()},
+            "complete": all(r["complete"] for r in runs["tether"] + runs["lean"]),
             "mcap_bytes_per_tick": median_of(runs["tether"], "mcap_bytes_per_tick"),
-            "peak_rss_mb": peaks, "breakdown_ms_per_tick": stages, "runs": runs}
+            "lean_mcap_bytes_per_tick": median_of(runs["lean"], "mcap_bytes_per_tick"),
+            "peak_rss_mb": peaks, "breakdown_ms_per_tick": breakdown(runs["tether"]),
+            "cpu_breakdown_ms_per_tick": {
+                kind: round(statistics.median(1e3 * r["cpu_seconds"][kind] / r["ticks"] for r in runs["tether"]), 3)
+                for kind in ("world", "agents", "monitor", "monitor_helpers")},
+            "runs": runs}
 
 
 def breakdown(runs: list[dict]) -> dict:
-    """Median per-tick milliseconds of each stage: the world's sensing, publishing, waiting and
-    applying; the agents' decoding, steering and publishing (summed over agent processes)."""
+    """Median per-tick milliseconds of each stage: the world's sensing, encoding, publishing,
+    waiting and applying; the agents' decoding, steering and publishing (summed over agents)."""
     rows = []
     for r in runs:
         ticks = max(1, r["ticks"])
         world = r.get("profile", {}).get("world", {})
-        row = {f"world_{k[:-8]}": 1e3 * v / ticks for k, v in world.items() if k.endswith("_seconds")}
+        row = {f"world_{k[:-8]}": 1e3 * v / ticks for k, v in world.items() if k.endswith("_seconds") and k != "cpu_seconds"}
         for profile in r.get("profile", {}).get("agents", {}).values():
             for k, v in profile.items():
-                if k.endswith("_seconds"):
+                if k.endswith("_seconds") and k != "cpu_seconds":
                     row[f"agents_{k[:-8]}"] = row.get(f"agents_{k[:-8]}", 0.0) + 1e3 * v / ticks
         rows.append(row)
     names = sorted({k for row in rows for k in row})
@@ -122,15 +156,30 @@ def breakdown(runs: list[dict]) -> dict:
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| N | ticks | tether ticks/s | ceiling ticks/s | floor ticks/s | tether ÷ ceiling | tether ÷ floor | µs per robot-tick | MCAP bytes/tick | peak RSS MB (world / agent / monitor / monitor worker) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| N | ticks | tether ticks/s | lean-log ticks/s | ceiling ticks/s | floor ticks/s | tether ÷ ceiling | "
+             "lean ÷ ceiling | tether ÷ floor | µs per robot-tick | complete |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['robots']} | {r['ticks']} | {r['tether_ticks_per_second']:.1f} | {r['lean_ticks_per_second']:.1f} | "
+                     f"{r['ceiling_ticks_per_second']:.1f} | {r['floor_ticks_per_second']:.1f} | "
+                     f"{r['tether_over_ceiling']:.2f} | {r['lean_over_ceiling']:.2f} | {r['tether_over_floor']:.2f} | "
+                     f"{r['tether_us_per_robot_tick']:.1f} | {'yes' if r['complete'] else 'NO'} |")
+    lines += ["", "CPU time over the ticks, all processes summed (start-up excluded), and where tether's goes "
+              "(ms per tick, medians):", "",
+              "| N | tether | lean log | ceiling | tether ÷ ceiling | µs per robot-tick (tether / ceiling) | "
+              "world | agents | monitor loop | monitor helpers |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        c, u, b = r["cpu_ms_per_tick"], r["cpu_us_per_robot_tick"], r["cpu_breakdown_ms_per_tick"]
+        lines.append(f"| {r['robots']} | {c['tether']:.2f} | {c['lean']:.2f} | {c['ceiling']:.2f} | "
+                     f"{c['tether'] / c['ceiling']:.1f} | {u['tether']:.1f} / {u['ceiling']:.1f} | {b['world']:.2f} | "
+                     f"{b['agents']:.2f} | {b['monitor']:.2f} | {b['monitor_helpers']:.2f} |")
+    lines += ["", "Peak RSS (MB) and log size:", "",
+              "| N | world | agent | monitor | monitor helper | MCAP bytes/tick | lean-log bytes/tick |", "|---|---|---|---|---|---|---|"]
     for r in rows:
         p = r["peak_rss_mb"]
-        rss = " / ".join(f"{p.get(k, 0):.0f}" for k in ("world", "agent", "monitor", "monitor-worker"))
-        lines.append(f"| {r['robots']} | {r['ticks']} | {r['tether_ticks_per_second']:.1f} | {r['ceiling_ticks_per_second']:.1f} | "
-                     f"{r['floor_ticks_per_second']:.1f} | {r['tether_over_ceiling']:.2f} | {r['tether_over_floor']:.2f} | "
-                     f"{r['tether_us_per_robot_tick']:.1f} | {r['mcap_bytes_per_tick']:.0f} | {rss} |")
-    lines += ["", "Per-tick breakdown (ms, medians):", ""]
+        lines.append(f"| {r['robots']} | " + " | ".join(f"{p.get(k, 0):.0f}" for k in ("world", "agent", "monitor", "monitor-worker"))
+                     + f" | {r['mcap_bytes_per_tick']:.0f} | {r['lean_mcap_bytes_per_tick']:.0f} |")
+    lines += ["", "Wall time per stage (ms per tick, medians; agents summed over processes):", ""]
     names = sorted({k for r in rows for k in r["breakdown_ms_per_tick"]})
     lines.append("| N | " + " | ".join(names) + " |")
     lines.append("|---|" + "---|" * len(names))

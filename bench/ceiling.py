@@ -56,10 +56,10 @@ def world(args) -> dict:
             time.sleep(0.01)
         time.sleep(0.2)
         bus.settle()
-        idle, started = bus.Idle(), None
+        idle, started, cpu = bus.Idle(), None, 0.0
         for tick in range(args.ticks + args.warmup):
             if tick == args.warmup:
-                started = time.perf_counter()
+                started, cpu = time.perf_counter(), time.process_time()
             body = payload(tick, READING_BYTES)
             for pub in pubs:
                 pub.put(body)
@@ -68,14 +68,14 @@ def world(args) -> dict:
                 got = bus.drain(commands)
                 answered += sum(1 for s in got if tick_of(s) == tick)
                 idle.busy() if got else idle.wait()
-        seconds = time.perf_counter() - started
+        seconds, cpu = time.perf_counter() - started, time.process_time() - cpu
         session.put(control(run, "done"), b"", congestion_control=zenoh.CongestionControl.BLOCK)
         time.sleep(0.3)
     return {"ticks": args.ticks, "seconds": seconds, "ticks_per_second": args.ticks / seconds,
-            "peak_rss_mb": peak_rss_mb()}
+            "peak_rss_mb": peak_rss_mb(), "cpu_seconds": cpu}
 
 
-def agent(args) -> None:
+def agent(args) -> dict:
     run, n = args.run, args.robots
     with bus.open_session(conf(["tcp/127.0.0.1:0"], args.connect)) as session:
         mine = parse_robots(args.mine)
@@ -84,7 +84,7 @@ def agent(args) -> None:
         done = bus.subscriber(session, control(run, "done"), 4)
         token = session.liveliness().declare_token(control(run, f"agent{args.mine}"))
         bus.settle()
-        idle = bus.Idle()
+        idle, cpu = bus.Idle(), time.process_time()
         while done.try_recv() is None:
             busy = False
             for sub, pub in zip(subs, pubs):
@@ -93,9 +93,10 @@ def agent(args) -> None:
                     busy = True
             idle.busy() if busy else idle.wait()
         token.undeclare()
+    return {"cpu_seconds": time.process_time() - cpu}
 
 
-def monitor(args) -> None:
+def monitor(args) -> dict:
     run, n = args.run, args.robots
     with bus.open_session(conf([args.listen], args.connect)) as session:
         declared = bus.declare_keys(session, (key for i in range(n)  # noqa: F841 (kept alive)
@@ -104,12 +105,13 @@ def monitor(args) -> None:
         done = bus.subscriber(session, control(run, "done"), 4)
         token = session.liveliness().declare_token(control(run, "monitor"))
         bus.settle()
-        idle, count = bus.Idle(), 0
+        idle, count, cpu = bus.Idle(), 0, time.process_time()
         while done.try_recv() is None:
             got = bus.drain(traffic)
             count += len(got)
             idle.busy() if got else idle.wait()
         token.undeclare()
+    return {"cpu_seconds": time.process_time() - cpu}
 
 
 def run(robots: int, agents: int, ticks: int, warmup: int = 3) -> dict:
@@ -118,19 +120,25 @@ def run(robots: int, agents: int, ticks: int, warmup: int = 3) -> dict:
     base = [sys.executable, "-m", "bench.ceiling", "--run", name, "--robots", str(robots)]
     world_p = subprocess.Popen([*base, "world", "--listen", world_at, "--agents", str(agents), "--ticks", str(ticks),
                                 "--warmup", str(warmup)], stdout=subprocess.PIPE, text=True)
-    others = [subprocess.Popen([*base, "monitor", "--listen", monitor_at, "--connect", world_at])]
-    others += [subprocess.Popen([*base, "agent", "--mine", spec, "--connect", world_at, "--connect", monitor_at])
-               for spec in blocks(robots, agents)]
+    others = [subprocess.Popen([*base, "monitor", "--listen", monitor_at, "--connect", world_at],
+                               stdout=subprocess.PIPE, text=True)]
+    others += [subprocess.Popen([*base, "agent", "--mine", spec, "--connect", world_at, "--connect", monitor_at],
+                                stdout=subprocess.PIPE, text=True) for spec in blocks(robots, agents)]
     try:
         out, _ = world_p.communicate(timeout=1800)
-        for p in others:
-            p.wait(60)
+        result = json.loads(out.strip().splitlines()[-1])
+        cpu = {"world": result["cpu_seconds"], "monitor": 0.0, "agents": 0.0}
+        for k, p in enumerate(others):
+            text, _ = p.communicate(timeout=600)
+            cpu["monitor" if k == 0 else "agents"] += json.loads(text.strip().splitlines()[-1])["cpu_seconds"]
     finally:
         for p in (world_p, *others):
             if p.poll() is None:
                 p.kill()
                 p.wait()
-    return json.loads(out.strip().splitlines()[-1])
+    result["cpu_seconds"] = cpu  # each process's CPU time over the ticks (start-up excluded)
+    result["cpu_ms_per_tick"] = 1e3 * sum(cpu.values()) / ticks
+    return result
 
 
 def main() -> None:
@@ -155,9 +163,9 @@ def main() -> None:
     if args.role == "world":
         print(json.dumps(world(args)), flush=True)
     elif args.role == "agent":
-        agent(args)
+        print(json.dumps(agent(args)), flush=True)
     elif args.role == "monitor":
-        monitor(args)
+        print(json.dumps(monitor(args)), flush=True)
     else:
         print(json.dumps(run(args.robots, args.layout_agents, args.layout_ticks)))
 

@@ -73,10 +73,12 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
         token = session.liveliness().declare_token(keys.monitor(run, name or f"m{session.zid()}"))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         bus.settle()
-        until = None
+        until, cpu_from = None, None
         try:
             while until is None or time.monotonic() < until:
                 samples = traffic.take(timeout=WAKE, limit=4096)
+                if cpu_from is None and monitor.positions is not None:
+                    cpu_from = time.process_time()  # the run's own cost starts with its first state
                 records = []
                 for sample in samples:
                     records += monitor.on_sample(str(sample.key_expr), sample.payload.to_bytes())
@@ -100,6 +102,8 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
             recorder.write(monitor.close_audit())
             audit.finish()
             result = monitor.summary(str(out))
+            result["profile"]["monitor"].update(cpu_seconds=round(time.process_time() - (cpu_from or time.process_time()), 6),
+                                                workers_cpu_seconds=round(sum(w.cpu for w in (*shards, recorder)), 6))
             recorder.metadata("summary", result)
             recorder.finish()
         size = Path(out).stat().st_size

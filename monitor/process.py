@@ -30,14 +30,15 @@ def serve(inbox, outbox, make, *args) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     handler = make(*args)
     outbox.send(READY)
+    ready = time.process_time()
     while True:
         try:
-            ready = wait([inbox, *handler.feeds], timeout=0.2)
-            if not ready:
+            woken = wait([inbox, *handler.feeds], timeout=0.2)
+            if not woken:
                 handler.idle()
                 continue
-            if inbox not in ready:
-                for feed in ready:
+            if inbox not in woken:
+                for feed in woken:
                     handler.receive(feed)
                 continue
             batch = inbox.recv()
@@ -45,6 +46,7 @@ def serve(inbox, outbox, make, *args) -> None:
             handler.abandon()
             return
         answer = handler.handle(batch)
+        answer.cpu_seconds = time.process_time() - ready
         outbox.send(answer)
         if answer.finished:
             return
@@ -63,7 +65,7 @@ class Worker(Inline):
         self.process.start()
         inbox.close()
         outbox.close()
-        self.batch, self.alive, self.lost, self.done, self.sent = [], True, 0, False, 0.0
+        self.batch, self.alive, self.lost, self.done, self.sent, self.cpu = [], True, 0, False, 0.0, 0.0
         self.answers: queue.SimpleQueue = queue.SimpleQueue()
         self.counts = {"violations": 0, "unaudited": 0, "audited": 0, "violators": {}}
         try:
@@ -116,6 +118,7 @@ class Worker(Inline):
                     self.done = True
                     break
                 answers.append(answer)
+                self.cpu = answer.cpu_seconds
                 if answer.counts:
                     self.counts = answer.counts
                 wait = 0.0

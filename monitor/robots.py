@@ -26,6 +26,7 @@ class Answer:
     counts: dict = field(default_factory=dict)
     closed: bool = False  # the audit has closed (the answer to CLOSE)
     finished: bool = False  # the worker is leaving (the answer to FINISH)
+    cpu_seconds: float = 0.0  # the helper process's CPU time since it was ready
 
 
 class RobotTraffic:

@@ -5,18 +5,21 @@ silently), FIFO channel handlers drained by the process's own loop."""
 from __future__ import annotations
 
 import json
+import logging
 import signal
 import threading
 import time
 from collections import deque
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Iterator
 
 import zenoh
 
 from tether.errors import ConfigError, RunError
 from tether.wire import RunInfo, keys
 
+log = logging.getLogger("tether.bus")
 FIFO_CAPACITY = 1 << 16
 MODES = ("peer", "client", "router")
 
@@ -42,11 +45,22 @@ def config(mode: str = "peer", listen: Iterable[str] = (), connect: Iterable[str
     return conf
 
 
-def open_session(conf: zenoh.Config) -> zenoh.Session:
+@contextmanager
+def open_session(conf: zenoh.Config) -> Iterator[zenoh.Session]:
+    """The session, closed on the way out. Zenoh bounds a close in time; a session holding tens of
+    thousands of declarations can take longer, which is logged, not raised: the process is
+    leaving, and the OS closes its sockets anyway."""
     try:
-        return zenoh.open(conf)
+        session = zenoh.open(conf)
     except zenoh.ZError as exc:
         raise ConfigError(f"cannot open zenoh session: {exc}") from None
+    try:
+        yield session
+    finally:
+        try:
+            session.close()
+        except zenoh.ZError as exc:
+            log.warning("closing the zenoh session: %s", exc)
 
 
 def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
@@ -83,7 +97,9 @@ class Pump:
     whose FIFO then fills and holds the publishers back (BLOCK congestion control), as before."""
 
     def __init__(self, subscriber, capacity: int = FIFO_CAPACITY, name: str = "tether-pump"):
-        self.subscriber, self.capacity = subscriber, capacity
+        # the pump blocks on the subscriber's channel, not on the subscriber itself, which stays
+        # free to be undeclared from the loop (the channel then ends, and so does the pump)
+        self.subscriber, self.channel, self.capacity = subscriber, subscriber.handler, capacity
         self.items: deque = deque()
         self.ready = threading.Condition()
         self.closed = False
@@ -92,13 +108,13 @@ class Pump:
     def _run(self) -> None:
         while True:
             try:
-                burst = [self.subscriber.recv()]
+                burst = [self.channel.recv()]
             except Exception:  # the subscriber or its session closed
                 with self.ready:
                     self.closed = True
                     self.ready.notify_all()
                 return
-            burst += drain(self.subscriber, self.capacity)
+            burst += drain(self.channel, self.capacity)
             with self.ready:
                 while len(self.items) >= self.capacity and not self.closed:
                     self.ready.wait(0.1)

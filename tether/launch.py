@@ -29,7 +29,7 @@ class Plan:
     summary: Path | None = None
     endpoint: str | None = None
     deadline: float = 1.0
-    start_timeout: float = 60.0
+    start_timeout: float | None = None  # None: 60 s plus 50 ms a robot (zenoh declarations cost more with N)
     run: str | None = None
     scenario_args: tuple[str, ...] = field(default_factory=tuple)
     mirror: bool = True   # record options of the monitor (see `tether monitor --help`)
@@ -141,7 +141,8 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
     logs = plan.out.parent / f"{plan.out.stem}.logs"
     procs = Processes(logs)
     common = ["--run", name]
-    timing = ["--deadline", str(plan.deadline), "--start-timeout", str(plan.start_timeout)]
+    start_timeout = plan.start_timeout if plan.start_timeout is not None else 60.0 + 0.05 * robots
+    timing = ["--deadline", str(plan.deadline), "--start-timeout", str(start_timeout)]
     scenario = [plan.scenario, *plan.scenario_args]
     if plan.ticks is not None:
         scenario += ["--ticks", str(plan.ticks)]

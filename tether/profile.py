@@ -14,10 +14,15 @@ def peak_rss_mb() -> float:
 
 
 class Stages:
-    """Accumulated seconds per named stage."""
+    """Accumulated seconds per named stage, and the CPU time of the whole process (every thread,
+    zenoh's included) since `begin()`: the run's own cost, without start-up."""
 
     def __init__(self):
         self.seconds: dict[str, float] = defaultdict(float)
+        self.cpu_from: float | None = None
+
+    def begin(self) -> None:
+        self.cpu_from = time.process_time()
 
     @contextmanager
     def stage(self, name: str):
@@ -28,4 +33,6 @@ class Stages:
             self.seconds[name] += time.perf_counter() - started
 
     def report(self) -> dict:
-        return {**{f"{k}_seconds": round(v, 6) for k, v in self.seconds.items()}, "peak_rss_mb": round(peak_rss_mb(), 1)}
+        cpu = {} if self.cpu_from is None else {"cpu_seconds": round(time.process_time() - self.cpu_from, 6)}
+        return {**{f"{k}_seconds": round(v, 6) for k, v in self.seconds.items()}, **cpu,
+                "peak_rss_mb": round(peak_rss_mb(), 1)}

@@ -162,6 +162,7 @@ def main(conf: zenoh.Config, scenario, run: str, ticks: int | None = None, seed:
         try:
             world.wait_for_start()
             world.status("running", 0)
+            world.stages.begin()
             started, shown = time.perf_counter(), 0.0
             while True:
                 with world.stages.stage("publishing"):

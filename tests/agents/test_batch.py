@@ -297,3 +297,24 @@ def test_3d_batches_large_enough_for_the_corner_screen(data, deg):
         x = directions(reading.bearings, 3)
         assert decision.corner == (len(x) > 0 and apex_angle(x) < threshold)
     check_batch_equivalence(params, batch)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@PROPERTY
+@given(params=MODE_PARAMS, batch=batches())
+def test_controllers_on_the_wire_steer_each_payload_as_its_controller_alone(dim, params, batch):
+    """The agent's path (tether.wire.batch rows, agents.batch.steps_rows) against one controller
+    per payload: the same rejection reason, or the same step bit for bit."""
+    controllers = Controllers(params, "a1", dim)
+    items = []
+    for k, reading in enumerate(batch):
+        controllers.add(f"r{k}")
+        items.append((f"r{k}", reading.encode()))
+    for (rid, payload), (_, result) in zip(items, controllers.handle_many(items)):
+        try:
+            expected = Controller(params, "a1", dim).handle(payload)
+        except WireError as exc:
+            assert isinstance(result, WireError) and (result.reason, result.detail) == (exc.reason, exc.detail)
+            continue
+        assert isinstance(result, Command), result
+        assert (result.tick, result.step.tobytes()) == (expected.tick, expected.step.tobytes())

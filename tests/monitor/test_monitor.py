@@ -192,3 +192,21 @@ def test_a_log_cut_short_reads_back_up_to_its_last_flushed_chunk(tmp_path, stric
         if size == flushed:
             assert summary["ticks"] == 12 and summary["states"] == 13
         assert "CUT SHORT" in inspect.text(summary)
+
+
+def test_lambda2_on_a_cadence_says_when_it_was_computed(strict, tmp_path):
+    from monitor import check
+
+    records = feed(Monitor(info_of(strict, 10), Recording(lambda2_every=4)), traffic(strict, 10))
+    rows = [json.loads(d) for t, _, d, _ in records if t == schemas.CONNECTIVITY_TOPIC]
+    assert [r["lambda2_tick"] for r in rows] == [0, 0, 0, 0, 4, 4, 4, 4, 8, 8, 8]
+    every = {json.loads(d)["tick"]: json.loads(d)["lambda2"] for t, _, d, _ in
+             feed(Monitor(info_of(strict, 10)), traffic(strict, 10)) if t == schemas.CONNECTIVITY_TOPIC}
+    for r in rows:
+        jsonschema.validate(r, schemas.CONNECTIVITY_SCHEMA)
+        assert r["lambda2"] == every[r["lambda2_tick"]] > 0
+    assert check.lambda2_every(32) == 1 and check.lambda2_every(1024) == 10
+    monitor, recorder = record(tmp_path / "cadence.mcap", strict, 10, lambda2_every=4)
+    recorder.close()
+    _, series = inspect.read(tmp_path / "cadence.mcap")
+    assert series.lambda2_ticks == [0, 4, 8] and len(series.ticks) == 11

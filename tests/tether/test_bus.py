@@ -1,0 +1,62 @@
+"""bus.Pump on a real zenoh session (loopback, no scouting): order, waiting, back-pressure, close."""
+
+import threading
+import time
+
+import pytest
+
+from tether import bus
+
+pytestmark = pytest.mark.network
+
+
+@pytest.fixture()
+def session():
+    with bus.open_session(bus.config("peer", ["tcp/127.0.0.1:0"])) as s:
+        yield s
+
+
+def test_a_pump_hands_over_every_sample_in_order(session):
+    pump = bus.Pump(bus.subscriber(session, "test/pump/order"))
+    pub = bus.publisher(session, "test/pump/order")
+    for i in range(500):
+        pub.put(str(i).encode())
+    got, until = [], time.monotonic() + 10
+    while len(got) < 500 and time.monotonic() < until:
+        got += [int(s.payload.to_bytes()) for s in pump.take(timeout=0.1)]
+    assert got == list(range(500))
+
+
+def test_take_waits_for_the_first_sample_and_no_longer(session):
+    pump = bus.Pump(bus.subscriber(session, "test/pump/wait"))
+    started = time.monotonic()
+    assert pump.take(timeout=0.2) == []
+    assert 0.15 < time.monotonic() - started < 2.0
+    pub = bus.publisher(session, "test/pump/wait")
+    threading.Timer(0.1, lambda: pub.put(b"late")).start()
+    started = time.monotonic()
+    got = pump.take(timeout=5.0)
+    assert [s.payload.to_bytes() for s in got] == [b"late"] and time.monotonic() - started < 4.0
+
+
+def test_a_full_pump_stops_draining_and_loses_nothing(session):
+    pump = bus.Pump(bus.subscriber(session, "test/pump/full", capacity=8), capacity=4)
+    pub = bus.publisher(session, "test/pump/full")
+    sent = 200
+    threading.Thread(target=lambda: [pub.put(str(i).encode()) for i in range(sent)], daemon=True).start()
+    time.sleep(0.5)
+    assert len(pump.items) <= 4 + 8 + 1  # held back: its own capacity, plus at most a burst of the FIFO's
+    got, until = [], time.monotonic() + 10
+    while len(got) < sent and time.monotonic() < until:
+        got += [int(s.payload.to_bytes()) for s in pump.take(timeout=0.1, limit=3)]
+    assert got == list(range(sent))
+
+
+def test_a_pump_closes_with_its_subscriber(session):
+    sub = bus.subscriber(session, "test/pump/close")
+    pump = bus.Pump(sub)
+    sub.undeclare()
+    until = time.monotonic() + 5
+    while not pump.closed and time.monotonic() < until:
+        time.sleep(0.01)
+    assert pump.closed and pump.take(timeout=1.0) == []
