@@ -44,13 +44,22 @@ class Robot:
                 entity.undeclare()
 
 
-def claimed(session: zenoh.Session, run: str) -> dict[str, set[str]]:
-    """Current claims: robot id -> claimant agent ids."""
+CLAIMS_SETTLE = 1.0  # seconds to gather the claims that exist when an agent joins
+
+
+def claimed(rivals, seconds: float = CLAIMS_SETTLE) -> dict[str, set[str]]:
+    """Current claims, robot id -> claimant agent ids, from the history of a liveliness
+    subscriber on the run's claims. (A liveliness get answered while another agent was declaring
+    its tokens was seen to block for good, so the subscriber's history is used instead; any claim
+    that comes later is settled by the smallest-id rule.)"""
     holders: dict[str, set[str]] = {}
-    for reply in session.liveliness().get(keys.claims(run), timeout=1.0):
-        if reply.ok is not None:
-            parts = str(reply.ok.key_expr).split("/")
-            holders.setdefault(parts[-3], set()).add(parts[-1])
+    until = time.monotonic() + seconds
+    while time.monotonic() < until:
+        for sample in bus.drain(rivals):
+            parts = str(sample.key_expr).split("/")
+            agents = holders.setdefault(parts[-3], set())
+            (agents.add if sample.kind == zenoh.SampleKind.PUT else agents.discard)(parts[-1])
+        time.sleep(0.01)
     return holders
 
 
@@ -76,7 +85,9 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
         unknown = [r for r in wanted if not 0 <= r < info.robots]
         if unknown:
             raise RunError(f"run {run!r} has {info.robots} robots; no robot {unknown[0]}")
-        taken = claimed(session, run)
+        rivals = session.liveliness().declare_subscriber(keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY),
+                                                         history=True)
+        taken = claimed(rivals)
         mine: dict[str, Robot] = {}
         controllers = Controllers(params, agent, info.dim, Controller)
         for index in wanted:
@@ -88,7 +99,6 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
             controllers.add(rid)
         status = bus.subscriber(session, keys.status(run), capacity=1024)
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
-        rivals = session.liveliness().declare_subscriber(keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY))
         for robot in mine.values():
             robot.claim(session, run, agent)
         log.info("agent %s steers %d robots of run %s", agent, len(mine), run)

@@ -61,6 +61,7 @@ def tether_run(robots: int, agents: int, ticks: int, recording: list[str] = ()) 
         complete = (result["phase"] == "done" and result["agents"] == agents and not result["held_steps"]
                     and result["ticks"] == ticks)
         result["complete"] = complete
+        result["startup_seconds"] = result["wall_seconds"] - result["world_seconds"]
         if not complete:
             print(f"warning: incomplete run (phase {result['phase']}, {result['agents']} agents, "
                   f"{result['held_steps']} held steps): {err[-500:]}", file=sys.stderr)
@@ -110,10 +111,13 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
     for k in range(repeats):  # interleaved, so drift on a shared machine hits all of them alike
         runs["ceiling"].append(ceiling.run(robots, agents, ticks))
         runs["tether"].append(tether_run(robots, agents, ticks))
-        runs["lean"].append(tether_run(robots, agents, ticks, LEAN))
+        if robots < DECIMATE_FROM:  # from there on, the default run already records lean
+            runs["lean"].append(tether_run(robots, agents, ticks, LEAN))
         runs["floor"].append(floor(robots, ticks))
         log(f"  N={robots} run {k + 1}/{repeats}: " + ", ".join(
-            f"{name} {runs[name][-1]['ticks_per_second']:.1f}" for name in runs) + " ticks/s")
+            f"{name} {runs[name][-1]['ticks_per_second']:.1f}" for name in runs if runs[name]) + " ticks/s")
+    if not runs["lean"]:
+        runs["lean"] = runs["tether"]
     rate = {name: median_of(runs[name], "ticks_per_second") for name in runs}
     cpu = {name: median_of(runs[name], "cpu_ms_per_tick") for name in ("tether", "lean", "ceiling")}
     peaks: dict[str, float] = {}
@@ -127,6 +131,7 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
             "tether_over_ceiling": rate["tether"] / rate["ceiling"], "lean_over_ceiling": rate["lean"] / rate["ceiling"],
             "tether_over_floor": rate["tether"] / rate["floor"],
             "tether_us_per_robot_tick": 1e6 / (rate["tether"] * robots),
+            "startup_seconds": median_of(runs["tether"], "startup_seconds"),
             "cpu_ms_per_tick": cpu, "cpu_us_per_robot_tick": {k: 1e3 * v / robots for k, v in cpu.items()},
             "complete": all(r["complete"] for r in runs["tether"] + runs["lean"]),
             "mcap_bytes_per_tick": median_of(runs["tether"], "mcap_bytes_per_tick"),
@@ -157,13 +162,13 @@ def breakdown(runs: list[dict]) -> dict:
 
 def table(rows: list[dict]) -> str:
     lines = ["| N | ticks | tether ticks/s | lean-log ticks/s | ceiling ticks/s | floor ticks/s | tether ÷ ceiling | "
-             "lean ÷ ceiling | tether ÷ floor | µs per robot-tick | complete |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "lean ÷ ceiling | tether ÷ floor | µs per robot-tick | start-up s | complete |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['robots']} | {r['ticks']} | {r['tether_ticks_per_second']:.1f} | {r['lean_ticks_per_second']:.1f} | "
                      f"{r['ceiling_ticks_per_second']:.1f} | {r['floor_ticks_per_second']:.1f} | "
                      f"{r['tether_over_ceiling']:.2f} | {r['lean_over_ceiling']:.2f} | {r['tether_over_floor']:.2f} | "
-                     f"{r['tether_us_per_robot_tick']:.1f} | {'yes' if r['complete'] else 'NO'} |")
+                     f"{r['tether_us_per_robot_tick']:.1f} | {r['startup_seconds']:.0f} | {'yes' if r['complete'] else 'NO'} |")
     lines += ["", "CPU time over the ticks, all processes summed (start-up excluded), and where tether's goes "
               "(ms per tick, medians):", "",
               "| N | tether | lean log | ceiling | tether ÷ ceiling | µs per robot-tick (tether / ceiling) | "

@@ -50,10 +50,12 @@ def world(args) -> dict:
         commands = bus.subscriber(session, keys.commands(run))
         ready = session.liveliness().declare_subscriber(control(run, "*"), zenoh.handlers.FifoChannel(64),
                                                         history=True)
-        seen, until = set(), time.monotonic() + 60
+        seen, until = set(), time.monotonic() + 60 + 0.05 * n  # declarations cost more with N
         while len(seen) < args.agents + 1 and time.monotonic() < until:
             seen.update(str(s.key_expr) for s in bus.drain(ready))
             time.sleep(0.01)
+        if len(seen) < args.agents + 1:
+            raise SystemExit(f"only {len(seen)} of {args.agents + 1} peers were ready")
         time.sleep(0.2)
         bus.settle()
         idle, started, cpu = bus.Idle(), None, 0.0

@@ -166,11 +166,28 @@ def stop_on_sigterm() -> None:
     signal.signal(signal.SIGTERM, handler)
 
 
+def replies(handler, timeout: float) -> list:
+    """The replies of a get until its stream ends, or `timeout` seconds at most: iterating the
+    handler instead blocks until the stream ends, and a liveliness get answered while thousands of
+    tokens are being declared was seen never to end."""
+    out, until = [], time.monotonic() + timeout
+    while time.monotonic() < until:
+        try:
+            reply = handler.try_recv()
+        except zenoh.ZError:  # empty and closed: every reply is in
+            break
+        if reply is None:
+            time.sleep(2e-3)
+        else:
+            out.append(reply)
+    return out
+
+
 def fetch_info(session: zenoh.Session, run: str, timeout: float) -> RunInfo:
     """Ask the world for the run's parameters, retrying until it answers or `timeout` passes."""
     until = time.monotonic() + timeout
     while time.monotonic() < until:
-        for reply in session.get(keys.info(run), timeout=1.0):
+        for reply in replies(session.get(keys.info(run), timeout=1.0), 2.0):
             if reply.ok is not None:
                 return RunInfo.decode(reply.ok.payload.to_bytes())
         time.sleep(0.1)
