@@ -60,3 +60,22 @@ def test_a_pump_closes_with_its_subscriber(session):
     while not pump.closed and time.monotonic() < until:
         time.sleep(0.01)
     assert pump.closed and pump.take(timeout=1.0) == []
+
+
+def test_replies_end_with_their_stream_or_at_the_deadline(session):
+    queryable = session.declare_queryable("test/replies/here")
+    started = time.monotonic()
+    assert bus.replies(session.get("test/replies/nobody", timeout=0.2), 5.0) == []
+    assert time.monotonic() - started < 4.0  # the stream ended before the deadline
+
+    def answer():
+        query = queryable.recv()
+        query.reply("test/replies/here", b"yes")
+        query.drop()
+
+    threading.Thread(target=answer, daemon=True).start()
+    got = bus.replies(session.get("test/replies/here", timeout=2.0), 5.0)
+    assert [r.ok.payload.to_bytes() for r in got] == [b"yes"]
+    started = time.monotonic()
+    bus.replies(session.get("test/replies/here", timeout=30.0), 0.3)  # nobody answers: the deadline ends it
+    assert time.monotonic() - started < 2.0
