@@ -179,7 +179,8 @@ class Monitor:
                                          self.unaudited, self.lambda2)
         out = [(schemas.STATE_TOPIC, schemas.STATE_SCHEMA, schemas.dumps(schemas.state_json(state)), ns),
                (schemas.CONNECTIVITY_TOPIC, schemas.CONNECTIVITY_SCHEMA, schemas.dumps(conn), ns)]
-        if self.sampled(state.tick) or len(c.broken):
+        if self.sampled(state.tick):  # a break gets its highlight below, not a full frame: at 10,000
+            # robots nearly every tick has one, and a frame is megabytes of JSON
             out.append((schemas.SCENE_TOPIC, foxglove.SCENE_UPDATE_SCHEMA,
                         self.scene.frame(ns, state.tick, state.positions, state.leader, c.pairs, self.info.dim), ns))
         if len(c.broken):

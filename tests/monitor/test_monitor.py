@@ -123,7 +123,18 @@ def test_record_options_thin_the_mirror_and_the_scene(strict):
     assert states == list(range(11)) and readings == {0, 5}
     broke = {json.loads(d)["tick"] for t, _, d, _ in records if t == schemas.CONNECTIVITY_TOPIC
              and json.loads(d)["broken_links"]}
-    assert frames == {0, 5, 10} | broke
+    assert frames == {0, 5, 10} and not broke  # strict keeps every link
+
+
+def test_a_link_break_gets_its_highlight_between_full_frames():
+    corner = resolve("paper")  # the paper's mode, which breaks links
+    records = feed(Monitor(info_of(corner, 10), Recording(every=5)), traffic(corner, 10))
+    broke = {json.loads(d)["tick"] for t, _, d, _ in records if t == schemas.CONNECTIVITY_TOPIC
+             and json.loads(d)["broken_links"]}
+    ids = [e["id"] for t, _, d, _ in records if t == schemas.SCENE_TOPIC for e in json.loads(d)["entities"]]
+    assert broke - {0, 5, 10}, "the check needs a break between full frames"
+    assert {i for i in ids if i.startswith("broken/")} == {f"broken/{tick}" for tick in broke}
+    assert ids.count("robots") == 3
 
 
 def record(path, scenario, ticks, **options):
