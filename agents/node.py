@@ -147,6 +147,9 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
                     break
         except KeyboardInterrupt:
             log.info("agent %s interrupted", agent)
+        finally:
+            if bell is not None:
+                bell.close()
         stats = AgentStats(agent, sorted(mine), readings, commands, dict(rejections.counts), stages.report())
         session.put(keys.agent_stats(run, agent), stats.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
         time.sleep(0.2)

@@ -98,6 +98,7 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
         except KeyboardInterrupt:
             log.info("monitor interrupted; closing the log")
         finally:
+            traffic.close()
             token.undeclare()
             recorder.write(monitor.close_audit())
             audit.finish()

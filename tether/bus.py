@@ -94,7 +94,9 @@ class Pump:
     what arrives to the process's loop in bursts: `take(timeout)` returns the samples so far,
     waiting up to `timeout` s for the first, so a loop with nothing to do sleeps in the kernel.
     At most `capacity` samples wait here; beyond that the pump stops draining the subscriber,
-    whose FIFO then fills and holds the publishers back (BLOCK congestion control), as before."""
+    whose FIFO then fills and holds the publishers back (BLOCK congestion control), as before.
+    `close()` it before its session closes: a thread still blocked in zenoh when the interpreter
+    exits is torn down inside native code, which aborts the process."""
 
     def __init__(self, subscriber, capacity: int = FIFO_CAPACITY, name: str = "tether-pump"):
         # the pump blocks on the subscriber's channel, not on the subscriber itself, which stays
@@ -103,7 +105,8 @@ class Pump:
         self.items: deque = deque()
         self.ready = threading.Condition()
         self.closed = False
-        threading.Thread(target=self._run, name=name, daemon=True).start()
+        self.thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self.thread.start()
 
     def _run(self) -> None:
         while True:
@@ -120,6 +123,23 @@ class Pump:
                     self.ready.wait(0.1)
                 self.items.extend(burst)
                 self.ready.notify_all()
+
+    def close(self, timeout: float = 5.0) -> None:
+        """Undeclare the subscriber, which ends the channel and so the thread; wait for it."""
+        with self.ready:
+            self.closed = True
+            self.ready.notify_all()
+        try:
+            self.subscriber.undeclare()
+        except Exception:  # already undeclared, or its session is gone
+            pass
+        self.thread.join(timeout)
+
+    def __enter__(self) -> "Pump":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def take(self, timeout: float = 0.0, limit: int = 1 << 30) -> list:
         with self.ready:

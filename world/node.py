@@ -182,6 +182,7 @@ def main(conf: zenoh.Config, scenario, run: str, ticks: int | None = None, seed:
         finally:
             world.wait_for_monitors()
             time.sleep(timing.linger)
+            world.commands.close()
         if on_progress is not None:
             on_progress(state.tick, ticks, final.tick / max(final.seconds, 1e-9))
         return final

@@ -16,8 +16,22 @@ def session():
         yield s
 
 
-def test_a_pump_hands_over_every_sample_in_order(session):
-    pump = bus.Pump(bus.subscriber(session, "test/pump/order"))
+@pytest.fixture()
+def pumped(session):
+    """Makes pumps, and closes them before the session closes, as the nodes do."""
+    made = []
+
+    def make(*args, **kwargs):
+        made.append(bus.Pump(*args, **kwargs))
+        return made[-1]
+
+    yield make
+    for pump in made:
+        pump.close()
+
+
+def test_a_pump_hands_over_every_sample_in_order(session, pumped):
+    pump = pumped(bus.subscriber(session, "test/pump/order"))
     pub = bus.publisher(session, "test/pump/order")
     for i in range(500):
         pub.put(str(i).encode())
@@ -27,8 +41,8 @@ def test_a_pump_hands_over_every_sample_in_order(session):
     assert got == list(range(500))
 
 
-def test_take_waits_for_the_first_sample_and_no_longer(session):
-    pump = bus.Pump(bus.subscriber(session, "test/pump/wait"))
+def test_take_waits_for_the_first_sample_and_no_longer(session, pumped):
+    pump = pumped(bus.subscriber(session, "test/pump/wait"))
     started = time.monotonic()
     assert pump.take(timeout=0.2) == []
     assert 0.15 < time.monotonic() - started < 2.0
@@ -39,8 +53,8 @@ def test_take_waits_for_the_first_sample_and_no_longer(session):
     assert [s.payload.to_bytes() for s in got] == [b"late"] and time.monotonic() - started < 4.0
 
 
-def test_a_full_pump_stops_draining_and_loses_nothing(session):
-    pump = bus.Pump(bus.subscriber(session, "test/pump/full", capacity=8), capacity=4)
+def test_a_full_pump_stops_draining_and_loses_nothing(session, pumped):
+    pump = pumped(bus.subscriber(session, "test/pump/full", capacity=8), capacity=4)
     pub = bus.publisher(session, "test/pump/full")
     sent = 200
     threading.Thread(target=lambda: [pub.put(str(i).encode()) for i in range(sent)], daemon=True).start()
@@ -50,6 +64,14 @@ def test_a_full_pump_stops_draining_and_loses_nothing(session):
     while len(got) < sent and time.monotonic() < until:
         got += [int(s.payload.to_bytes()) for s in pump.take(timeout=0.1, limit=3)]
     assert got == list(range(sent))
+
+
+def test_closing_a_pump_ends_its_thread(session):
+    pump = bus.Pump(bus.subscriber(session, "test/pump/closing"))
+    started = time.monotonic()
+    pump.close()
+    assert not pump.thread.is_alive() and pump.closed and time.monotonic() - started < 4.0
+    assert pump.take(timeout=0.5) == []
 
 
 def test_a_pump_closes_with_its_subscriber(session):
