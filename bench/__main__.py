@@ -51,8 +51,10 @@ def tether_run(robots: int, agents: int, ticks: int, recording: list[str] = ()) 
         sampler = Sampler(proc.pid)
         _, err = proc.communicate(timeout=3600)
         peaks = sampler.stop()
-        if proc.returncode != 0:
-            raise RuntimeError(f"tether run failed: {err[-2000:]}")
+        if proc.returncode != 0:  # the logs go with the temporary directory: keep their ends
+            tails = "".join(f"\n--- {log.name}\n" + log.read_text(errors="replace")[-1500:]
+                            for log in sorted((Path(tmp) / "bench.logs").glob("*.log")))
+            raise RuntimeError(f"tether run failed: {err[-2000:]}{tails}")
         result = json.loads(summary.read_text())
         result["command"] = cmd[2:]
         result["peak_rss_mb"] = peaks
