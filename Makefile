@@ -35,6 +35,7 @@ test-fast: $(STAMP) ## unit tests only
 
 bench: $(STAMP) ## benchmarks; writes bench/results/*.json
 	$(BIN)/python -m bench.steering
+	$(BIN)/python -m bench.micro
 	$(BIN)/python -m bench $(ARGS)
 
 clean: ## remove the venv, runs and caches

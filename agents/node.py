@@ -110,9 +110,11 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
                 if mine and (last is None or mine.get(last.rid) is not last):  # ids are zero-padded: the highest index
                     last = mine[max(mine)]
                     bell = bus.Pump(last.readings, name="tether-bell")
-                waiting = bell.take(timeout=FULL_SCAN) if bell is not None else []
-                if bell is None:
+                if bell is None:  # no robot left to steer: just watch the run's end
+                    waiting = []
                     time.sleep(FULL_SCAN)
+                else:
+                    waiting = bell.take(timeout=FULL_SCAN)
                 pending = []
                 if waiting or time.monotonic() >= scan:
                     pending = [(robot, sample) for robot in mine.values() if robot is not last

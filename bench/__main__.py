@@ -145,6 +145,11 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
             "runs": runs}
 
 
+def stages(profile: dict):
+    """(stage, seconds) of a process's profile: its `<stage>_seconds` timers, CPU time aside."""
+    return [(k[:-len("_seconds")], v) for k, v in profile.items() if k.endswith("_seconds") and k != "cpu_seconds"]
+
+
 def breakdown(runs: list[dict]) -> dict:
     """Median per-tick milliseconds of each stage: the world's sensing, encoding, publishing,
     waiting and applying; the agents' decoding, steering and publishing (summed over agents)."""
@@ -152,11 +157,10 @@ def breakdown(runs: list[dict]) -> dict:
     for r in runs:
         ticks = max(1, r["ticks"])
         world = r.get("profile", {}).get("world", {})
-        row = {f"world_{k[:-8]}": 1e3 * v / ticks for k, v in world.items() if k.endswith("_seconds") and k != "cpu_seconds"}
+        row = {f"world_{name}": 1e3 * v / ticks for name, v in stages(world)}
         for profile in r.get("profile", {}).get("agents", {}).values():
-            for k, v in profile.items():
-                if k.endswith("_seconds") and k != "cpu_seconds":
-                    row[f"agents_{k[:-8]}"] = row.get(f"agents_{k[:-8]}", 0.0) + 1e3 * v / ticks
+            for name, v in stages(profile):
+                row[f"agents_{name}"] = row.get(f"agents_{name}", 0.0) + 1e3 * v / ticks
         rows.append(row)
     names = sorted({k for row in rows for k in row})
     return {k: round(statistics.median(row.get(k, 0.0) for row in rows), 3) for k in names}

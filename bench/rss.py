@@ -1,10 +1,8 @@
-"""Peak memory and CPU time of every process in a process tree, sampled from /proc while it runs
-(VmHWM is the kernel's own high-water mark, so sampling late still sees the peak; CPU time is the
-last value seen, so it misses at most one period at the end of a process)."""
+"""Peak memory of every process in a process tree, sampled from /proc while it runs (VmHWM is
+the kernel's own high-water mark, so sampling late still sees the peak)."""
 
 from __future__ import annotations
 
-import os
 import threading
 from pathlib import Path
 
@@ -53,24 +51,11 @@ def high_water_mb(pid: int) -> float | None:
     return None
 
 
-TICKS_PER_SECOND = os.sysconf("SC_CLK_TCK")
-
-
-def cpu_seconds(pid: int) -> float | None:
-    """User plus system CPU time of `pid` so far."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except OSError:
-        return None
-    return (int(fields[11]) + int(fields[12])) / TICKS_PER_SECOND
-
-
 class Sampler:
-    """Samples the tree under `root` every `period` seconds until stopped; `peaks` maps roles to
-    MB and `cpu` maps roles to CPU seconds."""
+    """Samples the tree under `root` every `period` seconds until stopped; `peaks` maps roles to MB."""
 
-    def __init__(self, root: int, period: float = 0.1):
-        self.root, self.period, self.peaks, self.cpu = root, period, {}, {}
+    def __init__(self, root: int, period: float = 0.25):
+        self.root, self.period, self.peaks = root, period, {}
         self.stopped = threading.Event()
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
@@ -78,14 +63,9 @@ class Sampler:
     def _run(self) -> None:
         while not self.stopped.wait(self.period):
             for pid in descendants(self.root):
-                name = role(pid)
-                if not name:
-                    continue
-                mb, cpu = high_water_mb(pid), cpu_seconds(pid)
-                if mb:
+                name, mb = role(pid), high_water_mb(pid)
+                if name and mb:
                     self.peaks[name] = max(self.peaks.get(name, 0.0), mb)
-                if cpu is not None:
-                    self.cpu[name] = max(self.cpu.get(name, 0.0), cpu)
 
     def stop(self) -> dict:
         self.stopped.set()

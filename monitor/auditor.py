@@ -19,8 +19,8 @@ from monitor.recorder import Recorder
 from monitor.robots import ADVANCE, CLOSE, FINISH, Answer, RobotTraffic
 
 log = logging.getLogger("tether.monitor")
-WRITE, METADATA = "write", "metadata"
-FEED_TIMEOUT = 60.0  # seconds the log writer waits, at the end, for the auditors' last records  # the log writer's items besides FINISH (see monitor/process.py)
+WRITE, METADATA = "write", "metadata"  # the log writer's items besides FINISH (see monitor/process.py)
+FEED_TIMEOUT = 60.0  # seconds the log writer waits, at the end, for the auditors' last records
 SCHEMAS = {s["title"]: s for s in (foxglove.SCENE_UPDATE_SCHEMA, foxglove.LOG_SCHEMA, schemas.STATE_SCHEMA,
                                    schemas.CONNECTIVITY_SCHEMA, schemas.VIOLATION_SCHEMA, mirror.READING_SCHEMA,
                                    mirror.COMMAND_SCHEMA, mirror.STATUS_SCHEMA, mirror.STATS_SCHEMA)}
@@ -30,8 +30,10 @@ class Auditor:
     """Helper: decodes, audits and mirrors the robots' messages; sends the mirror down `feed`
     (to the log writer) and answers violations, rejections and counts."""
 
+    feeds: tuple = ()  # it reads no feed itself (see LogWriter)
+
     def __init__(self, params: dict, rids: list[str], dim: int, every: int | None, feed: Connection):
-        self.traffic, self.feed, self.lost = RobotTraffic(params, rids, dim, every), feed, 0
+        self.traffic, self.feed = RobotTraffic(params, rids, dim, every), feed
 
     def handle(self, batch: list) -> Answer:
         answer = self.traffic.handle([item for item in batch if item[0] != FINISH])
@@ -46,8 +48,6 @@ class Auditor:
         if answer.finished and self.feed is not None:
             self.feed.close()  # the log writer sees the end of this feed
         return answer
-
-    feeds: tuple = ()
 
     def idle(self) -> None:
         pass

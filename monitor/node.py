@@ -66,8 +66,9 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
             recorder.metadata(record_name, data)
         declared = bus.declare_keys(session, (key for rid in monitor.rids  # noqa: F841 (kept alive)
                                               for key in (keys.reading(run, rid), keys.command(run, rid))))
-        traffic = bus.Pump(bus.subscriber(session, keys.everything(run), capacity=backlog(info.robots)),
-                           capacity=backlog(info.robots), name="tether-traffic")
+        depth = backlog(info.robots)
+        traffic = bus.Pump(bus.subscriber(session, keys.everything(run), capacity=depth), capacity=depth,
+                           name="tether-traffic")
         claims = session.liveliness().declare_subscriber(
             keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True)
         token = session.liveliness().declare_token(keys.monitor(run, name or f"m{session.zid()}"))

@@ -90,7 +90,7 @@ def drain(handler, limit: int = 1 << 30) -> list:
 
 
 class Pump:
-    """A thread that waits on one FIFO subscriber, blocked in its `recv` (no polling), and moves
+    """A thread that waits on one FIFO subscriber, blocked in its channel's `recv` (no polling), and moves
     what arrives to the process's loop in bursts: `take(timeout)` returns the samples so far,
     waiting up to `timeout` s for the first, so a loop with nothing to do sleeps in the kernel.
     At most `capacity` samples wait here; beyond that the pump stops draining the subscriber,
@@ -134,12 +134,6 @@ class Pump:
         except Exception:  # already undeclared, or its session is gone
             pass
         self.thread.join(timeout)
-
-    def __enter__(self) -> "Pump":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
 
     def take(self, timeout: float = 0.0, limit: int = 1 << 30) -> list:
         with self.ready:
@@ -187,9 +181,8 @@ def stop_on_sigterm() -> None:
 
 
 def replies(handler, timeout: float) -> list:
-    """The replies of a get until its stream ends, or `timeout` seconds at most: iterating the
-    handler instead blocks until the stream ends, and a liveliness get answered while thousands of
-    tokens are being declared was seen never to end."""
+    """The replies of a get until its stream ends, or `timeout` seconds at most (iterating the
+    handler instead waits for the end of the stream, however long that takes)."""
     out, until = [], time.monotonic() + timeout
     while time.monotonic() < until:
         try:

@@ -1,0 +1,107 @@
+"""Microbenchmarks behind the design choices of docs/performance.md. Writes
+bench/results/micro.json. Not a test: timings are noisy, compare within one run.
+
+- declarations: seconds to declare n publishers in one zenoh session (it grows faster than n);
+- waiting: CPU share of a loop waiting on 4 idle subscribers, sleep-polling (bus.Idle) against
+  sleeping in a bus.Pump;
+- lambda2: ms per λ2 of the `large` scenario, dense eigendecomposition against geometry.lambda2;
+- mirror: µs per reading mirrored as JSON, json.dumps of a dict against mirror.reading_json.
+
+    python -m bench.micro"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.sparse.csgraph import laplacian
+
+from monitor import mirror
+from monitor.schemas import dumps
+from tether import bus, geometry
+from tether.scenario import resolve
+from tether.wire import Reading
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def session():
+    return bus.open_session(bus.config("peer", ["tcp/127.0.0.1:0"]))
+
+
+def declarations(sizes=(1000, 2000, 4000)) -> dict:
+    out = {}
+    for n in sizes:
+        with session() as s:
+            started = time.perf_counter()
+            pubs = [bus.publisher(s, f"micro/{n}/r{i:05d}/reading") for i in range(n)]
+            out[n] = round(time.perf_counter() - started, 3)
+            del pubs
+    return out
+
+
+def waiting(seconds: float = 3.0) -> dict:
+    with session() as s:
+        subs = [bus.subscriber(s, f"micro/wait/{i}") for i in range(4)]
+        idle, started, cpu = bus.Idle(), time.perf_counter(), time.process_time()
+        while time.perf_counter() - started < seconds:
+            if not [x for sub in subs for x in bus.drain(sub)]:
+                idle.wait()
+        polling = (time.process_time() - cpu) / seconds
+        pump = bus.Pump(subs[0])
+        started, cpu = time.perf_counter(), time.process_time()
+        while time.perf_counter() - started < seconds:
+            pump.take(timeout=5e-3)
+        sleeping = (time.process_time() - cpu) / seconds
+        pump.close()
+    return {"polling_cpu_share": round(polling, 4), "pump_cpu_share": round(sleeping, 4)}
+
+
+def lambda2(sizes=(256, 1024, 10000), dense_up_to: int = 1024) -> dict:
+    out = {}
+    for n in sizes:
+        scenario = resolve("large", robots=n)
+        pairs = geometry.links(np.asarray(scenario.positions, float), scenario.params.d_max)
+        row = {}
+        started = time.perf_counter()
+        geometry.lambda2(n, pairs)
+        row["library_ms"] = round(1e3 * (time.perf_counter() - started), 2)
+        if n <= dense_up_to:
+            lap = laplacian(geometry.adjacency(n, pairs)).toarray()
+            started = time.perf_counter()
+            np.linalg.eigvalsh(lap)
+            row["dense_ms"] = round(1e3 * (time.perf_counter() - started), 2)
+        out[n] = row
+    return out
+
+
+def mirrored(neighbours: int = 27, repeats: int = 5000) -> dict:
+    rng = np.random.default_rng(0)
+    reading = Reading(100, 2, rng.uniform(0, 13, neighbours), rng.uniform(-3, 3, (neighbours, 1)))
+
+    def as_dict():
+        return dumps({"tick": reading.tick, "dim": reading.dim, "ranges": reading.ranges.tolist(),
+                      "bearings": reading.bearings.ravel().tolist(), "goal": []})
+
+    out = {}
+    for name, fn in (("json_dumps_us", as_dict), ("template_us", lambda: mirror.reading_json(reading))):
+        started = time.perf_counter()
+        for _ in range(repeats):
+            fn()
+        out[name] = round(1e6 * (time.perf_counter() - started) / repeats, 2)
+    out["neighbours"] = neighbours
+    return out
+
+
+def main() -> None:
+    results = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "declarations_seconds": declarations(),
+               "waiting": waiting(), "lambda2": lambda2(), "mirror": mirrored()}
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "micro.json").write_text(json.dumps(results, indent=1) + "\n")
+    print(json.dumps(results, indent=1))
+
+
+if __name__ == "__main__":
+    main()
