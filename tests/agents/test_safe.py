@@ -23,6 +23,7 @@ from agents.steering import (
     safe_radii,
     steer,
 )
+from tether import geometry
 from tether.conformance import check_links_kept, check_steering_contract
 from tether.params import BOUND_MODES, Params
 from tether.scenario import Scenario, lattice, scatter
@@ -396,8 +397,8 @@ def trees_at_the_edge(draw, dim, bound):
         raw = np.array(draw(st.lists(st.floats(-1, 1), min_size=dim, max_size=dim).filter(lambda v: np.linalg.norm(v) > 0.2)))
         length = draw(EDGE)
         offset = length * raw / np.linalg.norm(raw)
-        while np.linalg.norm(parent + offset - parent) > length:  # rounding must not push it past the limit
-            offset = offset * (1 - 2.0**-52)
+        while not len(geometry.links(np.array([parent, parent + offset]), length)):
+            offset = offset * (1 - 2.0**-52)  # rounding must not push it past the limit, as geometry.links sees it
         points.append(parent + offset)
     positions = np.array(points)
     assume(len(np.unique(positions, axis=0)) == robots and np.linalg.norm(positions[:, None] - positions[None], axis=2)[
