@@ -86,16 +86,18 @@ def agent(args) -> dict:
         done = bus.subscriber(session, control(run, "done"), 4)
         token = session.liveliness().declare_token(control(run, f"agent{args.mine}"))
         bus.settle()
-        idle, cpu = bus.Idle(), time.process_time()
+        idle, cpu = bus.Idle(), None
         while done.try_recv() is None:
             busy = False
             for sub, pub in zip(subs, pubs):
                 for sample in bus.drain(sub):
                     pub.put(payload(tick_of(sample), COMMAND_BYTES))
                     busy = True
+            if busy and cpu is None:
+                cpu = time.process_time()  # its cost starts with the first reading, as tether's agents'
             idle.busy() if busy else idle.wait()
         token.undeclare()
-    return {"cpu_seconds": time.process_time() - cpu}
+    return {"cpu_seconds": time.process_time() - (cpu or time.process_time())}
 
 
 def monitor(args) -> dict:
@@ -107,13 +109,14 @@ def monitor(args) -> dict:
         done = bus.subscriber(session, control(run, "done"), 4)
         token = session.liveliness().declare_token(control(run, "monitor"))
         bus.settle()
-        idle, count, cpu = bus.Idle(), 0, time.process_time()
+        idle, cpu = bus.Idle(), None
         while done.try_recv() is None:
             got = bus.drain(traffic)
-            count += len(got)
+            if got and cpu is None:
+                cpu = time.process_time()  # from the first message, as tether's monitor counts from its first state
             idle.busy() if got else idle.wait()
         token.undeclare()
-    return {"cpu_seconds": time.process_time() - cpu}
+    return {"cpu_seconds": time.process_time() - (cpu or time.process_time())}
 
 
 def run(robots: int, agents: int, ticks: int, warmup: int = 3) -> dict:

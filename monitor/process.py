@@ -19,8 +19,9 @@ from tether.errors import RunError
 
 log = logging.getLogger("tether.monitor")
 READY = "ready"
-SEND_EVERY = 2e-3  # seconds a batch may wait in the loop before it goes down the pipe
-SEND_AT = 512      # items that send a batch at once
+SEND_EVERY = 20e-3  # seconds a batch may wait in the loop before it goes down the pipe (larger
+#   batches: fewer pipe hops, and the audit decodes and bounds more robots per numpy call)
+SEND_AT = 4096      # items that send a batch at once
 CONTROL = (ADVANCE, CLOSE, FINISH, WRITE, METADATA)
 
 
