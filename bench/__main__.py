@@ -1,7 +1,8 @@
 """`make bench`: for each swarm size, tether (a real `tether run`, recording everything), tether
-with the lean log (LEAN), the ceiling (raw zenoh lockstep of the same pattern) and the floor (in
-process, no bus), each in fresh processes, medians of --repeats runs, with each process's CPU
-time over the ticks. Writes bench/results/bench.json and bench/results/bench.md.
+with the lean log (LEAN), the bare run (world and agents alone, no monitor: bench/bare.py), the
+ceiling (raw zenoh lockstep of the same pattern) and the floor (in process, no bus), each in
+fresh processes, medians of --repeats runs, with each process's CPU time over the ticks. Writes
+bench/results/bench.json and bench/results/bench.md.
 
     python -m bench [--sizes 32,256,1024,10000] [--repeats 3] [--agents 2] [--quick]"""
 
@@ -19,7 +20,7 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-from bench import ceiling
+from bench import bare, ceiling
 from bench.rss import Sampler
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -109,12 +110,14 @@ def median_of(runs: list[dict], key: str) -> float:
 
 def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
     ticks = ticks_for(robots, quick)
-    runs = {"tether": [], "lean": [], "ceiling": [], "floor": []}
+    runs = {"tether": [], "lean": [], "bare": [], "ceiling": [], "floor": []}
     for k in range(repeats):  # interleaved, so drift on a shared machine hits all of them alike
         runs["ceiling"].append(ceiling.run(robots, agents, ticks))
         runs["tether"].append(tether_run(robots, agents, ticks))
         if robots < DECIMATE_FROM:  # from there on, the default run already records lean
             runs["lean"].append(tether_run(robots, agents, ticks, LEAN))
+        if robots < DECIMATE_FROM or k == 0:  # one bare run at the largest sizes (start-up takes minutes)
+            runs["bare"].append(bare.run(robots, agents, ticks, scenario_args(robots)))
         runs["floor"].append(floor(robots, ticks))
         log(f"  N={robots} run {k + 1}/{repeats}: " + ", ".join(
             f"{name} {runs[name][-1]['ticks_per_second']:.1f}" for name in runs if runs[name]) + " ticks/s")
@@ -130,12 +133,14 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
     return {"robots": robots, "agents": agents, "ticks": ticks, "repeats": repeats,
             "tether_ticks_per_second": rate["tether"], "lean_ticks_per_second": rate["lean"],
             "ceiling_ticks_per_second": rate["ceiling"], "floor_ticks_per_second": rate["floor"],
+            "bare_ticks_per_second": rate["bare"], "bare_runs": len(runs["bare"]),
             "tether_over_ceiling": rate["tether"] / rate["ceiling"], "lean_over_ceiling": rate["lean"] / rate["ceiling"],
+            "bare_over_ceiling": rate["bare"] / rate["ceiling"],
             "tether_over_floor": rate["tether"] / rate["floor"],
             "tether_us_per_robot_tick": 1e6 / (rate["tether"] * robots),
             "startup_seconds": median_of(runs["tether"], "startup_seconds"),
             "cpu_ms_per_tick": cpu, "cpu_us_per_robot_tick": {k: 1e3 * v / robots for k, v in cpu.items()},
-            "complete": all(r["complete"] for r in runs["tether"] + runs["lean"]),
+            "complete": all(r["complete"] for r in runs["tether"] + runs["lean"] + runs["bare"]),
             "mcap_bytes_per_tick": median_of(runs["tether"], "mcap_bytes_per_tick"),
             "lean_mcap_bytes_per_tick": median_of(runs["lean"], "mcap_bytes_per_tick"),
             "peak_rss_mb": peaks, "breakdown_ms_per_tick": breakdown(runs["tether"]),
@@ -167,13 +172,15 @@ def breakdown(runs: list[dict]) -> dict:
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| N | ticks | tether ticks/s | lean-log ticks/s | ceiling ticks/s | floor ticks/s | tether ÷ ceiling | "
-             "lean ÷ ceiling | tether ÷ floor | µs per robot-tick | start-up s | complete |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| N | ticks | tether ticks/s | lean-log ticks/s | bare ticks/s | ceiling ticks/s | floor ticks/s | "
+             "tether ÷ ceiling | lean ÷ ceiling | bare ÷ ceiling | tether ÷ floor | µs per robot-tick | start-up s | "
+             "complete |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['robots']} | {r['ticks']} | {r['tether_ticks_per_second']:.1f} | {r['lean_ticks_per_second']:.1f} | "
+                     f"{r['bare_ticks_per_second']:.1f}{'' if r['bare_runs'] == r['repeats'] else ' (1 run)'} | "
                      f"{r['ceiling_ticks_per_second']:.1f} | {r['floor_ticks_per_second']:.1f} | "
-                     f"{r['tether_over_ceiling']:.2f} | {r['lean_over_ceiling']:.2f} | {r['tether_over_floor']:.2f} | "
+                     f"{r['tether_over_ceiling']:.2f} | {r['lean_over_ceiling']:.2f} | {r['bare_over_ceiling']:.2f} | "
+                     f"{r['tether_over_floor']:.2f} | "
                      f"{r['tether_us_per_robot_tick']:.1f} | {r['startup_seconds']:.0f} | {'yes' if r['complete'] else 'NO'} |")
     lines += ["", "CPU time over the ticks, all processes summed (start-up excluded), and where tether's goes "
               "(ms per tick, medians):", "",

@@ -49,6 +49,13 @@ class Violation:
                 "bound": self.bound, "length": self.length, "step": self.step.tolist()}
 
 
+def _lengths(steps: list[np.ndarray]) -> list[float]:
+    """|step| of each step, in one numpy call when they share a dimension."""
+    if steps and all(len(step) == len(steps[0]) for step in steps):
+        return np.linalg.norm(np.array(steps), axis=1).tolist()
+    return [float(np.linalg.norm(step)) for step in steps]
+
+
 class Audit:
     """Pending readings and commands per robot, by tick; `unaudited` counts the messages of either
     kind retired without a partner. Messages on one key arrive in order, so
@@ -121,8 +128,8 @@ class Audit:
         within = [False] * len(pairs)
         if self.screen and bounds_batch is not None and self.params.bound != "safe":
             bounds = bounds_batch(self.params, [reading for _, reading, _ in pairs])
-            within = [not isinstance(b, Exception) and float(np.linalg.norm(c.step)) <= b + TOLERANCE
-                      for b, (_, _, c) in zip(bounds, pairs)]
+            within = [not isinstance(b, Exception) and length <= b + TOLERANCE
+                      for b, length in zip(bounds, _lengths([c.step for _, _, c in pairs]))]
         found = []
         for ok, (robot, reading, command) in zip(within, pairs):
             self.screened += ok

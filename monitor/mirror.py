@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from tether.wire import AgentStats, Command, Reading, Status
+from tether.wire.batch import Rows
 
 COUNT = {"type": "integer", "minimum": 0}
 NUMBERS = {"type": "array", "items": {"type": "number"}}
@@ -68,12 +69,46 @@ def reading_json(reading: Reading) -> bytes:
         reading.tick, reading.dim, numbers(reading.ranges), numbers(reading.bearings), goal)).encode()
 
 
+_READINGS: dict[tuple[int, int, int], str] = {}
+
+
+def _list(length: int) -> str:
+    return "[" + ",".join([f"%.{DIGITS}g"] * length) + "]"
+
+
+def readings_json(rows: Rows, which: list[int]) -> list[bytes]:
+    """`reading_json` of rows `which` of a decoded batch, byte for byte, with one format per reading
+    (a template per neighbour count) over the batch's numbers taken out of numpy once."""
+    ranges, bearings, width = rows.ranges.tolist(), rows.bearings.ravel().tolist(), rows.dim - 1
+    offsets, leaders = rows.offsets.tolist(), rows.leaders.tolist()
+    out = []
+    for b in which:
+        lo, hi = offsets[b], offsets[b + 1]
+        goal = rows.goals[b].tolist() if leaders[b] else []
+        shape = (rows.dim, hi - lo, len(goal))
+        template = _READINGS.get(shape)
+        if template is None:
+            template = _READINGS[shape] = ('{"tick":%%d,"dim":%d,"ranges":%s,"bearings":%s,"goal":%s}' % (
+                rows.dim, _list(hi - lo), _list((hi - lo) * width), _list(len(goal))))
+        out.append((template % (rows.ticks[b], *ranges[lo:hi], *bearings[lo * width:hi * width], *goal)).encode())
+    return out
+
+
+_COMMANDS = {dim: '{"tick":%%d,"step":%s,"length":%%.%dg,"agent":%%s}' % (_list(dim), DIGITS) for dim in (2, 3)}
+_AGENTS: dict[str, str] = {}
+AGENTS_CACHED = 4096
+
+
 def command_json(command: Command) -> bytes:
     """The mirror of a decoded (so finite) command; agent ids are key chunks, so plain text."""
     step = command.step.tolist()
     length = math.sqrt(sum(v * v for v in step))
-    return ('{"tick":%d,"step":%s,"length":%.*g,"agent":%s}' % (
-        command.tick, numbers(step), DIGITS, length, json.dumps(command.agent))).encode()
+    agent = _AGENTS.get(command.agent)
+    if agent is None:
+        agent = json.dumps(command.agent)
+        if len(_AGENTS) < AGENTS_CACHED:  # ids come off the wire: the cache stays bounded
+            _AGENTS[command.agent] = agent
+    return (_COMMANDS[len(step)] % (command.tick, *step, length, agent)).encode()
 
 
 def status_json(status: Status) -> dict:

@@ -11,11 +11,11 @@ from monitor import mirror
 from monitor.audit import Audit
 from tether.errors import WireError
 from tether.params import Params
-from tether.wire import Command, Reading
-from tether.wire.batch import decode_readings
+from tether.wire.batch import decode_commands, decode_readings
 
 READING, COMMAND, ADVANCE, CLOSE, FINISH = "reading", "command", "advance", "close", "finish"
 SCHEMAS = {s["title"]: s for s in (mirror.READING_SCHEMA, mirror.COMMAND_SCHEMA)}
+SCHEMA_OF = {READING: mirror.READING_SCHEMA["title"], COMMAND: mirror.COMMAND_SCHEMA["title"]}
 
 
 @dataclass
@@ -37,41 +37,46 @@ class RobotTraffic:
         self.dim, self.every, self.auditing = dim, mirror_every, audit
 
     def handle(self, batch: list) -> Answer:
+        """The batch in order; its readings and its commands are each decoded, and mirrored, at once."""
         answer = Answer()
-        places = [k for k, item in enumerate(batch) if item[0] == READING]
-        rows = decode_readings([batch[k][3] for k in places], self.dim)  # all readings at once
-        readings: dict[int, Reading | WireError] = {places[j]: exc for j, exc in rows.errors.items()}
-        readings.update((places[j], rows.reading(b)) for b, j in enumerate(rows.index))
-        for k, (kind, robot, key, payload, ns) in enumerate(batch):
+        decoded = self._readings(batch)
+        decoded.update(self._commands(batch))
+        for k, (kind, robot, key, _, ns) in enumerate(batch):
             if kind == ADVANCE:
                 self.audit.advance(robot)
             elif kind == CLOSE:
                 answer.violations += [v.to_json() for v in self.audit.settle()]
                 self.audit.close()
                 answer.closed = True
-            else:
-                try:
-                    self.one(kind, robot, key, readings.get(k, payload), ns, answer.records)
-                except WireError as exc:
+            elif kind in (READING, COMMAND):
+                message, body = decoded[k]
+                if isinstance(message, WireError):
                     if self.auditing:
-                        answer.rejections.append((exc.reason, exc.detail, key))
+                        answer.rejections.append((message.reason, message.detail, key))
+                    continue
+                if self.auditing:
+                    (self.audit.reading if kind == READING else self.audit.command)(robot, message)
+                if body is not None:
+                    answer.records.append((mirror.topic(key), SCHEMA_OF[kind], body, ns))
         answer.violations += [v.to_json() for v in self.audit.settle()]
         answer.counts = self.audit.to_json()
         return answer
 
-    def one(self, kind: str, robot: int, key: str, payload, ns: int, records: list) -> None:
-        """One message: a reading comes decoded (a Reading, or the WireError that rejects it)."""
-        if kind == READING:
-            if isinstance(payload, WireError):
-                raise payload
-            message = payload
-            if self.auditing:
-                self.audit.reading(robot, message)
-            body, schema = (mirror.reading_json, mirror.READING_SCHEMA) if self.every else (None, None)
-        else:
-            message = Command.decode(payload)
-            if self.auditing:
-                self.audit.command(robot, message)
-            body, schema = (mirror.command_json, mirror.COMMAND_SCHEMA) if self.every else (None, None)
-        if body is not None and message.tick % self.every == 0:
-            records.append((mirror.topic(key), schema["title"], body(message), ns))
+    def _mirrored(self, tick: int) -> bool:
+        return bool(self.every) and tick % self.every == 0
+
+    def _readings(self, batch: list) -> dict:
+        """Position in the batch -> (Reading or the WireError rejecting it, mirror JSON or None)."""
+        places = [k for k, item in enumerate(batch) if item[0] == READING]
+        rows = decode_readings([batch[k][3] for k in places], self.dim)
+        out: dict = {places[j]: (exc, None) for j, exc in rows.errors.items()}
+        shown = [b for b, tick in enumerate(rows.ticks) if self._mirrored(tick)]
+        bodies = dict(zip(shown, mirror.readings_json(rows, shown)))
+        out.update((places[j], (rows.reading(b), bodies.get(b))) for b, j in enumerate(rows.index))
+        return out
+
+    def _commands(self, batch: list) -> dict:
+        places = [k for k, item in enumerate(batch) if item[0] == COMMAND]
+        commands = decode_commands([batch[k][3] for k in places], self.dim)
+        return {k: (c, mirror.command_json(c) if not isinstance(c, WireError) and self._mirrored(c.tick) else None)
+                for k, c in zip(places, commands)}

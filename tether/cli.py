@@ -7,6 +7,7 @@ import json
 import logging
 import sys
 from contextlib import contextmanager
+from dataclasses import asdict
 from pathlib import Path
 from typing import Optional
 
@@ -126,6 +127,8 @@ def world(scenario: str = SCENARIO, run_name: str = RUN, ticks: Optional[int] = 
           start_timeout: float = typer.Option(30.0, "--start-timeout", help="Seconds to wait for every robot's controller."),
           monitors: int = typer.Option(0, "--monitors", help="Monitors to wait for before tick 0."),
           progress: bool = typer.Option(False, "--progress", help="Print machine-readable progress lines."),
+          summary: Optional[Path] = typer.Option(None, "--summary", help="Write the final status (phase, ticks, "
+                                                 "seconds, held steps, rejections, per-stage profile) as JSON."),
           verbose: bool = VERBOSE):
     """The world alone: true positions, sensing, tick semantics."""
     from tether import bus
@@ -144,6 +147,10 @@ def world(scenario: str = SCENARIO, run_name: str = RUN, ticks: Optional[int] = 
                           show if progress else None)
         logging.getLogger("tether.world").info("run %s %s at tick %d (%s)", run_name, final.phase, final.tick,
                                                final.reason or "ok")
+        if summary is not None:
+            summary.parent.mkdir(parents=True, exist_ok=True)
+            rate = round(final.tick / final.seconds, 2) if final.seconds else None
+            summary.write_text(json.dumps({"run": run_name, **asdict(final), "ticks_per_second": rate}, indent=2) + "\n")
         if final.phase != "done":
             raise typer.Exit(2)
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from foxglove_rules import problems
+from tether.wire import Reading
 from monitor import foxglove, mirror, schemas
 from monitor.scene import Scene
 
@@ -102,3 +103,21 @@ def test_mirror_messages_validate_and_carry_the_wire_values(neighbours, dim, goa
     assert data["agent"] == "a\"b"
     assert data["length"] == pytest.approx(np.linalg.norm(command.step), rel=1e-8)
     np.testing.assert_allclose(data["step"], command.step, rtol=10.0 ** (1 - mirror.DIGITS))
+
+
+def test_a_batch_of_readings_is_mirrored_byte_for_byte_as_each_alone():
+    from tether.scenario import resolve
+    from tether.wire.batch import decode_readings, encode_readings
+    from world.model import initial, observation, setup
+
+    for name in ("paper", "paper-3d"):
+        scenario = resolve(name)
+        world = setup(scenario)
+        sensed = observation(world, initial(scenario, world))
+        obs = sensed.observation
+        payloads = encode_readings(7, scenario.dim, obs.offsets, obs.ranges, obs.bearings, sensed.goal, world.leader)
+        rows = decode_readings(payloads + [Reading(8, scenario.dim, np.zeros(0), np.zeros((0, scenario.dim - 1))).encode()],
+                               scenario.dim)
+        which = [b for b in range(len(rows.ticks)) if b % 3 != 1 or b == world.leader]
+        assert world.leader in which
+        assert mirror.readings_json(rows, which) == [mirror.reading_json(rows.reading(b)) for b in which]

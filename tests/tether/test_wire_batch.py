@@ -8,8 +8,8 @@ import pytest
 
 from tether.errors import WireError
 from tether.scenario import resolve
-from tether.wire import Reading
-from tether.wire.batch import decode_readings, encode_readings
+from tether.wire import Command, Reading
+from tether.wire.batch import decode_commands, decode_readings, encode_readings
 from world.model import initial, observation, setup
 
 
@@ -100,3 +100,46 @@ def test_decoded_rows_and_rejections_are_those_of_reading_decode():
 def test_an_empty_batch_and_a_batch_of_errors():
     assert batched([], 2) == []
     assert [e[0] for e in batched(MALFORMED, 2)] == ["error"] * len(MALFORMED)
+
+
+def command(**fields) -> bytes:
+    return msgpack.packb({"v": 1, "kind": "command", **fields}, use_bin_type=True)
+
+
+BAD_COMMANDS = [
+    b"\xc1",
+    msgpack.packb({"v": 1, "kind": "reading", "tick": 1}),
+    command(tick=1, dim=2, step=f8(1.0, math.nan), agent="a"),
+    command(tick=1, dim=2, step=f8(math.inf, 0.0), agent="a"),
+    command(tick=1, dim=2, step=f8(1.0), agent="a"),                 # one number short
+    command(tick=-1, dim=2, step=f8(1.0, 0.0), agent="a"),
+    command(tick=True, dim=2, step=f8(1.0, 0.0), agent="a"),
+    command(tick=1, dim=2.0, step=f8(1.0, 0.0), agent="a"),
+    command(tick=1, dim=2, step=f8(1.0, 0.0), agent=7),
+    command(tick=1, dim=2, step=f8(1.0, 0.0)),                       # no agent
+]
+ODD_COMMANDS = [
+    command(tick=1, dim=3, step=f8(1.0, 0.0, 2.0), agent="a"),       # a 3D command in a 2D run
+    command(tick=0, dim=2, step=f8(-0.0, 5e-324), agent="", extra=1),
+]
+
+
+def test_decoded_commands_and_rejections_are_those_of_command_decode():
+    rng = np.random.default_rng(2)
+    good = [Command(t, rng.normal(size=2), f"a{t % 3}").encode() for t in range(40)]
+    payloads = good + BAD_COMMANDS + ODD_COMMANDS
+    payloads = [payloads[i] for i in rng.permutation(len(payloads))]
+
+    def view(c):
+        return ("error", c.reason, c.detail) if isinstance(c, WireError) else ("ok", c.tick, c.step.tolist(), c.agent)
+
+    def alone(p):
+        try:
+            return view(Command.decode(p))
+        except WireError as exc:
+            return view(exc)
+
+    got = [view(c) for c in decode_commands(payloads, 2)]
+    assert got == [alone(p) for p in payloads]
+    assert sum(g[0] == "error" for g in got) == len(BAD_COMMANDS)
+    assert decode_commands([], 3) == []

@@ -1,9 +1,10 @@
-"""Batched codecs for the readings of a tick (N of them, the bulk of the traffic): one tick's
-readings encoded from the world's flat observation, and many readings decoded into the flat rows
-that batched steering and the audit take, with one numpy pass for the whole batch instead of a
-few per message. A message the fast path does not take, or whose numbers fail a check, is
-decoded by `Reading.decode` alone, so every rejection is exactly the one that message would get
-by itself, and every accepted value is the same float64."""
+"""Batched codecs for the per-robot messages of a tick (2N of them, the bulk of the traffic): one
+tick's readings encoded from the world's flat observation; many readings decoded into the flat
+rows that batched steering and the audit take, and many commands decoded, with one numpy pass for
+the whole batch instead of a few per message. A message the fast path does not take, or whose
+numbers fail a check, is decoded by `Reading.decode` or `Command.decode` alone, so every
+rejection is exactly the one that message would get by itself, and every accepted value is the
+same float64."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import numpy as np
 
 from tether.errors import WireError
 from tether.wire.codec import VERSION, Rejection, to_bytes
-from tether.wire.messages import Reading
+from tether.wire.messages import Command, Reading
 
 
 def encode_readings(tick: int, dim: int, offsets: np.ndarray, ranges: np.ndarray, bearings: np.ndarray,
@@ -143,3 +144,47 @@ def _flagged(rows: Rows) -> np.ndarray:
     owner = np.repeat(np.arange(len(rows.ticks)), rows.counts)
     flagged = np.bincount(owner[wrong], minlength=len(rows.ticks)) > 0
     return flagged | ~np.isfinite(rows.goals).all(axis=1)
+
+
+def _command(payload: bytes, dim: int):
+    """(tick, step bytes, agent) of a well-formed command of `dim`, or None (Command.decode's to judge)."""
+    try:
+        data = msgpack.unpackb(payload, raw=False, strict_map_key=True)
+    except Exception:
+        return None
+    if type(data) is not dict or data.get("v") != VERSION or data.get("kind") != "command":
+        return None
+    tick, d, step, agent = data.get("tick"), data.get("dim"), data.get("step"), data.get("agent")
+    if (type(tick) is not int or tick < 0 or type(d) is not int or d != dim or type(step) is not bytes
+            or len(step) != 8 * dim or type(agent) is not str):
+        return None
+    return tick, step, agent
+
+
+def decode_commands(payloads: list[bytes], dim: int) -> list[Command | WireError]:
+    """Decode many commands of a `dim`-D run: each item's Command, or the WireError that rejects it."""
+    out: list = [None] * len(payloads)
+    fast, pieces = [], []
+    for i, payload in enumerate(payloads):
+        got = _command(payload, dim)
+        if got is None:
+            try:
+                out[i] = Command.decode(payload)
+            except WireError as exc:
+                out[i] = exc
+            continue
+        fast.append((i, got[0], got[2]))
+        pieces.append(got[1])
+    steps = np.frombuffer(b"".join(pieces), dtype="<f8").reshape(len(pieces), dim).astype(float)
+    finite = np.isfinite(steps).all(axis=1).tolist()
+    for b, (i, tick, agent) in enumerate(fast):
+        if finite[b]:
+            out[i] = Command(tick, steps[b], agent)
+            continue
+        try:  # Command.decode names the problem (and must find one)
+            Command.decode(payloads[i])
+        except WireError as exc:
+            out[i] = exc
+            continue
+        raise AssertionError(f"item {i}: a command the batched check rejects was accepted alone")
+    return out

@@ -1,0 +1,63 @@
+"""The bare run: tether's own world and K agents in fresh processes, with no monitor: the rate the
+system would reach if the monitor cost nothing. It bounds `tether run` from above, so
+bare ÷ ceiling is the most the design's world and agents allow against the bus.
+
+    python -m bench.bare --robots N --agents K --ticks T   (prints one JSON line)"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from tether.launch import blocks, free_port
+
+
+def run(robots: int, agents: int, ticks: int, scenario: list[str]) -> dict:
+    """World and agents as `tether run` starts them, minus the monitor; the world's final status."""
+    name, world_at = f"bare{free_port()}", f"tcp/127.0.0.1:{free_port()}"
+    tether = [sys.executable, "-m", "tether"]
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = Path(tmp) / "world.json"
+        world = subprocess.Popen([*tether, "world", *scenario, "--run", name, "--ticks", str(ticks), "--listen", world_at,
+                                  "--deadline", "60", "--start-timeout", str(60 + 0.05 * robots),
+                                  "--summary", str(summary)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        others = [subprocess.Popen([*tether, "agent", "--run", name, "--robots", spec, "--listen", "tcp/127.0.0.1:0",
+                                    "--connect", world_at], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                  for spec in blocks(robots, agents)]
+        try:
+            _, err = world.communicate(timeout=3600)
+            for p in others:
+                p.wait(timeout=60)
+        finally:
+            for p in (world, *others):
+                if p.poll() is None:
+                    p.kill()
+                    p.wait()
+        if world.returncode != 0 or not summary.exists():
+            raise RuntimeError(f"bare world failed (exit {world.returncode}): {err[-2000:]}")
+        status = json.loads(summary.read_text())
+    complete = status["phase"] == "done" and status["tick"] == ticks and not status["held_steps"]
+    if not complete:
+        print(f"warning: incomplete bare run (phase {status['phase']}, tick {status['tick']} of {ticks}, "
+              f"{status['held_steps']} held steps)", file=sys.stderr)
+    return {"ticks": status["tick"], "seconds": status["seconds"], "ticks_per_second": status["ticks_per_second"],
+            "held_steps": status["held_steps"], "complete": complete,
+            "world_cpu_ms_per_tick": 1e3 * status["profile"].get("cpu_seconds", 0.0) / max(1, status["tick"])}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", type=int, default=32)
+    parser.add_argument("--agents", type=int, default=2)
+    parser.add_argument("--ticks", type=int, default=400)
+    args = parser.parse_args()
+    scenario = ["paper"] if args.robots == 32 else ["large", "--robots", str(args.robots)]
+    print(json.dumps(run(args.robots, args.agents, args.ticks, scenario)))
+
+
+if __name__ == "__main__":
+    main()
