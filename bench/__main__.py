@@ -24,7 +24,7 @@ from bench import bare, ceiling
 from bench.rss import Sampler
 
 RESULTS = Path(__file__).resolve().parent / "results"
-TICKS = {32: 400, 256: 100, 1024: 30, 10000: 6}
+TICKS = {32: 400, 256: 100, 1024: 30, 10000: 20}
 DECIMATE_FROM = 5000  # from this size on, the per-robot mirror and /scene are recorded every 10th tick
 
 

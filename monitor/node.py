@@ -74,7 +74,7 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
         token = session.liveliness().declare_token(keys.monitor(run, name or f"m{session.zid()}"))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         bus.settle()
-        until, cpu_from = None, None
+        until, cpu_from, cpu_to = None, None, None
         try:
             while until is None or time.monotonic() < until:
                 samples = traffic.take(timeout=WAKE, limit=4096)
@@ -91,6 +91,8 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
                 recorder.flush()
                 if monitor.final is not None and until is None:
                     until = time.monotonic() + grace
+                    cpu_to = time.process_time()  # the run's cost ends with its final status, not with the
+                    # end of the run's claims (at 10,000 robots, as many liveliness deletions)
                 if until is not None and monitor.claimants <= set(monitor.agents):
                     until = min(until, time.monotonic() + 0.05)
                 if until is None and not samples and world.lost():  # a backlog still holds the world's words
@@ -104,7 +106,8 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
             recorder.write(monitor.close_audit())
             audit.finish()
             result = monitor.summary(str(out))
-            result["profile"]["monitor"].update(cpu_seconds=round(time.process_time() - (cpu_from or time.process_time()), 6),
+            cpu_now = time.process_time()
+            result["profile"]["monitor"].update(cpu_seconds=round((cpu_to or cpu_now) - (cpu_from or cpu_now), 6),
                                                 workers_cpu_seconds=round(sum(w.cpu for w in (*shards, recorder)), 6))
             recorder.metadata("summary", result)
             recorder.finish()
