@@ -22,7 +22,12 @@ COUNTS = {"type": "object", "properties": {}, "additionalProperties": COUNT,
 
 
 DIGITS = 9
+CACHED = 4096  # templates (and agent ids) kept per kind
 _LISTS: dict[int, str] = {}
+
+
+def _list(length: int) -> str:
+    return "[" + ",".join([f"%.{DIGITS}g"] * length) + "]"
 
 
 def numbers(values) -> str:
@@ -30,7 +35,9 @@ def numbers(values) -> str:
     values = np.asarray(values, dtype=float).ravel().tolist()
     template = _LISTS.get(len(values))
     if template is None:
-        template = _LISTS[len(values)] = "[" + ",".join([f"%.{DIGITS}g"] * len(values)) + "]"
+        template = _list(len(values))
+        if len(_LISTS) < CACHED:  # sizes come off the wire: the cache stays bounded
+            _LISTS[len(values)] = template
     return template % tuple(values)
 
 
@@ -72,10 +79,6 @@ def reading_json(reading: Reading) -> bytes:
 _READINGS: dict[tuple[int, int, int], str] = {}
 
 
-def _list(length: int) -> str:
-    return "[" + ",".join([f"%.{DIGITS}g"] * length) + "]"
-
-
 def readings_json(rows: Rows, which: list[int]) -> list[bytes]:
     """`reading_json` of rows `which` of a decoded batch, byte for byte, with one format per reading
     (a template per neighbour count) over the batch's numbers taken out of numpy once."""
@@ -88,15 +91,16 @@ def readings_json(rows: Rows, which: list[int]) -> list[bytes]:
         shape = (rows.dim, hi - lo, len(goal))
         template = _READINGS.get(shape)
         if template is None:
-            template = _READINGS[shape] = ('{"tick":%%d,"dim":%d,"ranges":%s,"bearings":%s,"goal":%s}' % (
+            template = ('{"tick":%%d,"dim":%d,"ranges":%s,"bearings":%s,"goal":%s}' % (
                 rows.dim, _list(hi - lo), _list((hi - lo) * width), _list(len(goal))))
+            if len(_READINGS) < CACHED:  # sizes come off the wire: the cache stays bounded
+                _READINGS[shape] = template
         out.append((template % (rows.ticks[b], *ranges[lo:hi], *bearings[lo * width:hi * width], *goal)).encode())
     return out
 
 
 _COMMANDS = {dim: '{"tick":%%d,"step":%s,"length":%%.%dg,"agent":%%s}' % (_list(dim), DIGITS) for dim in (2, 3)}
 _AGENTS: dict[str, str] = {}
-AGENTS_CACHED = 4096
 
 
 def command_json(command: Command) -> bytes:
@@ -106,7 +110,7 @@ def command_json(command: Command) -> bytes:
     agent = _AGENTS.get(command.agent)
     if agent is None:
         agent = json.dumps(command.agent)
-        if len(_AGENTS) < AGENTS_CACHED:  # ids come off the wire: the cache stays bounded
+        if len(_AGENTS) < CACHED:  # ids come off the wire: the cache stays bounded
             _AGENTS[command.agent] = agent
     return (_COMMANDS[len(step)] % (command.tick, *step, length, agent)).encode()
 
