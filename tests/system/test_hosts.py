@@ -25,6 +25,13 @@ class Hosts:
         self.names = [f"tt{tag}h{i}" for i in range(count)]
         self.bridge, self.net = f"tt{tag}br", tag % 250
         self.procs: list[subprocess.Popen] = []
+        try:
+            self._build(tag)
+        except subprocess.CalledProcessError as exc:
+            self.close()
+            raise AssertionError(f"could not build the hosts: {exc.cmd}: {exc.stderr!r}") from None
+
+    def _build(self, tag: int) -> None:
         self.ip("link", "add", self.bridge, "type", "bridge")
         self.ip("link", "set", self.bridge, "up")
         for i, name in enumerate(self.names):
