@@ -20,16 +20,12 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-from bench import bare, ceiling
+from bench import bare, ceiling, scenario_args
 from bench.rss import Sampler
 
 RESULTS = Path(__file__).resolve().parent / "results"
 TICKS = {32: 400, 256: 100, 1024: 30, 10000: 20}
 DECIMATE_FROM = 5000  # from this size on, the per-robot mirror and /scene are recorded every 10th tick
-
-
-def scenario_args(robots: int) -> list[str]:
-    return ["paper"] if robots == 32 else ["large", "--robots", str(robots)]
 
 
 def ticks_for(robots: int, quick: bool) -> int:
@@ -117,7 +113,7 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         if robots < DECIMATE_FROM:  # from there on, the default run already records lean
             runs["lean"].append(tether_run(robots, agents, ticks, LEAN))
         if robots < DECIMATE_FROM or k == 0:  # one bare run at the largest sizes (start-up takes minutes)
-            runs["bare"].append(bare.run(robots, agents, ticks, scenario_args(robots)))
+            runs["bare"].append(bare.run(robots, agents, ticks))
         runs["floor"].append(floor(robots, ticks))
         log(f"  N={robots} run {k + 1}/{repeats}: " + ", ".join(
             f"{name} {runs[name][-1]['ticks_per_second']:.1f}" for name in runs if runs[name]) + " ticks/s")

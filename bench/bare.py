@@ -13,17 +13,18 @@ import sys
 import tempfile
 from pathlib import Path
 
+from bench import scenario_args
 from tether.launch import blocks, free_port
 
 
-def run(robots: int, agents: int, ticks: int, scenario: list[str]) -> dict:
+def run(robots: int, agents: int, ticks: int) -> dict:
     """World and agents as `tether run` starts them, minus the monitor; the world's final status."""
     name, world_at = f"bare{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     tether = [sys.executable, "-m", "tether"]
     with tempfile.TemporaryDirectory() as tmp:
         summary = Path(tmp) / "world.json"
-        world = subprocess.Popen([*tether, "world", *scenario, "--run", name, "--ticks", str(ticks), "--listen", world_at,
-                                  "--deadline", "60", "--start-timeout", str(60 + 0.05 * robots),
+        world = subprocess.Popen([*tether, "world", *scenario_args(robots), "--run", name, "--ticks", str(ticks),
+                                  "--listen", world_at, "--deadline", "60", "--start-timeout", str(60 + 0.05 * robots),
                                   "--summary", str(summary)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         others = [subprocess.Popen([*tether, "agent", "--run", name, "--robots", spec, "--listen", "tcp/127.0.0.1:0",
                                     "--connect", world_at], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -55,8 +56,7 @@ def main() -> None:
     parser.add_argument("--agents", type=int, default=2)
     parser.add_argument("--ticks", type=int, default=400)
     args = parser.parse_args()
-    scenario = ["paper"] if args.robots == 32 else ["large", "--robots", str(args.robots)]
-    print(json.dumps(run(args.robots, args.agents, args.ticks, scenario)))
+    print(json.dumps(run(args.robots, args.agents, args.ticks)))
 
 
 if __name__ == "__main__":

@@ -5,7 +5,10 @@ bench/results/micro.json. Not a test: timings are noisy, compare within one run.
 - waiting: CPU share of a loop waiting on 4 idle subscribers, sleep-polling (bus.Idle) against
   sleeping in a bus.Pump;
 - lambda2: ms per λ2 of the `large` scenario, dense eigendecomposition against geometry.lambda2;
-- mirror: µs per reading mirrored as JSON, json.dumps of a dict against mirror.reading_json.
+- mirror: µs per reading mirrored as JSON, json.dumps of a dict against mirror.reading_json;
+- audit: µs per robot-tick of the auditor's work (decode, audit, mirror: monitor.robots) over one
+  batch of 3 ticks of `large` at 1,024 robots, in process;
+- agent_batch: µs for one agent's batch of 16 `paper` robots at tick 0 (decode, steer, encode).
 
     python -m bench.micro"""
 
@@ -18,11 +21,15 @@ from pathlib import Path
 import numpy as np
 from scipy.sparse.csgraph import laplacian
 
+from agents.controller import Controllers
 from monitor import mirror
+from monitor.robots import COMMAND, READING, RobotTraffic
 from monitor.schemas import dumps
 from tether import bus, geometry
 from tether.scenario import resolve
-from tether.wire import Reading
+from tether.wire import Reading, keys
+from tether.wire.batch import encode_readings
+from world.model import initial, observation, setup, transition
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -95,9 +102,63 @@ def mirrored(neighbours: int = 27, repeats: int = 5000) -> dict:
     return out
 
 
+def traffic(scenario, ticks: int) -> tuple[list[str], list[tuple]]:
+    """The robot ids and the auditor's items (kind, robot, key, payload, ns) of `ticks` ticks,
+    steered by the real controllers."""
+    world, n = setup(scenario), scenario.robots
+    state, rids = initial(scenario, world), [keys.rid(i, n) for i in range(n)]
+    controllers = Controllers(scenario.params, "a1", scenario.dim)
+    for rid in rids:
+        controllers.add(rid)
+    items = []
+    for _ in range(ticks):
+        sensed = observation(world, state)
+        o = sensed.observation
+        payloads = encode_readings(state.tick, scenario.dim, o.offsets, o.ranges, o.bearings, sensed.goal, world.leader)
+        commands = controllers.handle_many(list(zip(rids, payloads)))
+        for i, (payload, (_, command)) in enumerate(zip(payloads, commands)):
+            items += [(READING, i, keys.reading("micro", rids[i]), payload, 0),
+                      (COMMAND, i, keys.command("micro", rids[i]), command.encode(), 0)]
+        state = transition(world, state, np.array([command.step for _, command in commands]))
+    return rids, items
+
+
+def best_of(fn, repeats: int) -> float:
+    """The shortest of `repeats` timed calls, in seconds."""
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - started)
+    return min(times)
+
+
+def audit(robots: int = 1024, ticks: int = 3, repeats: int = 5) -> dict:
+    scenario = resolve("large", robots=robots)
+    rids, items = traffic(scenario, ticks)
+    params = scenario.params.to_dict()
+    seconds = best_of(lambda: RobotTraffic(params, rids, scenario.dim, 1).handle(items), repeats)
+    return {"robots": robots, "ticks": ticks, "us_per_robot_tick": round(1e6 * seconds / (robots * ticks), 2)}
+
+
+def agent_batch(robots: int = 16, repeats: int = 200) -> dict:
+    scenario = resolve("paper")
+    rids, items = traffic(scenario, 1)
+    readings = [(rids[robot], payload) for kind, robot, _, payload, _ in items if kind == READING][:robots]
+
+    def batch():
+        controllers = Controllers(scenario.params, "a1", scenario.dim)
+        for rid, _ in readings:
+            controllers.add(rid)
+        [command.encode() for _, command in controllers.handle_many(readings)]
+
+    return {"robots": robots, "us_per_batch": round(1e6 * best_of(batch, repeats), 1)}
+
+
 def main() -> None:
     results = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "declarations_seconds": declarations(),
-               "waiting": waiting(), "lambda2": lambda2(), "mirror": mirrored()}
+               "waiting": waiting(), "lambda2": lambda2(), "mirror": mirrored(), "audit": audit(),
+               "agent_batch": agent_batch()}
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "micro.json").write_text(json.dumps(results, indent=1) + "\n")
     print(json.dumps(results, indent=1))

@@ -25,7 +25,7 @@ class Connectivity:
                 "broken_links": self.broken.tolist(), "lambda2": self.lambda2}
 
 
-SMALL = 128
+SMALL = geometry.DENSE_LAMBDA2_MAX
 """Groups up to this size get components and λ2 from one dense eigendecomposition of their
 Laplacian (the multiplicity of eigenvalue 0 is the number of components); larger ones use sparse
 graph search, and geometry.lambda2 for λ2."""

@@ -72,22 +72,33 @@ class Rows:
                     self.bearings[rows], self.goals[keep], self.leaders[keep], self.errors)
 
 
-def _fast(payload: bytes, dim: int):
-    """(tick, ranges bytes, bearings bytes, goal bytes or None) of a well-formed reading of `dim`,
-    or None for anything else (which Reading.decode then judges)."""
+def _head(payload: bytes, kind: str, dim: int) -> dict | None:
+    """The map of a message of `kind` with a valid tick and this run's `dim`, or None for anything
+    else (which the message's own decode then judges)."""
     try:
         data = msgpack.unpackb(payload, raw=False, strict_map_key=True)
     except Exception:
         return None
-    if type(data) is not dict or data.get("v") != VERSION or data.get("kind") != "reading":
+    if type(data) is not dict or data.get("v") != VERSION or data.get("kind") != kind:
         return None
-    tick, d, r, b, g = data.get("tick"), data.get("dim"), data.get("ranges"), data.get("bearings"), data.get("goal")
-    if (type(tick) is not int or tick < 0 or type(d) is not int or d != dim or type(r) is not bytes
-            or type(b) is not bytes or len(r) % 8 or len(b) != len(r) * (dim - 1)):
+    tick, d = data.get("tick"), data.get("dim")
+    if type(tick) is not int or tick < 0 or type(d) is not int or d != dim:
+        return None
+    return data
+
+
+def _fast(payload: bytes, dim: int):
+    """(tick, ranges bytes, bearings bytes, goal bytes or None) of a well-formed reading of `dim`,
+    or None for anything else (which Reading.decode then judges)."""
+    data = _head(payload, "reading", dim)
+    if data is None:
+        return None
+    r, b, g = data.get("ranges"), data.get("bearings"), data.get("goal")
+    if type(r) is not bytes or type(b) is not bytes or len(r) % 8 or len(b) != len(r) * (dim - 1):
         return None
     if g is not None and (type(g) is not bytes or len(g) != 8 * dim):
         return None
-    return tick, r, b, g
+    return data["tick"], r, b, g
 
 
 def decode_readings(payloads: list[bytes], dim: int) -> Rows:
@@ -148,17 +159,13 @@ def _flagged(rows: Rows) -> np.ndarray:
 
 def _command(payload: bytes, dim: int):
     """(tick, step bytes, agent) of a well-formed command of `dim`, or None (Command.decode's to judge)."""
-    try:
-        data = msgpack.unpackb(payload, raw=False, strict_map_key=True)
-    except Exception:
+    data = _head(payload, "command", dim)
+    if data is None:
         return None
-    if type(data) is not dict or data.get("v") != VERSION or data.get("kind") != "command":
+    step, agent = data.get("step"), data.get("agent")
+    if type(step) is not bytes or len(step) != 8 * dim or type(agent) is not str:
         return None
-    tick, d, step, agent = data.get("tick"), data.get("dim"), data.get("step"), data.get("agent")
-    if (type(tick) is not int or tick < 0 or type(d) is not int or d != dim or type(step) is not bytes
-            or len(step) != 8 * dim or type(agent) is not str):
-        return None
-    return tick, step, agent
+    return data["tick"], step, agent
 
 
 def decode_commands(payloads: list[bytes], dim: int) -> list[Command | WireError]:
