@@ -33,6 +33,9 @@ def ticks_for(robots: int, quick: bool) -> int:
     return max(3, ticks // 4) if quick else ticks
 
 
+# A tether run's rate counts until the monitor has taken in the final status, not only until the
+# world has finished: a monitor that falls behind would hold a longer run back (BLOCK congestion control)
+RATE = {"tether": "recorded_ticks_per_second", "lean": "recorded_ticks_per_second"}
 LEAN = ["--no-mirror", "--every", "10"]  # the lean log: no per-robot mirror, /scene every 10th tick
 
 
@@ -116,10 +119,10 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
             runs["bare"].append(bare.run(robots, agents, ticks))
         runs["floor"].append(floor(robots, ticks))
         log(f"  N={robots} run {k + 1}/{repeats}: " + ", ".join(
-            f"{name} {runs[name][-1]['ticks_per_second']:.1f}" for name in runs if runs[name]) + " ticks/s")
+            f"{name} {runs[name][-1][RATE.get(name, 'ticks_per_second')]:.1f}" for name in runs if runs[name]) + " ticks/s")
     if not runs["lean"]:
         runs["lean"] = runs["tether"]
-    rate = {name: median_of(runs[name], "ticks_per_second") for name in runs}
+    rate = {name: median_of(runs[name], RATE.get(name, "ticks_per_second")) for name in runs}
     cpu = {name: median_of(runs[name], "cpu_ms_per_tick") for name in ("tether", "lean", "ceiling")}
     peaks: dict[str, float] = {}
     for r in runs["tether"] + runs["lean"]:
@@ -128,6 +131,7 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
             peaks[kind] = max(peaks.get(kind, 0.0), mb)
     return {"robots": robots, "agents": agents, "ticks": ticks, "repeats": repeats,
             "tether_ticks_per_second": rate["tether"], "lean_ticks_per_second": rate["lean"],
+            "tether_world_ticks_per_second": median_of(runs["tether"], "ticks_per_second"),
             "ceiling_ticks_per_second": rate["ceiling"], "floor_ticks_per_second": rate["floor"],
             "bare_ticks_per_second": rate["bare"], "bare_runs": len(runs["bare"]),
             "tether_over_ceiling": rate["tether"] / rate["ceiling"], "lean_over_ceiling": rate["lean"] / rate["ceiling"],

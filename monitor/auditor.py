@@ -108,20 +108,30 @@ class LogWriter:
 
 
 class Inline:
-    """In-process audit and mirror: every item is handled at once, its records returned."""
+    """In-process audit and mirror. By default every item is handled at once and its records
+    returned; with `batch`, items wait for `flush`, which handles them in one batch (the monitor's
+    loop without helper processes)."""
 
-    def __init__(self, params: dict, rids: list[str], dim: int, every: int | None):
-        self.traffic, self.answers = RobotTraffic(params, rids, dim, every), []
+    def __init__(self, params: dict, rids: list[str], dim: int, every: int | None, batch: bool = False):
+        self.traffic, self.answers, self.batch, self.pending = RobotTraffic(params, rids, dim, every), [], batch, []
         self.counts = self.traffic.audit.to_json()
 
     def submit(self, item: tuple) -> None:
-        self.answers.append(self.traffic.handle([item]))
-        self.counts = self.answers[-1].counts
+        self.pending.append(item)
+        if not self.batch:
+            self._handle()
+
+    def _handle(self) -> None:
+        if self.pending:
+            batch, self.pending = self.pending, []
+            self.answers.append(self.traffic.handle(batch))
+            self.counts = self.answers[-1].counts
 
     def advance(self, tick: int) -> None:
         self.submit((ADVANCE, tick, "", b"", 0))
 
     def flush(self, wait: float = 0.0, force: bool = False) -> list[Answer]:
+        self._handle()
         answers, self.answers = self.answers, []
         return answers
 
@@ -129,3 +139,29 @@ class Inline:
         """Close the audit: what still waits becomes unaudited."""
         self.submit((CLOSE, 0, "", b"", 0))
         return self.flush()
+
+    def finish(self, timeout: float = 0.0) -> None:
+        pass
+
+
+class Local:
+    """The log writer in the loop's own process: the same calls as a Worker(LogWriter, ...)."""
+
+    cpu = 0.0  # no helper process of its own
+
+    def __init__(self, path: str, flush_every: float):
+        self.recorder = Recorder(path, flush_every)
+
+    def write(self, records: list) -> None:
+        for topic, schema, data, ns in records:
+            self.recorder.write(topic, schema, data, ns)
+
+    def metadata(self, name: str, data: dict) -> None:
+        self.recorder.metadata(name, data)
+
+    def flush(self) -> list:
+        self.recorder.maybe_flush()
+        return []
+
+    def finish(self, timeout: float = 0.0) -> None:
+        self.recorder.close()

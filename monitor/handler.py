@@ -67,6 +67,7 @@ class Monitor:
         self.seen: Counter = Counter()
         self.last_tick = -1
         self.claimants: set[str] = set()
+        self.span: list[int | None] = [None, None]  # clock (ns) at the first state and at the final status
 
     def sampled(self, tick: int) -> bool:
         return tick % self.recording.every == 0
@@ -105,9 +106,9 @@ class Monitor:
                 return self.on_state(State.decode(payload))
             if kind == "status":
                 status = Status.decode(payload)
-                if status.phase in ("done", "aborted"):
-                    self.final = status
                 ns = self.clock()
+                if status.phase in ("done", "aborted"):
+                    self.final, self.span[1] = status, ns
                 return [(mirror.topic(key), mirror.STATUS_SCHEMA, schemas.dumps(mirror.status_json(status)), ns),
                         *self._events(self.events.status(ns, status))]
             if kind == "stats":
@@ -123,7 +124,9 @@ class Monitor:
     def on_robot(self, kind: str, robot: int, key: str, payload: bytes) -> list[Record]:
         """Decoding, audit and mirror happen in the audit process (inline: right here)."""
         self.robots.submit((kind, robot, key, payload, self.clock()))
-        return [] if isinstance(self.robots, (Worker, Shards)) else self.take(self.robots.flush())
+        if isinstance(self.robots, (Worker, Shards)) or self.robots.batch:
+            return []  # answered in `audited`, batch by batch
+        return self.take(self.robots.flush())
 
     def audited(self, wait: float = 0.0) -> list[Record]:
         """Hand the batch so far to the audit process; record what it has answered."""
@@ -164,6 +167,8 @@ class Monitor:
         if state.tick <= self.last_tick:
             raise WireError(Rejection.WRONG_TICK, f"state of tick {state.tick} after {self.last_tick}")
         self.last_tick, self.positions = state.tick, state.positions
+        if self.span[0] is None:
+            self.span[0] = self.clock()
         self.robots.advance(state.tick)
         c = check(state.tick, state.positions, self.params.d_max, self.previous,
                   with_lambda2=state.tick % self.lambda2_every == 0)
@@ -205,6 +210,7 @@ class Monitor:
             rejected.update(stats.rejected)
         seconds = final.seconds if final else 0.0
         ticks = final.tick if final else max(self.last_tick, 0)
+        recorded = (self.span[1] - self.span[0]) / 1e9 if None not in self.span else 0.0
         return {"run": self.info.run, "robots": self.info.robots, "ticks": ticks,
                 **self.tally.to_json(), "states_recorded": self.tally.ticks_seen,
                 "held_steps": final.held_steps if final else None,
@@ -214,6 +220,8 @@ class Monitor:
                 "reason": final.reason if final else "no final status from the world",
                 "world_seconds": round(seconds, 3),
                 "ticks_per_second": round(ticks / seconds, 2) if seconds else None,
+                "monitor_seconds": round(recorded, 3),  # from the first state to the final status, as taken in here
+                "recorded_ticks_per_second": round(ticks / max(seconds, recorded), 2) if seconds else None,
                 "seed": self.info.seed, "recording": asdict(self.recording), "mcap": mcap,
                 "profile": {"world": dict(final.profile) if final else {},
                             "agents": {a: dict(s.profile) for a, s in sorted(self.agents.items())},

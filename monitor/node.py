@@ -13,7 +13,7 @@ from pathlib import Path
 
 import zenoh
 
-from monitor.auditor import Auditor, LogWriter
+from monitor.auditor import Auditor, Inline, Local, LogWriter
 from monitor.handler import Monitor, Recording
 from monitor.process import Shards, Worker
 from monitor.runinfo import metadata
@@ -24,7 +24,8 @@ from tether.wire import keys
 log = logging.getLogger("tether.monitor")
 __all__ = ["Monitor", "Recording", "main"]
 BACKLOG_TICKS = 1024
-AUDIT_SHARDS = 1  # auditor processes (robot r in shard r % AUDIT_SHARDS); one is enough below ~1000 robots
+AUDIT_SHARDS = 1  # auditor processes above INLINE_UP_TO robots (robot r in shard r % AUDIT_SHARDS)
+INLINE_UP_TO = 64  # robots up to which the loop audits and writes the log itself (see helpers_for)
 WAKE = 2e-3  # seconds the loop sleeps at most with nothing arriving (it hands batches on meanwhile)
 FLUSH_EVERY = 0.5  # seconds between chunks written to disk: what a SIGKILL can lose
 
@@ -35,32 +36,53 @@ def backlog(robots: int, ticks: int = BACKLOG_TICKS) -> int:
     return min(max(1024, ticks * (2 * robots + 8)), 1 << 20)
 
 
+def helpers_for(robots: int) -> int:
+    """Auditor processes by default: none up to INLINE_UP_TO robots, where the pipes and the
+    processes' wake-ups cost more than they spare the loop."""
+    return 0 if robots <= INLINE_UP_TO else AUDIT_SHARDS
+
+
+def helpers(info, out: str, every: int | None, processes: int) -> tuple[Worker, list[Worker]]:
+    """The log writer and `processes` auditors, each auditor feeding the log writer its mirror."""
+    feeds = [multiprocessing.get_context("spawn").Pipe(duplex=False) for _ in range(processes)]
+    recorder = Worker(LogWriter, out, FLUSH_EVERY, tuple(end for end, _ in feeds))
+    rids = [keys.rid(i, info.robots) for i in range(info.robots)]
+    shards: list[Worker] = []
+    try:
+        for end, feed in feeds:
+            end.close()  # the log writer holds it now; each feed ends when its auditor closes it
+            shards.append(Worker(Auditor, info.params, rids, info.dim, every, feed))
+            feed.close()
+    except RunError:
+        for _, feed in feeds:
+            feed.close()
+        for worker in (*shards, recorder):
+            worker.finish()
+        raise
+    return recorder, shards
+
+
 def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | None = None,
          info_timeout: float = 30.0, grace: float = 2.0, name: str | None = None,
-         recording: Recording = Recording(), orphan_timeout: float = 10.0) -> dict:
+         recording: Recording = Recording(), orphan_timeout: float = 10.0,
+         audit_processes: int | None = None) -> dict:
     """Record one run until the world's final status (plus `grace` s for agents' stats), or until
-    the world has been gone for `orphan_timeout` seconds (the log then says it is incomplete)."""
+    the world has been gone for `orphan_timeout` seconds (the log then says it is incomplete).
+    `audit_processes`: auditor processes beside the loop (0: the loop audits and writes the log
+    itself; None: helpers_for the run's size)."""
     keys.check_run(run)
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     with bus.open_session(conf) as session:
         info = bus.fetch_info(session, run, info_timeout)
         rids = [keys.rid(i, info.robots) for i in range(info.robots)]
         every = recording.every if recording.mirror else None
-        feeds = [multiprocessing.get_context("spawn").Pipe(duplex=False) for _ in range(AUDIT_SHARDS)]
-        recorder = Worker(LogWriter, str(out), FLUSH_EVERY, tuple(end for end, _ in feeds))
-        shards: list[Worker] = []
-        try:
-            for end, feed in feeds:
-                end.close()  # the log writer holds it now; each feed ends when its auditor closes it
-                shards.append(Worker(Auditor, info.params, rids, info.dim, every, feed))
-                feed.close()
-        except RunError:
-            for _, feed in feeds:
-                feed.close()
-            for worker in (*shards, recorder):
-                worker.finish()
-            raise
-        audit = Shards(shards)
+        processes = helpers_for(info.robots) if audit_processes is None else audit_processes
+        if processes:
+            recorder, shards = helpers(info, str(out), every, processes)
+            audit = Shards(shards)
+        else:  # small runs: one process does it all, and nothing crosses a pipe
+            recorder, shards = Local(str(out), FLUSH_EVERY), []
+            audit = Inline(info.params, rids, info.dim, every, batch=True)
         monitor = Monitor(info, recording, audit=audit)
         for record_name, data in metadata(info, asdict(recording)).items():
             recorder.metadata(record_name, data)

@@ -185,6 +185,9 @@ def monitor(run_name: str = RUN, out: Path = typer.Option(Path("runs/run.mcap"),
             info_timeout: float = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world."),
             mirror: bool = MIRROR, every: int = EVERY, ranges: bool = RANGES, lambda2_every: int = LAMBDA2_EVERY,
             orphan_timeout: float = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back."),
+            audit_processes: Optional[int] = typer.Option(
+                None, "--audit-processes", min=0, help="Auditor processes beside the monitor's loop (0: the loop audits "
+                "and writes the log itself; default: 0 up to 64 robots, else 1)."),
             verbose: bool = VERBOSE):
     """The monitor alone: checks connectivity of every tick, audits every step, writes the MCAP log."""
     from monitor import node
@@ -194,7 +197,8 @@ def monitor(run_name: str = RUN, out: Path = typer.Option(Path("runs/run.mcap"),
     bus.stop_on_sigterm()
     with clean_errors():
         result = node.main(zenoh_config(mode, listen, connect, zenoh_config_file), run_name, out, summary, info_timeout,
-                           recording=node.Recording(mirror, every, ranges, lambda2_every), orphan_timeout=orphan_timeout)
+                           recording=node.Recording(mirror, every, ranges, lambda2_every), orphan_timeout=orphan_timeout,
+                           audit_processes=audit_processes)
         typer.echo(summary_text(result, AUDIT))
 
 

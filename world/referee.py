@@ -22,6 +22,7 @@ class Claims:
     def __init__(self, run: str, robots: int):
         self.run, self.robots = run, robots
         self.claimants: dict[int, set[str]] = {}
+        self.owners: dict[int, str] = {}  # robot -> its owner, kept with every change
 
     def update(self, key: str, alive: bool) -> int | None:
         """Apply one liveliness sample; returns the robot it concerns (None if not a claim)."""
@@ -34,14 +35,17 @@ class Claims:
         agent = key.rsplit("/", 1)[1]
         holders = self.claimants.setdefault(robot, set())
         (holders.add if alive else holders.discard)(agent)
+        if holders:
+            self.owners[robot] = min(holders)
+        else:
+            self.owners.pop(robot, None)
         return robot
 
     def owner(self, robot: int) -> str | None:
-        holders = self.claimants.get(robot)
-        return min(holders) if holders else None
+        return self.owners.get(robot)
 
     def live(self) -> int:
-        return sum(1 for holders in self.claimants.values() if holders)
+        return len(self.owners)
 
 
 class Collector:
@@ -52,7 +56,7 @@ class Collector:
         self.run, self.tick, self.claims, self.routes = run, tick, claims, routes or {}
         self.steps = np.zeros((claims.robots, dim))
         self.answered = np.zeros(claims.robots, dtype=bool)
-        self.expected = {r for r in range(claims.robots) if claims.owner(r) is not None}
+        self.expected = set(claims.owners)
 
     def offer(self, key: str, payload: bytes) -> int:
         """Accept one command sample or raise WireError; returns the robot index."""

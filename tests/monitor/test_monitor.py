@@ -11,6 +11,7 @@ from mcap.reader import make_reader
 
 from monitor import inspect, schemas
 from monitor.audit import Audit
+from monitor.auditor import Inline
 from monitor.logfile import open_log
 from monitor.node import Monitor, Recording
 from monitor.recorder import Recorder
@@ -221,3 +222,22 @@ def test_lambda2_on_a_cadence_says_when_it_was_computed(strict, tmp_path):
     recorder.close()
     _, series = inspect.read(tmp_path / "cadence.mcap")
     assert series.lambda2_ticks == [0, 4, 8] and len(series.ticks) == 11
+
+
+def test_a_batched_inline_audit_records_what_the_unbatched_one_does(strict):
+    """The loop without helper processes (Inline(batch=True), flushed once a turn) logs the same
+    records and counts as handling every message at once."""
+    info = info_of(strict, TICKS)
+    one = Monitor(info)
+    messages = list(traffic(strict, TICKS, scale={5: 4.0}))
+    expected = feed(one, messages) + one.take(one.robots.close())
+    batched = Monitor(info, audit=Inline(info.params, one.rids, info.dim, 1, batch=True))
+    got = []
+    for k in range(0, len(messages), 50):  # a turn of the loop: some messages, then what the audit answers
+        got += feed(batched, messages[k:k + 50]) + batched.audited()
+    got += batched.take(batched.robots.close())
+    def mirror(records):  # the per-robot mirror and the violations carry no log time in their data
+        return sorted((t, d) for t, _, d, _ in records if t.startswith("/robot/") or t == schemas.VIOLATIONS_TOPIC)
+    assert mirror(got) == mirror(expected) and len(mirror(got)) > 2 * strict.robots * TICKS
+    assert sorted(t for t, *_ in got) == sorted(t for t, *_ in expected)
+    assert batched.robots.counts == one.robots.counts and one.robots.counts["violations"] > 0

@@ -98,13 +98,14 @@ def test_the_audit_catches_a_misbehaving_agent_and_names_its_robots(tmp_path):
     assert processes_of(run) == []
 
 
-def test_a_log_survives_its_monitor_being_killed(tmp_path):
-    run, world_at, monitor_at = "kill9", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
+@pytest.mark.parametrize("audit_processes", [0, 1])  # the loop writes the log itself, or a log writer does
+def test_a_log_survives_its_monitor_being_killed(tmp_path, audit_processes):
+    run, world_at, monitor_at = f"kill9x{audit_processes}", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     out = tmp_path / "killed.mcap"
     world = start("world", "paper", "--ticks", 700, "--run", run, "--listen", world_at, "--monitors", 1,
                   "--deadline", 0.5, "--progress", stdout=subprocess.PIPE, text=True)
     monitor = start("monitor", "--run", run, "--listen", monitor_at, "--connect", world_at, "--out", out,
-                    stdout=subprocess.DEVNULL)
+                    "--audit-processes", audit_processes, stdout=subprocess.DEVNULL)
     agents = [start("agent", "--run", run, "--robots", spec, "--listen", "tcp/127.0.0.1:0", "--connect", world_at,
                     "--connect", monitor_at, stdout=subprocess.DEVNULL) for spec in ("0-15", "16-31")]
     try:
