@@ -29,7 +29,7 @@ SMALL = geometry.DENSE_LAMBDA2_MAX
 """Groups up to this size get components and λ2 from one dense eigendecomposition of their
 Laplacian (the multiplicity of eigenvalue 0 is the number of components); larger ones use sparse
 graph search, and geometry.lambda2 for λ2."""
-EVERY_TICK_UP_TO = 256
+EVERY_TICK_UP_TO = 128
 
 
 def lambda2_every(robots: int) -> int:

@@ -36,7 +36,7 @@ EVERY = typer.Option(1, "--every", min=1, help="Record the per-robot mirror and 
                                                "(/world/state and /monitor/connectivity: always every tick).")
 RANGES = typer.Option(False, "--ranges/--no-ranges", help="Draw each robot's sensing range on /scene.")
 LAMBDA2_EVERY = typer.Option(0, "--lambda2-every", min=0, help="Compute λ2 on every N-th tick (0: every tick up to "
-                                                               "256 robots, every 10th above).")
+                                                               "128 robots, every 10th above).")
 
 
 @contextmanager

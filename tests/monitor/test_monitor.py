@@ -217,7 +217,7 @@ def test_lambda2_on_a_cadence_says_when_it_was_computed(strict, tmp_path):
     for r in rows:
         jsonschema.validate(r, schemas.CONNECTIVITY_SCHEMA)
         assert r["lambda2"] == every[r["lambda2_tick"]] > 0
-    assert check.lambda2_every(32) == 1 and check.lambda2_every(1024) == 10
+    assert check.lambda2_every(32) == check.lambda2_every(128) == 1 and check.lambda2_every(256) == 10
     monitor, recorder = record(tmp_path / "cadence.mcap", strict, 10, lambda2_every=4)
     recorder.close()
     _, series = inspect.read(tmp_path / "cadence.mcap")
