@@ -5,7 +5,8 @@ bench/results/micro.json. Not a test: timings are noisy, compare within one run.
 - waiting: CPU share of a loop waiting on 4 idle subscribers, sleep-polling (bus.Idle) against
   sleeping in a bus.Pump;
 - lambda2: ms per λ2 of the `large` scenario, dense eigendecomposition against geometry.lambda2;
-- mirror: µs per reading mirrored as JSON, json.dumps of a dict against mirror.reading_json;
+- mirror: µs per reading mirrored, as JSON by json.dumps of a dict against protobuf by
+  mirror.reading_proto (the log's);
 - audit: µs per robot-tick of the auditor's work (decode, audit, mirror: monitor.robots) over one
   batch of 3 ticks of `large` at 1,024 robots, in process;
 - agent_batch: µs for one agent's batch of 16 `paper` robots at tick 0 (decode, steer, encode).
@@ -93,7 +94,7 @@ def mirrored(neighbours: int = 27, repeats: int = 5000) -> dict:
                       "bearings": reading.bearings.ravel().tolist(), "goal": []})
 
     out = {}
-    for name, fn in (("json_dumps_us", as_dict), ("template_us", lambda: mirror.reading_json(reading))):
+    for name, fn in (("json_dumps_us", as_dict), ("protobuf_us", lambda: mirror.reading_proto(reading))):
         started = time.perf_counter()
         for _ in range(repeats):
             fn()

@@ -1,5 +1,5 @@
 """What the monitor's helper processes do (monitor/process.py runs them). The *auditor*
-decodes, audits and mirrors as JSON every reading and command (monitor/robots.py); robot r goes
+decodes, audits and mirrors (protobuf) every reading and command (monitor/robots.py); robot r goes
 to auditor r % K, which sends its mirror straight to the log writer down a pipe of its own (a
 *feed*) and answers the loop only with violations, rejections and counts. The *log writer*
 writes the MCAP log: the loop's own records and the auditors' feeds. If the monitor dies, the log

@@ -1,44 +1,26 @@
-"""The bus mirror: every bus message again as JSON, under a topic that mirrors its key
-(`tether/<run>/robot/r007/reading` -> `/robot/r007/reading`), with a JSON schema per kind.
-Arrays are flat lists of numbers (Foxglove types no nested arrays): `bearings` row-major as on
-the wire, `goal` empty for every robot but the leader. The per-robot messages (2N a tick) are
-written from templates with DIGITS significant digits per number, three times faster than
-`json.dumps`; the audit works on the exact wire values."""
+"""The bus mirror: every bus message again, under a topic that mirrors its key
+(`tether/<run>/robot/r007/reading` -> `/robot/r007/reading`), with a schema per kind. The
+per-robot messages (2N a tick) are protobuf, whose packed `repeated double` fields are the
+wire's own float64 bytes: exact values, no number formatting. The others are JSON. Arrays are
+flat (`bearings` row-major as on the wire); `goal` is empty for every robot but the leader."""
 
 from __future__ import annotations
 
 import json
 import math
+import struct
 
 import numpy as np
 
+from monitor import proto
+from monitor.proto import DOUBLE, STRING, UINT32, UINT64, Field
 from tether.wire import AgentStats, Command, Reading, Status
 from tether.wire.batch import Rows
 
 COUNT = {"type": "integer", "minimum": 0}
-NUMBERS = {"type": "array", "items": {"type": "number"}}
 COUNTS = {"type": "object", "properties": {}, "additionalProperties": COUNT,
           "description": "count per rejection reason"}
-
-
-DIGITS = 9
-CACHED = 4096  # templates (and agent ids) kept per kind
-_LISTS: dict[int, str] = {}
-
-
-def _list(length: int) -> str:
-    return "[" + ",".join([f"%.{DIGITS}g"] * length) + "]"
-
-
-def numbers(values) -> str:
-    """A JSON list of finite floats with DIGITS significant digits (one %-format per length)."""
-    values = np.asarray(values, dtype=float).ravel().tolist()
-    template = _LISTS.get(len(values))
-    if template is None:
-        template = _list(len(values))
-        if len(_LISTS) < CACHED:  # sizes come off the wire: the cache stays bounded
-            _LISTS[len(values)] = template
-    return template % tuple(values)
+CACHED = 4096  # agent ids kept
 
 
 def topic(key: str) -> str:
@@ -51,15 +33,15 @@ def _schema(title: str, description: str, properties: dict) -> dict:
             "required": list(properties)}
 
 
-READING_SCHEMA = _schema("tether.Reading", "One robot's sensor reading of `tick`, in its body frame, shuffled, "
-                         "without identities.", {
-                             "tick": COUNT, "dim": {"type": "integer", "minimum": 2, "maximum": 3},
-                             "ranges": {**NUMBERS, "description": "measured ranges r̂ (M)"},
-                             "bearings": {**NUMBERS, "description": "M·(dim−1) radians: 2D θ; 3D φ then θ per row"},
-                             "goal": {**NUMBERS, "description": "unit goal direction (leader only; empty otherwise)"}})
-COMMAND_SCHEMA = _schema("tether.Command", "A controller's answer to the reading of `tick`.", {
-    "tick": COUNT, "step": {**NUMBERS, "description": "displacement in the robot's body frame"},
-    "length": {"type": "number", "description": "|step|"}, "agent": {"type": "string"}})
+READING_SCHEMA = proto.schema("tether", "Reading", "One robot's sensor reading of `tick`, in its body frame, "
+                              "shuffled, without identities.", [
+                                  Field("tick", 1, UINT64), Field("dim", 2, UINT32),
+                                  Field("ranges", 3, DOUBLE, repeated=True),  # measured ranges r̂ (M)
+                                  Field("bearings", 4, DOUBLE, repeated=True),  # M·(dim−1) radians: 2D θ; 3D φ, θ per row
+                                  Field("goal", 5, DOUBLE, repeated=True)])  # unit goal direction (leader only)
+COMMAND_SCHEMA = proto.schema("tether", "Command", "A controller's answer to the reading of `tick`.", [
+    Field("tick", 1, UINT64), Field("step", 2, DOUBLE, repeated=True),  # displacement in the robot's body frame
+    Field("length", 3, DOUBLE), Field("agent", 4, STRING)])  # |step|, and the agent that sent it
 STATUS_SCHEMA = _schema("tether.WorldStatus", "The world's phase and totals.", {
     "phase": {"type": "string", "enum": ["waiting", "running", "done", "aborted"]}, "tick": COUNT, "ticks": COUNT,
     "live": COUNT, "held_steps": COUNT, "rejected": COUNTS, "reason": {"type": "string"},
@@ -69,50 +51,52 @@ STATS_SCHEMA = _schema("tether.AgentStats", "An agent's totals, sent when it lea
     "commands": COUNT, "rejected": COUNTS})
 
 
-def reading_json(reading: Reading) -> bytes:
-    """The mirror of a decoded (so finite) reading."""
-    goal = "[]" if reading.goal is None else numbers(reading.goal)
-    return ('{"tick":%d,"dim":%d,"ranges":%s,"bearings":%s,"goal":%s}' % (
-        reading.tick, reading.dim, numbers(reading.ranges), numbers(reading.bearings), goal)).encode()
+_TICK, _DIM, _RANGES, _BEARINGS, _GOAL = (proto.key(n, w) for n, w in (
+    (1, proto.VARINT), (2, proto.VARINT), (3, proto.LEN), (4, proto.LEN), (5, proto.LEN)))
 
 
-_READINGS: dict[tuple[int, int, int], str] = {}
+def _reading(tick: int, dim: int, ranges: bytes, bearings: bytes, goal: bytes) -> bytes:
+    return b"".join((_TICK + proto.varint(tick) if tick else b"", _DIM, proto.varint(dim),
+                     _RANGES + proto.varint(len(ranges)) + ranges if ranges else b"",
+                     _BEARINGS + proto.varint(len(bearings)) + bearings if bearings else b"",
+                     _GOAL + proto.varint(len(goal)) + goal if goal else b""))
 
 
-def readings_json(rows: Rows, which: list[int]) -> list[bytes]:
-    """`reading_json` of rows `which` of a decoded batch, byte for byte, with one format per reading
-    (a template per neighbour count) over the batch's numbers taken out of numpy once."""
-    ranges, bearings, width = rows.ranges.tolist(), rows.bearings.ravel().tolist(), rows.dim - 1
+def _raw(values: np.ndarray) -> bytes:
+    return np.ascontiguousarray(values, dtype="<f8").tobytes()
+
+
+def reading_proto(reading: Reading) -> bytes:
+    """The mirror of a decoded reading: a tether.Reading message."""
+    goal = b"" if reading.goal is None else _raw(reading.goal)
+    return _reading(reading.tick, reading.dim, _raw(reading.ranges), _raw(reading.bearings), goal)
+
+
+def readings_proto(rows: Rows, which: list[int]) -> list[bytes]:
+    """`reading_proto` of rows `which` of a decoded batch, byte for byte, cut out of the batch's
+    float64 bytes (each row's bearings are dim − 1 numbers)."""
+    ranges, bearings, width = _raw(rows.ranges), _raw(rows.bearings), 8 * (rows.dim - 1)
     offsets, leaders = rows.offsets.tolist(), rows.leaders.tolist()
-    out = []
-    for b in which:
-        lo, hi = offsets[b], offsets[b + 1]
-        goal = rows.goals[b].tolist() if leaders[b] else []
-        shape = (rows.dim, hi - lo, len(goal))
-        template = _READINGS.get(shape)
-        if template is None:
-            template = ('{"tick":%%d,"dim":%d,"ranges":%s,"bearings":%s,"goal":%s}' % (
-                rows.dim, _list(hi - lo), _list((hi - lo) * width), _list(len(goal))))
-            if len(_READINGS) < CACHED:  # sizes come off the wire: the cache stays bounded
-                _READINGS[shape] = template
-        out.append((template % (rows.ticks[b], *ranges[lo:hi], *bearings[lo * width:hi * width], *goal)).encode())
-    return out
+    return [_reading(rows.ticks[b], rows.dim, ranges[8 * offsets[b]:8 * offsets[b + 1]],
+                     bearings[width * offsets[b]:width * offsets[b + 1]], _raw(rows.goals[b]) if leaders[b] else b"")
+            for b in which]
 
 
-_COMMANDS = {dim: '{"tick":%%d,"step":%s,"length":%%.%dg,"agent":%%s}' % (_list(dim), DIGITS) for dim in (2, 3)}
-_AGENTS: dict[str, str] = {}
+_STEP, _LENGTH, _AGENT = proto.key(2, proto.LEN), proto.key(3, proto.I64), proto.key(4, proto.LEN)
+_AGENTS: dict[str, bytes] = {}
 
 
-def command_json(command: Command) -> bytes:
-    """The mirror of a decoded (so finite) command; agent ids are key chunks, so plain text."""
-    step = command.step.tolist()
-    length = math.sqrt(sum(v * v for v in step))
+def command_proto(command: Command) -> bytes:
+    """The mirror of a decoded (so finite) command: a tether.Command message."""
+    step = _raw(command.step)
+    values = struct.unpack(f"<{len(step) // 8}d", step)
     agent = _AGENTS.get(command.agent)
     if agent is None:
-        agent = json.dumps(command.agent)
+        agent = proto.string(4, command.agent)
         if len(_AGENTS) < CACHED:  # ids come off the wire: the cache stays bounded
             _AGENTS[command.agent] = agent
-    return (_COMMANDS[len(step)] % (command.tick, *step, length, agent)).encode()
+    return b"".join((_TICK + proto.varint(command.tick) if command.tick else b"", _STEP, proto.varint(len(step)), step,
+                     _LENGTH, struct.pack("<d", math.sqrt(sum(v * v for v in values))), agent))
 
 
 def status_json(status: Status) -> dict:

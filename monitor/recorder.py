@@ -1,6 +1,7 @@
-"""The MCAP log: JSON channels with jsonschema schemas (one schema record per schema title),
-zstd chunks, flushed every `flush_every` seconds, so a killed monitor loses at most about that
-much of the log: a reader of the cut file gets every chunk written before the kill."""
+"""The MCAP log: JSON channels with jsonschema schemas and the per-robot mirror's protobuf
+channels (one schema record per title), zstd chunks, flushed every `flush_every` seconds, so a
+killed monitor loses at most about that much of the log: a reader of the cut file gets every
+chunk written before the kill."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
+from monitor import proto
 from tether import __version__
 
 PROFILE = ""
@@ -31,11 +33,16 @@ class Recorder:
         self.messages = 0
 
     def channel(self, topic: str, schema: dict) -> int:
+        """A JSON channel with a jsonschema schema, or a protobuf one (monitor.proto.schema)."""
         if topic not in self.channels:
             title = schema["title"]
+            binary = schema.get("encoding") == proto.ENCODING
             if title not in self.schemas:
-                self.schemas[title] = self.writer.register_schema(title, SCHEMA_ENCODING, json.dumps(schema).encode())
-            self.channels[topic] = self.writer.register_channel(topic, ENCODING, self.schemas[title])
+                self.schemas[title] = self.writer.register_schema(
+                    title, proto.ENCODING if binary else SCHEMA_ENCODING,
+                    schema["data"] if binary else json.dumps(schema).encode())
+            self.channels[topic] = self.writer.register_channel(topic, proto.ENCODING if binary else ENCODING,
+                                                                self.schemas[title])
         return self.channels[topic]
 
     def write(self, topic: str, schema: dict, data: bytes, log_time: int | None = None) -> None:

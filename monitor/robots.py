@@ -1,5 +1,5 @@
 """The per-robot traffic, readings and commands (2N messages a tick): decoded, audited, and
-mirrored as JSON. It runs in the audit process (monitor/auditor.py) so the monitor's own loop
+mirrored (protobuf). It runs in the audit process (monitor/auditor.py) so the monitor's own loop
 only routes payloads, or inline (tests). A batch is a list of items (kind, robot, key, payload,
 ns); the answer lists records (topic, schema title, JSON, ns), violations and rejections."""
 
@@ -66,17 +66,17 @@ class RobotTraffic:
         return bool(self.every) and tick % self.every == 0
 
     def _readings(self, batch: list) -> dict:
-        """Position in the batch -> (Reading or the WireError rejecting it, mirror JSON or None)."""
+        """Position in the batch -> (Reading or the WireError rejecting it, its mirror or None)."""
         places = [k for k, item in enumerate(batch) if item[0] == READING]
         rows = decode_readings([batch[k][3] for k in places], self.dim)
         out: dict = {places[j]: (exc, None) for j, exc in rows.errors.items()}
         shown = [b for b, tick in enumerate(rows.ticks) if self._mirrored(tick)]
-        bodies = dict(zip(shown, mirror.readings_json(rows, shown)))
+        bodies = dict(zip(shown, mirror.readings_proto(rows, shown)))
         out.update((places[j], (rows.reading(b), bodies.get(b))) for b, j in enumerate(rows.index))
         return out
 
     def _commands(self, batch: list) -> dict:
         places = [k for k, item in enumerate(batch) if item[0] == COMMAND]
         commands = decode_commands([batch[k][3] for k in places], self.dim)
-        return {k: (c, mirror.command_json(c) if not isinstance(c, WireError) and self._mirrored(c.tick) else None)
+        return {k: (c, mirror.command_proto(c) if not isinstance(c, WireError) and self._mirrored(c.tick) else None)
                 for k, c in zip(places, commands)}

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from monitor import inspect, schemas
+from monitor import inspect, mirror, schemas
 from monitor.audit import Audit
 from monitor.auditor import Inline
 from monitor.logfile import open_log
@@ -19,6 +19,7 @@ from monitor.runinfo import metadata
 from tether.params import Params
 from tether.scenario import resolve
 from tether.wire import Command, Reading, keys
+from protobuf_mirror import decode
 from traffic import info_of, traffic
 
 TICKS = 30
@@ -118,7 +119,8 @@ def test_record_options_thin_the_mirror_and_the_scene(strict):
     monitor = Monitor(info_of(strict, 10), Recording(every=5))
     records = feed(monitor, traffic(strict, 10))
     states = [json.loads(d)["tick"] for t, _, d, _ in records if t == schemas.STATE_TOPIC]
-    readings = {json.loads(d)["tick"] for t, _, d, _ in records if t == "/robot/r000/reading"}
+    readings = {int(decode("tether.Reading", mirror.READING_SCHEMA["data"], d)["tick"]) for t, _, d, _ in records
+                if t == "/robot/r000/reading"}
     frames = {int(m["value"]) for t, _, d, _ in records if t == schemas.SCENE_TOPIC
               for e in json.loads(d)["entities"] if e["id"] == "robots" for m in e["metadata"] if m["key"] == "tick"}
     assert states == list(range(11)) and readings == {0, 5}
@@ -159,19 +161,26 @@ def logged(tmp_path_factory, strict):
     return path, monitor.summary(str(path))
 
 
-def test_every_channel_is_json_and_every_message_validates(logged):
+def test_every_channel_is_json_or_the_protobuf_mirror_and_every_message_decodes(logged):
     path, _ = logged
     with open(path, "rb") as f:
         reader = make_reader(f)
-        validators, topics = {}, set()
+        validators, topics, mirrored = {}, set(), 0
         for schema, channel, message in reader.iter_messages():
+            topics.add(channel.topic)
+            if channel.message_encoding == "protobuf":
+                assert schema.encoding == "protobuf" and channel.topic.startswith("/robot/")
+                data = decode(schema.name, schema.data, message.data)
+                assert 0 <= int(data["tick"]) < TICKS and data.get("agent", "a1") == "a1"
+                mirrored += 1
+                continue
             assert channel.message_encoding == "json" and schema.encoding == "jsonschema"
             if schema.id not in validators:
                 validators[schema.id] = jsonschema.Draft202012Validator(json.loads(schema.data))
             validators[schema.id].validate(json.loads(message.data))
-            topics.add(channel.topic)
         scene = [s for s in reader.get_summary().schemas.values() if s.name == "foxglove.SceneUpdate"]
         assert len(scene) == 1
+    assert mirrored == 2 * 32 * TICKS
     assert {"/scene", "/monitor/events", "/monitor/connectivity", "/world/state", "/monitor/violations"} <= topics
 
 

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from foxglove_rules import problems
+from protobuf_mirror import decode, message_class
 from tether.wire import Reading
 from monitor import foxglove, mirror, schemas
 from monitor.scene import Scene
 
 ALL = [foxglove.SCENE_UPDATE_SCHEMA, foxglove.LOG_SCHEMA, schemas.STATE_SCHEMA, schemas.CONNECTIVITY_SCHEMA,
-       schemas.VIOLATION_SCHEMA, mirror.READING_SCHEMA, mirror.COMMAND_SCHEMA, mirror.STATUS_SCHEMA,
-       mirror.STATS_SCHEMA]
+       schemas.VIOLATION_SCHEMA, mirror.STATUS_SCHEMA, mirror.STATS_SCHEMA]  # JSON; the per-robot mirror is protobuf
 ENTITY_FIELDS = {"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes", "spheres",
                  "cylinders", "lines", "triangles", "texts", "models"}
 
@@ -84,25 +84,43 @@ def test_scene_updates_validate_and_carry_the_fields_foxglove_requires(dim):
     assert "violation/r003/5" in entities and "r003" in entities["violation/r003/5"]["texts"][0]["text"]
 
 
-@pytest.mark.parametrize("neighbours, dim, goal", [(0, 2, False), (7, 2, True), (5, 3, False)])
-def test_mirror_messages_validate_and_carry_the_wire_values(neighbours, dim, goal):
+def test_the_mirror_schemas_are_protobuf_descriptors_of_the_wire_fields():
+    from google.protobuf import descriptor_pb2
+
+    fields = {}
+    for schema in (mirror.READING_SCHEMA, mirror.COMMAND_SCHEMA):
+        assert message_class(schema["title"], schema["data"]).DESCRIPTOR.full_name == schema["title"]
+        (file,) = descriptor_pb2.FileDescriptorSet.FromString(schema["data"]).file
+        assert file.syntax == "proto3" and f"{file.package}.{file.message_type[0].name}" == schema["title"]
+        fields[schema["title"]] = {f.name: (f.number, f.type, f.label) for f in file.message_type[0].field}
+    double, repeated, optional = 1, 3, 1  # FieldDescriptor.TYPE_DOUBLE, LABEL_REPEATED, LABEL_OPTIONAL
+    assert fields["tether.Reading"] == {"tick": (1, 4, optional), "dim": (2, 13, optional),
+                                        "ranges": (3, double, repeated), "bearings": (4, double, repeated),
+                                        "goal": (5, double, repeated)}
+    assert fields["tether.Command"] == {"tick": (1, 4, optional), "step": (2, double, repeated),
+                                        "length": (3, double, optional), "agent": (4, 9, optional)}
+    assert all(s["encoding"] == "protobuf" for s in (mirror.READING_SCHEMA, mirror.COMMAND_SCHEMA))
+
+
+def reading_of(message: bytes) -> dict:
+    return decode(mirror.READING_SCHEMA["title"], mirror.READING_SCHEMA["data"], message)
+
+
+@pytest.mark.parametrize("tick, neighbours, dim, goal", [(0, 0, 2, False), (12, 7, 2, True), (2**40, 5, 3, False)])
+def test_mirror_messages_carry_the_wire_values_exactly(tick, neighbours, dim, goal):
     from tether.wire import Command, Reading
 
     rng = np.random.default_rng(neighbours)
-    reading = Reading(12, dim, rng.uniform(0, 13, neighbours) * 10.0 ** rng.integers(-6, 3, neighbours),
+    reading = Reading(tick, dim, rng.uniform(0, 13, neighbours) * 10.0 ** rng.integers(-6, 3, neighbours),
                       rng.uniform(-np.pi, np.pi, (neighbours, dim - 1)), rng.normal(size=dim) if goal else None)
-    data = json.loads(mirror.reading_json(reading))
-    jsonschema.validate(data, mirror.READING_SCHEMA)
-    assert data["tick"] == 12 and data["dim"] == dim
-    np.testing.assert_allclose(data["ranges"], reading.ranges, rtol=10.0 ** (1 - mirror.DIGITS))
-    np.testing.assert_allclose(data["bearings"], reading.bearings.ravel(), rtol=10.0 ** (1 - mirror.DIGITS))
-    assert len(data["goal"]) == (dim if goal else 0)
-    command = Command(12, np.array([3e-7, -0.25, 1.5][:dim]), "a\"b")
-    data = json.loads(mirror.command_json(command))
-    jsonschema.validate(data, mirror.COMMAND_SCHEMA)
-    assert data["agent"] == "a\"b"
-    assert data["length"] == pytest.approx(np.linalg.norm(command.step), rel=1e-8)
-    np.testing.assert_allclose(data["step"], command.step, rtol=10.0 ** (1 - mirror.DIGITS))
+    data = reading_of(mirror.reading_proto(reading))
+    assert int(data["tick"]) == tick and data["dim"] == dim
+    assert data["ranges"] == reading.ranges.tolist() and data["bearings"] == reading.bearings.ravel().tolist()
+    assert data["goal"] == (reading.goal.tolist() if goal else [])
+    command = Command(tick, np.array([3e-7, -0.25, 1.5][:dim]), "a\"b é")
+    data = decode(mirror.COMMAND_SCHEMA["title"], mirror.COMMAND_SCHEMA["data"], mirror.command_proto(command))
+    assert int(data["tick"]) == tick and data["agent"] == "a\"b é" and data["step"] == command.step.tolist()
+    assert data["length"] == pytest.approx(np.linalg.norm(command.step), rel=1e-15)
 
 
 def test_a_batch_of_readings_is_mirrored_byte_for_byte_as_each_alone():
@@ -120,4 +138,7 @@ def test_a_batch_of_readings_is_mirrored_byte_for_byte_as_each_alone():
                                scenario.dim)
         which = [b for b in range(len(rows.ticks)) if b % 3 != 1 or b == world.leader]
         assert world.leader in which
-        assert mirror.readings_json(rows, which) == [mirror.reading_json(rows.reading(b)) for b in which]
+        mirrored = mirror.readings_proto(rows, which)
+        assert mirrored == [mirror.reading_proto(rows.reading(b)) for b in which]
+        leader = reading_of(mirrored[which.index(world.leader)])
+        assert leader["goal"] == rows.goals[world.leader].tolist() and len(leader["ranges"]) > 0

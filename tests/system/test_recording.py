@@ -16,6 +16,7 @@ from tether.launch import free_port
 
 sys.path.insert(0, str(ROOT / "tests" / "monitor"))
 from foxglove_rules import problems  # noqa: E402
+from protobuf_mirror import decode  # noqa: E402
 
 pytestmark = pytest.mark.process
 ENTITY = {"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes", "spheres",
@@ -44,10 +45,13 @@ def test_a_recorded_run_opens_in_foxglove_and_validates(tmp_path):
     with open(out, "rb") as f:
         reader = make_reader(f)
         stats = reader.get_summary()
-        validators, scenes = {}, 0
+        validators, scenes, mirrored = {}, 0, set()
         for schema, channel, message in reader.iter_messages():
-            assert channel.message_encoding in ("json", "protobuf")
-            assert schema.encoding == "jsonschema"
+            if channel.message_encoding == "protobuf":  # the per-robot mirror, decoded from its schema record
+                assert schema.encoding == "protobuf" and schema.name in ("tether.Reading", "tether.Command")
+                mirrored.add((channel.topic, int(decode(schema.name, schema.data, message.data)["tick"])))
+                continue
+            assert channel.message_encoding == "json" and schema.encoding == "jsonschema"
             if schema.id not in validators:
                 assert problems(json.loads(schema.data)) == [], channel.topic
                 validators[schema.id] = jsonschema.Draft202012Validator(json.loads(schema.data))
@@ -64,6 +68,8 @@ def test_a_recorded_run_opens_in_foxglove_and_validates(tmp_path):
     assert {"/world/state", "/monitor/connectivity", "/scene", "/monitor/events", "/world/status",
             "/robot/r000/reading", "/robot/r031/command"} <= topics
     assert scenes >= 41
+    assert mirrored == {(f"/robot/r{i:03d}/{kind}", t) for i in range(32) for kind in ("reading", "command")
+                        for t in range(40)}
     assert {"run", "scenario", "params", "versions", "recording", "summary"} <= set(metadata)
     assert json.loads(metadata["run"]["seed"]) == 0 and "eclipse-zenoh" in metadata["versions"]
     shown = tether("inspect", out, "--json")

@@ -1,0 +1,74 @@
+"""Protocol Buffers, as much as the per-robot mirror needs: the wire encoding of scalar and packed
+fields, and the FileDescriptorSet a `protobuf` schema record carries (Foxglove decodes a
+protobuf channel from it). Written by hand: the format is small and stable, and the wire's
+little-endian float64 arrays are already the bytes of a packed `repeated double`."""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+VARINT, I64, LEN = 0, 1, 2  # wire types
+DOUBLE, UINT64, UINT32, STRING = 1, 4, 13, 9  # FieldDescriptorProto.Type
+OPTIONAL, REPEATED = 1, 3  # FieldDescriptorProto.Label
+ENCODING = "protobuf"  # both the schema encoding and the message encoding of such a channel
+
+
+def varint(value: int) -> bytes:
+    """Base-128 varint of a non-negative integer."""
+    out = bytearray()
+    while value > 0x7F:
+        out.append(value & 0x7F | 0x80)
+        value >>= 7
+    out.append(value)
+    return bytes(out)
+
+
+def key(number: int, wire: int) -> bytes:
+    return varint(number << 3 | wire)
+
+
+def uint(number: int, value: int) -> bytes:
+    """An integer field (omitted at 0, proto3's default)."""
+    return key(number, VARINT) + varint(value) if value else b""
+
+
+def length(number: int, data: bytes) -> bytes:
+    """A length-delimited field: bytes, a string, a nested message or a packed array."""
+    return key(number, LEN) + varint(len(data)) + data
+
+
+def packed(number: int, raw: bytes) -> bytes:
+    """A packed `repeated double` from its little-endian float64 bytes (omitted when empty)."""
+    return key(number, LEN) + varint(len(raw)) + raw if raw else b""
+
+
+def double(number: int, value: float) -> bytes:
+    return key(number, I64) + struct.pack("<d", value)
+
+
+def string(number: int, text: str) -> bytes:
+    return length(number, text.encode())
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str
+    number: int
+    type: int
+    repeated: bool = False
+
+
+def descriptor(package: str, message: str, fields: list[Field]) -> bytes:
+    """A FileDescriptorSet of one proto3 file that declares `package.message` with `fields`."""
+    body = b"".join(length(2, string(1, f.name) + uint(3, f.number) + uint(4, REPEATED if f.repeated else OPTIONAL)
+                           + uint(5, f.type) + string(10, f.name)) for f in fields)
+    file = (string(1, f"{package}/{message}.proto") + string(2, package) + length(4, string(1, message) + body)
+            + string(12, "proto3"))
+    return length(1, file)
+
+
+def schema(package: str, message: str, description: str, fields: list[Field]) -> dict:
+    """A schema as the recorder takes it: `title` the full message name, `data` its descriptor."""
+    return {"title": f"{package}.{message}", "description": description, "encoding": ENCODING,
+            "data": descriptor(package, message, fields)}
