@@ -9,9 +9,10 @@ import json
 import time
 from pathlib import Path
 
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType
 
 from monitor import proto
+from monitor.mcapfast import FastWriter
 from tether import __version__
 
 PROFILE = ""
@@ -24,7 +25,7 @@ class Recorder:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.stream = open(self.path, "wb")
-        self.writer = Writer(self.stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
+        self.writer = FastWriter(self.stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
         self.writer.start(profile=PROFILE, library=f"tether {__version__}")
         self.schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}

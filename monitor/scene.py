@@ -37,10 +37,10 @@ def _points(points: list) -> str:
     return ",".join(['{"x":%.4f,"y":%.4f,"z":%.4f}' % tuple(p) for p in points])
 
 
-def _lines(points: list, indices: list, thickness: float, color: str) -> str:
+def _lines(points: list, indices: str, thickness: float, color: str) -> str:
+    """A LINE_LIST through `points`; `indices`: the JSON list of point indices ("[]": in order)."""
     return ('{"type":%d,"pose":%s,"thickness":%g,"scale_invariant":false,"points":[%s],"color":%s,'
-            '"colors":[],"indices":%s}' % (LINE_LIST, ORIGIN, thickness, _points(points), color,
-                                           json.dumps(indices)))
+            '"colors":[],"indices":%s}' % (LINE_LIST, ORIGIN, thickness, _points(points), color, indices))
 
 
 def _text(point, text: str, size: float) -> str:
@@ -76,6 +76,13 @@ class Scene:
     def __init__(self, d_max: float, rids: list[str], ranges: bool = False, highlight: float = 1.0,
                  radius: float = 0.5):
         self.d_max, self.rids, self.ranges, self.highlight, self.radius = d_max, rids, ranges, highlight, radius
+        self.links = (np.zeros((0, 2), dtype=np.int64), "[]")  # the last frame's links and their indices' JSON
+
+    def _indices(self, pairs: np.ndarray) -> str:
+        """The links' LINE_LIST indices as JSON, reused while the links stay the same (most ticks)."""
+        if not np.array_equal(pairs, self.links[0]):
+            self.links = (pairs.copy(), json.dumps(pairs.ravel().tolist()))
+        return self.links[1]
 
     def frame(self, ns: int, tick: int, positions: np.ndarray, leader: int, pairs: np.ndarray, dim: int) -> bytes:
         p = as_3d(positions)
@@ -84,7 +91,7 @@ class Scene:
         followers = points if leader < 0 else points[:leader] + points[leader + 1:]
         meta = {"tick": tick, "robots": len(points), "links": len(pairs)}
         parts = [entity(ns, "robots", metadata=meta, spheres=_balls(followers, _size(d, d, d), _color(ROBOT)),
-                        lines=_lines(points, pairs.ravel().tolist(), 0.06, _color(LINK)))]
+                        lines=_lines(points, self._indices(pairs), 0.06, _color(LINK)))]
         if leader >= 0:
             top = [points[leader][0], points[leader][1], points[leader][2] + 1.5 * d]
             parts.append(entity(ns, "leader", metadata={"rid": self.rids[leader]},
@@ -104,7 +111,7 @@ class Scene:
         ends = p[broken.ravel()].tolist()
         names = ", ".join(f"{self.rids[i]}-{self.rids[j]}" for i, j in broken[:20].tolist())
         return update([entity(ns, f"broken/{tick}", self.highlight, {"tick": tick, "links": names},
-                              lines=_lines(ends, [], 0.3, _color(BROKEN)))])
+                              lines=_lines(ends, "[]", 0.3, _color(BROKEN)))])
 
     def violation(self, ns: int, tick: int, robot: int, position: np.ndarray, length: float) -> bytes:
         """A robot whose commanded step at `tick` exceeded its bound, ringed in red."""

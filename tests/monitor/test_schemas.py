@@ -142,3 +142,14 @@ def test_a_batch_of_readings_is_mirrored_byte_for_byte_as_each_alone():
         assert mirrored == [mirror.reading_proto(rows.reading(b)) for b in which]
         leader = reading_of(mirrored[which.index(world.leader)])
         assert leader["goal"] == rows.goals[world.leader].tolist() and len(leader["ranges"]) > 0
+
+
+def test_each_frame_draws_the_links_of_its_own_tick():
+    scene = Scene(13.0, [f"r{i:03d}" for i in range(4)])
+    positions = np.arange(8.0).reshape(4, 2)
+    ticks = [np.array([[0, 1], [1, 2]]), np.array([[0, 1], [1, 2]]), np.array([[2, 3]]), np.zeros((0, 2), int),
+             np.array([[0, 1], [1, 2]])]
+    for tick, pairs in enumerate(ticks):
+        frame = json.loads(scene.frame(tick, tick, positions, -1, pairs, 2))
+        (robots,) = [e for e in frame["entities"] if e["id"] == "robots"]
+        assert robots["lines"][0]["indices"] == pairs.ravel().tolist()

@@ -1,0 +1,43 @@
+"""mcap's Writer with a cheaper `add_message`: one struct.pack and two buffer writes per message,
+where the library builds a Message record and makes seven. It keeps the Writer's own
+bookkeeping (statistics, the chunk's message index and time range), so the file is byte for byte
+what `Writer.add_message` writes (tests/monitor/test_mcapfast.py checks that). It reaches into
+mcap 1.x's private state, which pyproject.toml pins: a changed library fails that test."""
+
+from __future__ import annotations
+
+import struct
+
+from mcap.opcode import Opcode
+from mcap.records import MessageIndex
+from mcap.writer import Writer
+
+HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel id, sequence, log time, publish time
+FIXED = 2 + 4 + 8 + 8  # the record's bytes before the message data
+
+
+class FastWriter(Writer):
+    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0) -> None:
+        chunk = self._Writer__chunk_builder
+        if chunk is None:  # unchunked files are written the library's way
+            return super().add_message(channel_id, log_time, data, publish_time, sequence)
+        stats = self._Writer__statistics
+        if stats.message_count == 0 or log_time < stats.message_start_time:
+            stats.message_start_time = log_time
+        if log_time > stats.message_end_time:
+            stats.message_end_time = log_time
+        stats.channel_message_counts[channel_id] += 1
+        stats.message_count += 1
+        if chunk.num_messages == 0 or log_time < chunk.message_start_time:
+            chunk.message_start_time = log_time
+        if log_time > chunk.message_end_time:
+            chunk.message_end_time = log_time
+        index = chunk.message_indices.get(channel_id)
+        if index is None:
+            index = chunk.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+        buffer = chunk.record_writer._buffer
+        index.records.append((log_time, buffer.tell()))
+        chunk.num_messages += 1
+        buffer.write(HEAD.pack(Opcode.MESSAGE, FIXED + len(data), channel_id, sequence, log_time, publish_time))
+        buffer.write(data)
+        self._Writer__maybe_finalize_chunk()
