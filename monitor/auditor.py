@@ -20,6 +20,9 @@ from monitor.robots import ADVANCE, CLOSE, FINISH, Answer, RobotTraffic
 
 log = logging.getLogger("tether.monitor")
 WRITE, METADATA = "write", "metadata"  # the log writer's items besides FINISH (see monitor/process.py)
+SEND_EVERY = 20e-3  # seconds a batch may wait in the loop before it is audited (sent down the pipe, or
+#   handled inline): larger batches mean fewer pipe hops and more robots per numpy call
+SEND_AT = 4096      # items that make a batch at once
 FEED_TIMEOUT = 60.0  # seconds the log writer waits, at the end, for the auditors' last records
 SCHEMAS = {s["title"]: s for s in (foxglove.SCENE_UPDATE_SCHEMA, foxglove.LOG_SCHEMA, schemas.STATE_SCHEMA,
                                    schemas.CONNECTIVITY_SCHEMA, schemas.VIOLATION_SCHEMA, mirror.READING_SCHEMA,
@@ -109,12 +112,14 @@ class LogWriter:
 
 class Inline:
     """In-process audit and mirror. By default every item is handled at once and its records
-    returned; with `batch`, items wait for `flush`, which handles them in one batch (the monitor's
-    loop without helper processes)."""
+    returned; with `batch`, items wait for a `flush` that finds SEND_AT of them or SEND_EVERY
+    seconds since the last batch (or is forced), and are handled in one batch: the monitor's loop
+    without helper processes, with as few numpy calls per tick as a helper makes."""
 
     def __init__(self, params: dict, rids: list[str], dim: int, every: int | None, batch: bool = False):
         self.traffic, self.answers, self.batch, self.pending = RobotTraffic(params, rids, dim, every), [], batch, []
         self.counts = self.traffic.audit.to_json()
+        self.sent = time.monotonic()
 
     def submit(self, item: tuple) -> None:
         self.pending.append(item)
@@ -131,14 +136,17 @@ class Inline:
         self.submit((ADVANCE, tick, "", b"", 0))
 
     def flush(self, wait: float = 0.0, force: bool = False) -> list[Answer]:
-        self._handle()
+        now = time.monotonic()
+        if force or len(self.pending) >= SEND_AT or now - self.sent >= SEND_EVERY:
+            self.sent = now
+            self._handle()
         answers, self.answers = self.answers, []
         return answers
 
     def close(self, timeout: float = 10.0) -> list[Answer]:
         """Close the audit: what still waits becomes unaudited."""
         self.submit((CLOSE, 0, "", b"", 0))
-        return self.flush()
+        return self.flush(force=True)
 
     def finish(self, timeout: float = 0.0) -> None:
         pass

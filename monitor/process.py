@@ -13,15 +13,12 @@ import threading
 import time
 from multiprocessing.connection import wait
 
-from monitor.auditor import METADATA, WRITE, Inline
+from monitor.auditor import METADATA, SEND_AT, SEND_EVERY, WRITE, Inline
 from monitor.robots import ADVANCE, CLOSE, FINISH, Answer
 from tether.errors import RunError
 
 log = logging.getLogger("tether.monitor")
 READY = "ready"
-SEND_EVERY = 20e-3  # seconds a batch may wait in the loop before it goes down the pipe (larger
-#   batches: fewer pipe hops, and the audit decodes and bounds more robots per numpy call)
-SEND_AT = 4096      # items that send a batch at once
 CONTROL = (ADVANCE, CLOSE, FINISH, WRITE, METADATA)
 
 
