@@ -172,11 +172,12 @@ def breakdown(runs: list[dict]) -> dict:
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| N | ticks | tether ticks/s | lean-log ticks/s | bare ticks/s | ceiling ticks/s | floor ticks/s | "
-             "tether ÷ ceiling | lean ÷ ceiling | bare ÷ ceiling | tether ÷ floor | µs per robot-tick | start-up s | "
-             "complete |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| N | ticks | tether ticks/s | tether's world alone | lean-log ticks/s | bare ticks/s | ceiling ticks/s | "
+             "floor ticks/s | tether ÷ ceiling | lean ÷ ceiling | bare ÷ ceiling | tether ÷ floor | µs per robot-tick | "
+             "start-up s | complete |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['robots']} | {r['ticks']} | {r['tether_ticks_per_second']:.1f} | {r['lean_ticks_per_second']:.1f} | "
+        lines.append(f"| {r['robots']} | {r['ticks']} | {r['tether_ticks_per_second']:.1f} | "
+                     f"{r['tether_world_ticks_per_second']:.1f} | {r['lean_ticks_per_second']:.1f} | "
                      f"{r['bare_ticks_per_second']:.1f}{'' if r['bare_runs'] == r['repeats'] else ' (1 run)'} | "
                      f"{r['ceiling_ticks_per_second']:.1f} | {r['floor_ticks_per_second']:.1f} | "
                      f"{r['tether_over_ceiling']:.2f} | {r['lean_over_ceiling']:.2f} | {r['bare_over_ceiling']:.2f} | "
