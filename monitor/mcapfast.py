@@ -1,11 +1,13 @@
 """mcap's Writer with a cheaper `add_message`: one struct.pack and two buffer writes per message,
-where the library builds a Message record and makes seven. It keeps the Writer's own
+where the library builds a Message record and makes seven; and each chunk's message indexes
+packed at once, where the library makes two writes per message. It keeps the Writer's own
 bookkeeping (statistics, the chunk's message index and time range), so the file is byte for byte
 what `Writer.add_message` writes (tests/monitor/test_mcapfast.py checks that). It reaches into
 mcap 1.x's private state, which pyproject.toml pins: a changed library fails that test."""
 
 from __future__ import annotations
 
+import itertools
 import struct
 
 from mcap.opcode import Opcode
@@ -14,6 +16,17 @@ from mcap.writer import Writer
 
 HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel id, sequence, log time, publish time
 FIXED = 2 + 4 + 8 + 8  # the record's bytes before the message data
+
+
+class FastIndex(MessageIndex):
+    """A chunk's index of one channel, (log time, offset) per message, written in one pack."""
+
+    def write(self, stream) -> None:
+        stream.start_record(Opcode.MESSAGE_INDEX)
+        stream.write2(self.channel_id)
+        stream.write4(len(self.records) * 16)
+        stream.write(struct.pack(f"<{2 * len(self.records)}Q", *itertools.chain.from_iterable(self.records)))
+        stream.finish_record()
 
 
 class FastWriter(Writer):
@@ -34,7 +47,7 @@ class FastWriter(Writer):
             chunk.message_end_time = log_time
         index = chunk.message_indices.get(channel_id)
         if index is None:
-            index = chunk.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+            index = chunk.message_indices[channel_id] = FastIndex(channel_id=channel_id, records=[])
         buffer = chunk.record_writer._buffer
         index.records.append((log_time, buffer.tell()))
         chunk.num_messages += 1
