@@ -89,14 +89,13 @@ _AGENTS: dict[str, bytes] = {}
 def command_proto(command: Command) -> bytes:
     """The mirror of a decoded (so finite) command: a tether.Command message."""
     step = _raw(command.step)
-    values = struct.unpack(f"<{len(step) // 8}d", step)
     agent = _AGENTS.get(command.agent)
     if agent is None:
         agent = proto.string(4, command.agent)
         if len(_AGENTS) < CACHED:  # ids come off the wire: the cache stays bounded
             _AGENTS[command.agent] = agent
     return b"".join((_TICK + proto.varint(command.tick) if command.tick else b"", _STEP, proto.varint(len(step)), step,
-                     _LENGTH, struct.pack("<d", math.sqrt(sum(v * v for v in values))), agent))
+                     _LENGTH, struct.pack("<d", math.hypot(*command.step.tolist())), agent))
 
 
 def status_json(status: Status) -> dict:

@@ -14,14 +14,21 @@ OPTIONAL, REPEATED = 1, 3  # FieldDescriptorProto.Label
 ENCODING = "protobuf"  # both the schema encoding and the message encoding of such a channel
 
 
-def varint(value: int) -> bytes:
-    """Base-128 varint of a non-negative integer."""
+def _varint(value: int) -> bytes:
     out = bytearray()
     while value > 0x7F:
         out.append(value & 0x7F | 0x80)
         value >>= 7
     out.append(value)
     return bytes(out)
+
+
+_SMALL = [_varint(v) for v in range(1 << 14)]  # every length of a mirror's field, most ticks
+
+
+def varint(value: int) -> bytes:
+    """Base-128 varint of a non-negative integer."""
+    return _SMALL[value] if value < 16384 else _varint(value)
 
 
 def key(number: int, wire: int) -> bytes:
