@@ -113,9 +113,10 @@ AUDIT = ("violations", "unaudited")
 
 
 def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
+    recorded = ("recorded_ticks_per_second",) if "recorded_ticks_per_second" in result else ()  # the monitor's
     keys = ("robots", "ticks", "links_initial", "links_final", "link_breaks", "disconnected_ticks",
-            "held_steps", "rejected_messages", *extra, "wall_seconds", "ticks_per_second", "mcap")
-    return "\n".join(f"  {k:<20} {result.get(k)}" for k in keys)
+            "held_steps", "rejected_messages", *extra, "wall_seconds", "ticks_per_second", *recorded, "mcap")
+    return "\n".join(f"  {k:<25} {result.get(k)}" for k in keys)
 
 
 @app.command()

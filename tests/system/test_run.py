@@ -22,6 +22,9 @@ def test_three_agents_end_to_end_summary_agrees_with_the_log(tmp_path):
                 "held_steps", "rejected_messages", "wall_seconds", "ticks_per_second", "mcap"):
         assert key in result, key
     assert result["robots"] == 32 and result["ticks"] == 40 and result["states_recorded"] == 41
+    # the run counts until the monitor has taken in the final status, too
+    assert 0 < result["recorded_ticks_per_second"] <= result["ticks_per_second"] and result["monitor_seconds"] > 0
+    assert "recorded_ticks_per_second" in proc.stdout
     assert result["held_steps"] == 0 and result["rejected_messages"] == 0 and result["agents"] == 3
     links = [m["links"] for m in messages(out, "/monitor/connectivity")]
     assert [m["tick"] for m in messages(out, "/monitor/connectivity")] == list(range(41))
