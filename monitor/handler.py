@@ -17,7 +17,7 @@ from monitor.auditor import Inline
 from monitor.check import Tally, check, lambda2_every
 from tether.profile import peak_rss_mb
 from monitor.events import Events
-from monitor.process import Shards, Worker
+from monitor.process import Shards
 from monitor.robots import SCHEMAS, Answer
 from monitor.scene import Scene
 from tether.errors import WireError
@@ -124,7 +124,7 @@ class Monitor:
     def on_robot(self, kind: str, robot: int, key: str, payload: bytes) -> list[Record]:
         """Decoding, audit and mirror happen in the audit process (inline: right here)."""
         self.robots.submit((kind, robot, key, payload, self.clock()))
-        if isinstance(self.robots, (Worker, Shards)) or self.robots.batch:
+        if self.robots.batch:
             return []  # answered in `audited`, batch by batch
         return self.take(self.robots.flush())
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import math
-import struct
 
 import numpy as np
 
@@ -16,6 +15,7 @@ from monitor import proto
 from monitor.proto import DOUBLE, STRING, UINT32, UINT64, Field
 from tether.wire import AgentStats, Command, Reading, Status
 from tether.wire.batch import Rows
+from tether.wire.codec import to_bytes
 
 COUNT = {"type": "integer", "minimum": 0}
 COUNTS = {"type": "object", "properties": {}, "additionalProperties": COUNT,
@@ -51,51 +51,39 @@ STATS_SCHEMA = _schema("tether.AgentStats", "An agent's totals, sent when it lea
     "commands": COUNT, "rejected": COUNTS})
 
 
-_TICK, _DIM, _RANGES, _BEARINGS, _GOAL = (proto.key(n, w) for n, w in (
-    (1, proto.VARINT), (2, proto.VARINT), (3, proto.LEN), (4, proto.LEN), (5, proto.LEN)))
-
-
 def _reading(tick: int, dim: int, ranges: bytes, bearings: bytes, goal: bytes) -> bytes:
-    return b"".join((_TICK + proto.varint(tick) if tick else b"", _DIM, proto.varint(dim),
-                     _RANGES + proto.varint(len(ranges)) + ranges if ranges else b"",
-                     _BEARINGS + proto.varint(len(bearings)) + bearings if bearings else b"",
-                     _GOAL + proto.varint(len(goal)) + goal if goal else b""))
-
-
-def _raw(values: np.ndarray) -> bytes:
-    return np.ascontiguousarray(values, dtype="<f8").tobytes()
+    return b"".join((proto.uint(1, tick), proto.uint(2, dim), proto.packed(3, ranges), proto.packed(4, bearings),
+                     proto.packed(5, goal)))
 
 
 def reading_proto(reading: Reading) -> bytes:
     """The mirror of a decoded reading: a tether.Reading message."""
-    goal = b"" if reading.goal is None else _raw(reading.goal)
-    return _reading(reading.tick, reading.dim, _raw(reading.ranges), _raw(reading.bearings), goal)
+    goal = b"" if reading.goal is None else to_bytes(reading.goal)
+    return _reading(reading.tick, reading.dim, to_bytes(reading.ranges), to_bytes(reading.bearings), goal)
 
 
 def readings_proto(rows: Rows, which: list[int]) -> list[bytes]:
     """`reading_proto` of rows `which` of a decoded batch, byte for byte, cut out of the batch's
     float64 bytes (each row's bearings are dim − 1 numbers)."""
-    ranges, bearings, width = _raw(rows.ranges), _raw(rows.bearings), 8 * (rows.dim - 1)
+    ranges, bearings, width = to_bytes(rows.ranges), to_bytes(rows.bearings), 8 * (rows.dim - 1)
     offsets, leaders = rows.offsets.tolist(), rows.leaders.tolist()
     return [_reading(rows.ticks[b], rows.dim, ranges[8 * offsets[b]:8 * offsets[b + 1]],
-                     bearings[width * offsets[b]:width * offsets[b + 1]], _raw(rows.goals[b]) if leaders[b] else b"")
+                     bearings[width * offsets[b]:width * offsets[b + 1]], to_bytes(rows.goals[b]) if leaders[b] else b"")
             for b in which]
 
 
-_STEP, _LENGTH, _AGENT = proto.key(2, proto.LEN), proto.key(3, proto.I64), proto.key(4, proto.LEN)
 _AGENTS: dict[str, bytes] = {}
 
 
 def command_proto(command: Command) -> bytes:
     """The mirror of a decoded (so finite) command: a tether.Command message."""
-    step = _raw(command.step)
     agent = _AGENTS.get(command.agent)
     if agent is None:
         agent = proto.string(4, command.agent)
         if len(_AGENTS) < CACHED:  # ids come off the wire: the cache stays bounded
             _AGENTS[command.agent] = agent
-    return b"".join((_TICK + proto.varint(command.tick) if command.tick else b"", _STEP, proto.varint(len(step)), step,
-                     _LENGTH, struct.pack("<d", math.hypot(*command.step.tolist())), agent))
+    return b"".join((proto.uint(1, command.tick), proto.packed(2, to_bytes(command.step)),
+                     proto.double(3, math.hypot(*command.step.tolist())), agent))
 
 
 def status_json(status: Status) -> dict:

@@ -42,11 +42,10 @@ def helpers_for(robots: int) -> int:
     return 0 if robots <= INLINE_UP_TO else AUDIT_SHARDS
 
 
-def helpers(info, out: str, every: int | None, processes: int) -> tuple[Worker, list[Worker]]:
+def helpers(info, rids: list[str], out: str, every: int | None, processes: int) -> tuple[Worker, list[Worker]]:
     """The log writer and `processes` auditors, each auditor feeding the log writer its mirror."""
     feeds = [multiprocessing.get_context("spawn").Pipe(duplex=False) for _ in range(processes)]
     recorder = Worker(LogWriter, out, FLUSH_EVERY, tuple(end for end, _ in feeds))
-    rids = [keys.rid(i, info.robots) for i in range(info.robots)]
     shards: list[Worker] = []
     try:
         for end, feed in feeds:
@@ -78,7 +77,7 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
         every = recording.every if recording.mirror else None
         processes = helpers_for(info.robots) if audit_processes is None else audit_processes
         if processes:
-            recorder, shards = helpers(info, str(out), every, processes)
+            recorder, shards = helpers(info, rids, str(out), every, processes)
             audit = Shards(shards)
         else:  # small runs: one process does it all, and nothing crosses a pipe
             recorder, shards = Local(str(out), FLUSH_EVERY), []

@@ -54,6 +54,8 @@ class Worker(Inline):
     """A spawned helper: `Worker(Auditor, ...)` or `Worker(LogWriter, ...)`. `lost` counts robot
     messages submitted after it died (neither audited nor recorded)."""
 
+    batch = True  # what it is handed is answered later, batch by batch
+
     def __init__(self, make, *args, start_timeout: float = 120.0):
         context = multiprocessing.get_context("spawn")
         inbox, self.outbox = context.Pipe(duplex=False)
@@ -147,6 +149,8 @@ class Worker(Inline):
 
 class Shards:
     """K auditors, robot r audited by shard r % K; the same interface as one Worker."""
+
+    batch = True
 
     def __init__(self, workers: list[Worker]):
         self.workers = workers

@@ -1,7 +1,7 @@
 """The per-robot traffic, readings and commands (2N messages a tick): decoded, audited, and
 mirrored (protobuf). It runs in the audit process (monitor/auditor.py) so the monitor's own loop
 only routes payloads, or inline (tests). A batch is a list of items (kind, robot, key, payload,
-ns); the answer lists records (topic, schema title, JSON, ns), violations and rejections."""
+ns); the answer lists records (topic, schema title, data, ns), violations and rejections."""
 
 from __future__ import annotations
 
