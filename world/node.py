@@ -117,11 +117,8 @@ class World:
             if left <= 0:
                 break
             samples = self.commands.take(timeout=min(SERVICE_EVERY, left))  # sleeps until commands come
-            for sample in samples:
-                try:
-                    collector.offer(str(sample.key_expr), sample.payload.to_bytes())
-                except WireError as exc:
-                    self.rejections.add(exc)
+            for exc in collector.offer_many([(str(s.key_expr), s.payload.to_bytes()) for s in samples]):
+                self.rejections.add(exc)
             if not samples:
                 self.service(collector)
         return collector

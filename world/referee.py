@@ -11,6 +11,7 @@ import numpy as np
 
 from tether.errors import WireError
 from tether.wire import Command, Rejection, keys
+from tether.wire.batch import decode_commands
 
 log = logging.getLogger("tether.world")
 
@@ -60,6 +61,34 @@ class Collector:
 
     def offer(self, key: str, payload: bytes) -> int:
         """Accept one command sample or raise WireError; returns the robot index."""
+        robot = self._robot(key)
+        try:
+            command = Command.decode(payload)
+        except WireError as exc:
+            raise WireError(exc.reason, exc.detail, key) from None
+        return self._accept(robot, key, command)
+
+    def offer_many(self, samples: list[tuple[str, bytes]]) -> list[WireError]:
+        """`offer` each (key, payload) in order, decoding them in one batch; the rejections, in order."""
+        verdicts: list = [None] * len(samples)
+        routed = []
+        for k, (key, _) in enumerate(samples):
+            try:
+                routed.append((k, self._robot(key)))
+            except WireError as exc:
+                verdicts[k] = exc
+        commands = decode_commands([samples[k][1] for k, _ in routed], self.steps.shape[1])
+        for (k, robot), command in zip(routed, commands):
+            key = samples[k][0]
+            try:
+                if isinstance(command, WireError):
+                    raise WireError(command.reason, command.detail, key)
+                self._accept(robot, key, command)
+            except WireError as exc:
+                verdicts[k] = exc
+        return [v for v in verdicts if v is not None]
+
+    def _robot(self, key: str) -> int:
         robot = self.routes.get(key)
         if robot is None:
             parsed = keys.parse(key)
@@ -68,10 +97,9 @@ class Collector:
             robot = keys.robot_index(parsed[2])
             if robot is None or robot >= self.claims.robots:
                 raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed[2]!r} in this run", key)
-        try:
-            command = Command.decode(payload)
-        except WireError as exc:
-            raise WireError(exc.reason, exc.detail, key) from None
+        return robot
+
+    def _accept(self, robot: int, key: str, command: Command) -> int:
         if command.tick != self.tick:
             raise WireError(Rejection.WRONG_TICK, f"answers tick {command.tick}, current is {self.tick}", key)
         if command.step.shape[0] != self.steps.shape[1]:

@@ -26,8 +26,12 @@ def body_frames(robots: int, dim: int, kind: str, rng: np.random.Generator) -> n
 
 
 def to_body(frames: np.ndarray, vectors: np.ndarray) -> np.ndarray:
-    """World-frame vectors (P, dim) into the body frames (P, dim, dim): Rᵀ w."""
-    return np.einsum("pij,pi->pj", frames, vectors)
+    """World-frame vectors (P, dim) into the body frames (P, dim, dim): Rᵀ w, summed row by row
+    (the same float64 as einsum's "pij,pi->pj", at a third of its cost on a tick's readings)."""
+    out = frames[:, 0, :] * vectors[:, 0:1]
+    for i in range(1, vectors.shape[1]):
+        out += frames[:, i, :] * vectors[:, i:i + 1]
+    return out
 
 
 def to_world(frames: np.ndarray, vectors: np.ndarray) -> np.ndarray:
@@ -69,10 +73,13 @@ def observe(positions: np.ndarray, frames: np.ndarray, params: Params, rng: np.r
         pairs = geometry.links(positions, params.d_max)
     src = np.concatenate([pairs[:, 0], pairs[:, 1]])
     dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    canonical = np.lexsort((dst, src))
+    canonical = np.argsort(src * robots + dst, kind="stable")  # by (src, dst): the codes are unique
     src, dst = src[canonical], dst[canonical]
-    rel = to_body(frames[src], positions[dst] - positions[src])
-    true_range = np.linalg.norm(rel, axis=1)
+    rel = to_body(frames.take(src, axis=0), positions.take(dst, axis=0) - positions.take(src, axis=0))
+    true_range = rel[:, 0] * rel[:, 0]  # np.linalg.norm's own sum, in its order, without its overhead
+    for i in range(1, dim):
+        true_range += rel[:, i] * rel[:, i]
+    true_range = np.sqrt(true_range)
     ranges = np.maximum(0.0, true_range + errors(rng, params.range_error, len(src), noise))
     if dim == 2:
         angles = np.arctan2(rel[:, 1], rel[:, 0])[:, None]
@@ -80,7 +87,9 @@ def observe(positions: np.ndarray, frames: np.ndarray, params: Params, rng: np.r
         zenith = np.arccos(np.clip(rel[:, 2] / np.maximum(true_range, 1e-300), -1.0, 1.0))
         angles = np.stack([np.arctan2(rel[:, 1], rel[:, 0]), zenith], axis=1)
     angles = angles + errors(rng, params.angle_error, angles.shape, noise)
-    shuffled = np.lexsort((rng.random(len(src)), src))
+    shuffled = np.argsort(src + rng.random(len(src)), kind="stable")  # each robot's rows in random
+    #   order: lexsort((draws, src))'s, as src is sorted and each draw is in [0, 1) (a sum rounded up
+    #   to src + 1 ties, and stays in its robot's rows: the sort is stable)
     offsets = np.zeros(robots + 1, dtype=np.int64)
     np.cumsum(np.bincount(src, minlength=robots), out=offsets[1:])
     return Observation(offsets, ranges[shuffled], angles[shuffled], pairs)

@@ -79,3 +79,23 @@ def test_smaller_agent_id_owns_a_contested_robot_and_leaving_releases_it():
     offer(col, 0)
     offer(col, 1)
     assert col.complete
+
+
+def test_a_batch_is_judged_as_each_command_alone():
+    good = lambda robot, agent="a1", tick=0, step=(0.1, 0.2): (  # noqa: E731
+        keys.command(RUN, keys.rid(robot, 3)), Command(tick, np.array(step), agent).encode())
+    samples = [good(0), (keys.command(RUN, "r099"), good(0)[1]), good(1, tick=3), (keys.command(RUN, "r001"), b"\x00"),
+               good(0, step=(5.0, 5.0)), good(2, agent="a1"), good(2, agent="a2", step=(1.0, 2.0, 3.0)),
+               (keys.command(RUN, "r001"), Command(0, np.array([np.nan, 0.0]), "a1").encode()),
+               ("tether/other/command/r001", good(1)[1]), good(2, agent="a2")]
+    alone, batch = Collector(RUN, 0, 2, claims()), Collector(RUN, 0, 2, claims())
+    expected = []
+    for key, payload in samples:
+        try:
+            alone.offer(key, payload)
+        except WireError as exc:
+            expected.append((exc.reason, exc.detail, exc.key))
+    got = [(exc.reason, exc.detail, exc.key) for exc in batch.offer_many(samples)]
+    assert got == expected and len(got) == 8
+    np.testing.assert_array_equal(batch.steps, alone.steps)
+    assert batch.held().tolist() == alone.held().tolist() == [1] and batch.complete == alone.complete
