@@ -48,3 +48,15 @@ def test_broken_links():
     after = np.array([[0, 1], [1, 2], [2, 3]])
     assert geometry.broken(4, before, after).tolist() == [[0, 2]]
     assert geometry.broken(4, before, before).shape == (0, 2)
+    assert geometry.broken(4, before, np.zeros((0, 2), np.int64)).tolist() == before.tolist()
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_broken_links_are_the_set_difference(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        x = rng.uniform(0, 30, (int(rng.integers(2, 60)), 2))
+        before = geometry.links(x, 8.0)
+        after = geometry.links(x + rng.normal(0, 1.5, x.shape), 8.0)
+        lost = set(map(tuple, before.tolist())) - set(map(tuple, after.tolist()))
+        assert geometry.broken(len(x), before, after).tolist() == sorted(map(list, lost))
