@@ -43,3 +43,20 @@ def test_scenarios_lists_the_builtins():
 def test_bad_robot_ranges_are_rejected():
     result = runner.invoke(app, ["agent", "--robots", "5-2", "--info-timeout", "0.1"])
     assert result.exit_code == 1 and "end before start" in result.output
+
+
+def test_the_command_runs_openblas_on_one_thread_unless_told_otherwise():
+    """OpenBLAS starts its worker threads as numpy loads: the process's own thread count shows them."""
+    import os
+    import subprocess
+    import sys
+
+    probe = "import tether.cli, numpy, os; print(os.environ['OPENBLAS_NUM_THREADS'], len(os.listdir('/proc/self/task')))"
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+
+    def threads(**extra) -> str:
+        return subprocess.run([sys.executable, "-c", probe], env={**env, **extra}, capture_output=True, text=True,
+                              check=True).stdout.strip()
+
+    assert threads() == "1 1"
+    assert threads(OPENBLAS_NUM_THREADS="2") == "2 2"
