@@ -616,6 +616,23 @@ def bounds_batch(params: Params, readings: list[Reading]) -> list[float | WireEr
     return out
 
 
+def bounds_rows(params: Params, dim: int, counts: np.ndarray, ranges: np.ndarray, bearings: np.ndarray,
+                leaders: np.ndarray) -> tuple[np.ndarray, list[WireError | None]]:
+    """`bounds_batch` for B readings given as `steer_rows` takes them (their goals, which a bound
+    does not use, taken as already checked): the bounds (B,), NaN where a reading is malformed, and
+    each reading's WireError or None."""
+    if params.bound == "safe":
+        raise ValueError("bounds_rows is for the modes strict, corner and corner-all; 'safe' has no scalar bound")
+    counts = np.asarray(counts, dtype=np.int64).reshape(-1)
+    segs, kept, errors = _valid(dim, counts, np.asarray(ranges, dtype=float).reshape(-1),
+                                np.asarray(bearings, dtype=float).reshape(-1, dim - 1), np.zeros((len(counts), dim)),
+                                np.asarray(leaders, dtype=bool).reshape(-1), [None] * len(counts))
+    bounds = np.full(len(counts), np.nan)
+    if len(kept):
+        bounds[kept] = applicable_bounds(params, segs, corners_of(segs.layout, segs.units, params))
+    return bounds, errors
+
+
 def steer_rows(params: Params, dim: int, counts: np.ndarray, ranges: np.ndarray, bearings: np.ndarray,
                goals: np.ndarray | None = None, leaders: np.ndarray | None = None, corners: bool = True) -> Batch:
     """Steer B readings given as concatenated arrays (as world.sensing.Observation holds them):

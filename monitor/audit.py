@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 from collections import Counter
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -16,15 +17,32 @@ from agents.steering import admissible
 from tether.errors import WireError
 from tether.params import Params
 from tether.wire import Command, Reading
+from tether.wire.batch import Rows
 
 try:  # the steering library's batched bound; without it every step goes to admissible()
-    from agents.batch import bounds_batch
+    from agents.batch import bounds_batch, bounds_rows
 except ImportError:  # pragma: no cover
-    bounds_batch = None
+    bounds_batch = bounds_rows = None
 
 log = logging.getLogger("tether.monitor")
 TOLERANCE = 1e-9  # admissible()'s default tolerance
-SPOT_CHECK = 64
+SPOT_CHECK = 256
+
+
+class Row(NamedTuple):
+    """A reading as row `b` of a decoded batch (tether.wire.batch.Rows), not yet made an object:
+    the audit screens a batch's rows in one call, and builds the Reading only to decide one."""
+
+    rows: Rows
+    b: int
+    tick: int
+
+    def reading(self) -> Reading:
+        return self.rows.reading(self.b)
+
+
+def _reading(reading: Reading | Row) -> Reading:
+    return reading.reading() if isinstance(reading, Row) else reading
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,16 +87,16 @@ class Audit:
 
     def __init__(self, params: Params, rids: list[str]):
         self.params, self.rids = params, rids
-        self.readings: dict[int, dict[int, Reading]] = {}
+        self.readings: dict[int, dict[int, Reading | Row]] = {}
         self.commands: dict[int, dict[int, Command]] = {}
         self.last: dict[tuple[str, int], int] = {}
         self.floor = 0
-        self.ready: list[tuple[int, Reading, Command]] = []
+        self.ready: list[tuple[int, Reading | Row, Command]] = []
         self.screen, self.screened = True, 0
         self.audited = self.violations = self.unaudited = 0
         self.by_robot: Counter = Counter()
 
-    def reading(self, robot: int, reading: Reading) -> None:
+    def reading(self, robot: int, reading: Reading | Row) -> None:
         return self._pair(robot, reading.tick, reading, self.readings, self.commands, "reading")
 
     def command(self, robot: int, command: Command) -> None:
@@ -127,7 +145,7 @@ class Audit:
             return []
         within = [False] * len(pairs)
         if self.screen and bounds_batch is not None and self.params.bound != "safe":
-            bounds = bounds_batch(self.params, [reading for _, reading, _ in pairs])
+            bounds = self._bounds([reading for _, reading, _ in pairs])
             within = [not isinstance(b, Exception) and length <= b + TOLERANCE
                       for b, length in zip(bounds, _lengths([c.step for _, _, c in pairs]))]
         found = []
@@ -139,15 +157,39 @@ class Audit:
             violation = self._check(robot, reading, command)
             if ok and violation is not None:
                 log.error("the batched bound disagrees with admissible() at %s tick %d: screen off",
-                          self.rids[robot], reading.tick)
+                          self.rids[robot], command.tick)
                 self.screen = False
             if violation is not None:
                 found.append(violation)
         return found
 
-    def _check(self, robot: int, reading: Reading, command: Command) -> Violation | None:
+    def _bounds(self, readings: list[Reading | Row]) -> list:
+        """The batched bound of each reading (or its WireError): the rows of each decoded batch in
+        one call, the Reading objects in another."""
+        out: list = [None] * len(readings)
+        plain, batches = [], {}
+        for k, reading in enumerate(readings):
+            if isinstance(reading, Row):
+                batches.setdefault(id(reading.rows), (reading.rows, []))[1].append((reading.b, k))
+            else:
+                plain.append(k)
+        if plain:
+            for k, bound in zip(plain, bounds_batch(self.params, [readings[k] for k in plain])):
+                out[k] = bound
+        for rows, members in batches.values():
+            keep = np.zeros(len(rows.ticks), dtype=bool)
+            keep[[b for b, _ in members]] = True
+            chosen = rows if keep.all() else rows.select(keep)
+            bounds, errors = bounds_rows(self.params, rows.dim, chosen.counts, chosen.ranges, chosen.bearings,
+                                         chosen.leaders)
+            place, bounds = (np.cumsum(keep) - 1).tolist(), bounds.tolist()
+            for b, k in members:
+                out[k] = errors[place[b]] or bounds[place[b]]
+        return out
+
+    def _check(self, robot: int, reading: Reading | Row, command: Command) -> Violation | None:
         try:
-            ok = admissible(self.params, reading, command.step)
+            ok = admissible(self.params, _reading(reading), command.step)
         except (WireError, ValueError):
             self.unaudited += 1
             return None

@@ -2,14 +2,18 @@
 where the library builds a Message record and makes seven; and each chunk's message indexes
 packed at once, where the library makes two writes per message. It keeps the Writer's own
 bookkeeping (statistics, the chunk's message index and time range), so the file is byte for byte
-what `Writer.add_message` writes (tests/monitor/test_mcapfast.py checks that). It reaches into
-mcap 1.x's private state, which pyproject.toml pins: a changed library fails that test."""
+what `Writer.add_message` writes (tests/monitor/test_mcapfast.py checks that). With `level`, zstd
+chunks are compressed at that level instead of the library's 3 (level 1: a third of the time, for
+a chunk 1 % larger). It reaches into mcap 1.x's private state, which pyproject.toml pins: a
+changed library fails that test."""
 
 from __future__ import annotations
 
 import itertools
 import struct
 
+import mcap.writer
+import zstandard
 from mcap.opcode import Opcode
 from mcap.records import MessageIndex
 from mcap.writer import Writer
@@ -29,7 +33,27 @@ class FastIndex(MessageIndex):
         stream.finish_record()
 
 
+class Zstd:
+    """What mcap.writer calls as its `zstandard` module while a FastWriter finishes a chunk."""
+
+    def __init__(self, level: int):
+        self.compress = zstandard.ZstdCompressor(level=level).compress
+
+
 class FastWriter(Writer):
+    def __init__(self, *args, level: int | None = None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.zstd = None if level is None else Zstd(level)
+
+    def _Writer__finalize_chunk(self) -> None:
+        if self.zstd is None:
+            return super()._Writer__finalize_chunk()
+        library, mcap.writer.zstandard = mcap.writer.zstandard, self.zstd  # (one writer per thread here)
+        try:
+            super()._Writer__finalize_chunk()
+        finally:
+            mcap.writer.zstandard = library
+
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0) -> None:
         chunk = self._Writer__chunk_builder
         if chunk is None:  # unchunked files are written the library's way

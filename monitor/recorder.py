@@ -18,6 +18,7 @@ from tether import __version__
 PROFILE = ""
 ENCODING, SCHEMA_ENCODING = "json", "jsonschema"
 CHUNK_SIZE = 1 << 20
+ZSTD_LEVEL = 1  # the library's 3 takes three times as long for a chunk 1 % smaller
 
 
 class Recorder:
@@ -25,7 +26,8 @@ class Recorder:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.stream = open(self.path, "wb")
-        self.writer = FastWriter(self.stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
+        self.writer = FastWriter(self.stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD,
+                                 level=ZSTD_LEVEL)
         self.writer.start(profile=PROFILE, library=f"tether {__version__}")
         self.schemas: dict[str, int] = {}
         self.channels: dict[str, int] = {}

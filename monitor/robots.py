@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from monitor import mirror
-from monitor.audit import Audit
+from monitor.audit import Audit, Row
 from tether.errors import WireError
 from tether.params import Params
 from tether.wire.batch import decode_commands, decode_readings
@@ -72,7 +72,7 @@ class RobotTraffic:
         out: dict = {places[j]: (exc, None) for j, exc in rows.errors.items()}
         shown = [b for b, tick in enumerate(rows.ticks) if self._mirrored(tick)]
         bodies = dict(zip(shown, mirror.readings_proto(rows, shown)))
-        out.update((places[j], (rows.reading(b), bodies.get(b))) for b, j in enumerate(rows.index))
+        out.update((places[j], (Row(rows, b, rows.ticks[b]), bodies.get(b))) for b, j in enumerate(rows.index))
         return out
 
     def _commands(self, batch: list) -> dict:

@@ -26,21 +26,21 @@ def _size(x: float, y: float, z: float) -> str:
     return '{"x":%g,"y":%g,"z":%g}' % (x, y, z)
 
 
-def _balls(points: list, size: str, color: str, extra: str = "") -> str:
-    """Spheres (or, with `extra` = the scales, cylinders) centred on `points`."""
-    shape = ('{"pose":{"position":{"x":%.4f,"y":%.4f,"z":%.4f},"orientation":' + IDENTITY + '},"size":'
-             + size + extra + ',"color":' + color + '}')
-    return ",".join([shape % tuple(p) for p in points])
+def _xyz(points: list) -> list[str]:
+    """Each point as a Point3/Vector3's JSON text."""
+    return ['{"x":%.4f,"y":%.4f,"z":%.4f}' % tuple(p) for p in points]
 
 
-def _points(points: list) -> str:
-    return ",".join(['{"x":%.4f,"y":%.4f,"z":%.4f}' % tuple(p) for p in points])
+def _balls(xyz: list[str], size: str, color: str, extra: str = "") -> str:
+    """Spheres (or, with `extra` = the scales, cylinders) centred on the points `xyz` (_xyz's text)."""
+    tail = ',"orientation":' + IDENTITY + '},"size":' + size + extra + ',"color":' + color + '}'
+    return ",".join(['{"pose":{"position":' + point + tail for point in xyz])
 
 
-def _lines(points: list, indices: str, thickness: float, color: str) -> str:
-    """A LINE_LIST through `points`; `indices`: the JSON list of point indices ("[]": in order)."""
+def _lines(xyz: list[str], indices: str, thickness: float, color: str) -> str:
+    """A LINE_LIST through the points `xyz`; `indices`: the JSON list of point indices ("[]": in order)."""
     return ('{"type":%d,"pose":%s,"thickness":%g,"scale_invariant":false,"points":[%s],"color":%s,'
-            '"colors":[],"indices":%s}' % (LINE_LIST, ORIGIN, thickness, _points(points), color, indices))
+            '"colors":[],"indices":%s}' % (LINE_LIST, ORIGIN, thickness, ",".join(xyz), color, indices))
 
 
 def _text(point, text: str, size: float) -> str:
@@ -77,31 +77,33 @@ class Scene:
                  radius: float = 0.5):
         self.d_max, self.rids, self.ranges, self.highlight, self.radius = d_max, rids, ranges, highlight, radius
         self.links = (np.zeros((0, 2), dtype=np.int64), "[]")  # the last frame's links and their indices' JSON
+        self.numbers = [str(i) for i in range(len(rids))]  # each robot's index as JSON text
 
     def _indices(self, pairs: np.ndarray) -> str:
         """The links' LINE_LIST indices as JSON, reused while the links stay the same (most ticks)."""
         if not np.array_equal(pairs, self.links[0]):
-            self.links = (pairs.copy(), json.dumps(pairs.ravel().tolist()))
+            self.links = (pairs.copy(), "[" + ",".join([self.numbers[i] for i in pairs.ravel().tolist()]) + "]")
         return self.links[1]
 
     def frame(self, ns: int, tick: int, positions: np.ndarray, leader: int, pairs: np.ndarray, dim: int) -> bytes:
         p = as_3d(positions)
         points = np.round(p, 4).tolist()
+        xyz = _xyz(points)
         d = 2 * self.radius
-        followers = points if leader < 0 else points[:leader] + points[leader + 1:]
+        followers = xyz if leader < 0 else xyz[:leader] + xyz[leader + 1:]
         meta = {"tick": tick, "robots": len(points), "links": len(pairs)}
         parts = [entity(ns, "robots", metadata=meta, spheres=_balls(followers, _size(d, d, d), _color(ROBOT)),
-                        lines=_lines(points, self._indices(pairs), 0.06, _color(LINK)))]
+                        lines=_lines(xyz, self._indices(pairs), 0.06, _color(LINK)))]
         if leader >= 0:
             top = [points[leader][0], points[leader][1], points[leader][2] + 1.5 * d]
             parts.append(entity(ns, "leader", metadata={"rid": self.rids[leader]},
-                                spheres=_balls([points[leader]], _size(1.6 * d, 1.6 * d, 1.6 * d), _color(LEADER)),
+                                spheres=_balls([xyz[leader]], _size(1.6 * d, 1.6 * d, 1.6 * d), _color(LEADER)),
                                 texts=_text(top, f"leader {self.rids[leader]}", 1.2)))
         if self.ranges:
             r = 2 * self.d_max
             shape = _size(r, r, r) if dim == 3 else _size(r, r, 0.01)
             key = "spheres" if dim == 3 else "cylinders"
-            items = _balls(points, shape, _color(RANGE), "" if dim == 3 else ',"bottom_scale":1,"top_scale":1')
+            items = _balls(xyz, shape, _color(RANGE), "" if dim == 3 else ',"bottom_scale":1,"top_scale":1')
             parts.append(entity(ns, "ranges", **{key: items}))
         return update(parts)
 
@@ -111,7 +113,7 @@ class Scene:
         ends = p[broken.ravel()].tolist()
         names = ", ".join(f"{self.rids[i]}-{self.rids[j]}" for i, j in broken[:20].tolist())
         return update([entity(ns, f"broken/{tick}", self.highlight, {"tick": tick, "links": names},
-                              lines=_lines(ends, "[]", 0.3, _color(BROKEN)))])
+                              lines=_lines(_xyz(ends), "[]", 0.3, _color(BROKEN)))])
 
     def violation(self, ns: int, tick: int, robot: int, position: np.ndarray, length: float) -> bytes:
         """A robot whose commanded step at `tick` exceeded its bound, ringed in red."""
@@ -120,5 +122,5 @@ class Scene:
         label = [point[0][0], point[0][1], point[0][2] + d]
         return update([entity(ns, f"violation/{self.rids[robot]}/{tick}", self.highlight,
                               {"tick": tick, "rid": self.rids[robot], "length": f"{length:.6g}"},
-                              spheres=_balls(point, _size(d, d, d), _color(VIOLATOR)),
+                              spheres=_balls(_xyz(point), _size(d, d, d), _color(VIOLATOR)),
                               texts=_text(label, f"{self.rids[robot]} over bound", 1.0))])

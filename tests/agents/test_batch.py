@@ -12,7 +12,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from agents.batch import SCREEN_BATCH, Layout, corners_of, limit_rows, norms, steer_batch, steer_rows, steps_batch
+from agents.batch import (SCREEN_BATCH, Layout, bounds_batch, bounds_rows, corners_of, limit_rows, norms, steer_batch,
+                          steer_rows, steps_batch)
 from agents.controller import Controller, Controllers
 from agents.steering import CORNER_SLACK, apex_angle, directions, limit, steer
 from tether.conformance import check_batch_equivalence
@@ -21,6 +22,7 @@ from tether.params import BOUND_MODES, COSTS, Params
 from tether.scenario import resolve
 from tether.sim import steps_of
 from tether.wire import Command, Reading, Rejection
+from tether.wire.batch import decode_readings
 from world.model import initial, observation, setup, transition
 
 from strategies import readings
@@ -318,3 +320,24 @@ def test_controllers_on_the_wire_steer_each_payload_as_its_controller_alone(dim,
             continue
         assert isinstance(result, Command), result
         assert (result.tick, result.step.tobytes()) == (expected.tick, expected.step.tobytes())
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@PROPERTY
+@given(params=MODE_PARAMS.filter(lambda p: p.bound != "safe"), batch=batches(bad=False))
+def test_bounds_of_decoded_rows_are_the_batched_bounds_of_the_readings(dim, params, batch):
+    """The monitor's screen on decoded rows (bounds_rows) against bounds_batch on the readings."""
+    batch = [r for r in batch if r.dim == dim]
+    rows = decode_readings([r.encode() for r in batch], dim)
+    assert not rows.errors
+    bounds, errors = bounds_rows(params, dim, rows.counts, rows.ranges, rows.bearings, rows.leaders)
+    assert errors == [None] * len(batch)
+    assert bounds.tolist() == bounds_batch(params, batch)
+
+
+def test_bounds_rows_names_a_malformed_row_and_refuses_safe():
+    bounds, errors = bounds_rows(P, 2, [1, 1], np.array([1.0, np.nan]), np.zeros((2, 1)), np.zeros(2, bool))
+    assert bounds[0] == bounds_batch(P, [Reading(0, 2, np.array([1.0]), np.zeros((1, 1)))])[0]
+    assert np.isnan(bounds[1]) and errors[0] is None and errors[1].reason == Rejection.NON_FINITE
+    with pytest.raises(ValueError):
+        bounds_rows(Params(bound="safe"), 2, [1], np.array([1.0]), np.zeros((1, 1)), np.zeros(1, bool))

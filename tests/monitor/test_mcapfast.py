@@ -9,9 +9,9 @@ from mcap.writer import CompressionType, Writer
 from monitor.mcapfast import FastWriter
 
 
-def written(kind, chunk_size: int, compression=CompressionType.ZSTD) -> bytes:
+def written(kind, chunk_size: int, compression=CompressionType.ZSTD, **options) -> bytes:
     stream = io.BytesIO()
-    writer = kind(stream, chunk_size=chunk_size, compression=compression)
+    writer = kind(stream, chunk_size=chunk_size, compression=compression, **options)
     writer.start(profile="", library="test")
     schema = writer.register_schema("s", "jsonschema", b"{}")
     channels = [writer.register_channel(f"/c{k}", "json", schema) for k in range(3)]
@@ -31,3 +31,19 @@ def test_the_fast_writer_writes_what_mcap_writes():
         assert fast == written(Writer, chunk_size, compression)
     messages = list(make_reader(io.BytesIO(fast)).iter_messages())
     assert sorted(m.sequence for _, _, m in messages) == list(range(2000))
+
+
+def test_a_zstd_level_changes_the_chunks_not_the_messages():
+    library, fast = written(Writer, 4096), written(FastWriter, 4096, level=1)
+    assert fast != library
+    read = [[(c.topic, m.log_time, m.publish_time, m.sequence, m.data)
+             for _, c, m in make_reader(io.BytesIO(f)).iter_messages()] for f in (library, fast)]
+    assert read[0] == read[1] and len(read[0]) == 2000
+    assert zstandard_module_is_the_library_s()
+
+
+def zstandard_module_is_the_library_s() -> bool:
+    import mcap.writer
+    import zstandard
+
+    return mcap.writer.zstandard is zstandard
