@@ -5,8 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from tether import geometry
 
@@ -27,8 +25,8 @@ class Connectivity:
 
 SMALL = geometry.DENSE_LAMBDA2_MAX
 """Groups up to this size get components and λ2 from one dense eigendecomposition of their
-Laplacian (the multiplicity of eigenvalue 0 is the number of components); larger ones use sparse
-graph search, and geometry.lambda2 for λ2."""
+Laplacian (the multiplicity of eigenvalue 0 is the number of components); larger ones count
+components with geometry.component_count, and use geometry.lambda2 for λ2."""
 EVERY_TICK_UP_TO = 128
 
 
@@ -48,7 +46,7 @@ def check(tick: int, positions: np.ndarray, d_max: float, previous: np.ndarray |
     if with_lambda2 and 1 < robots <= SMALL:
         count, value = _spectrum(robots, pairs)
     else:
-        count = int(connected_components(_adjacency(robots, pairs), directed=False)[0]) if robots else 0
+        count = geometry.component_count(robots, pairs)
         value = (0.0 if count > 1 else geometry.lambda2(robots, pairs)) if with_lambda2 else float("nan")
     return Connectivity(tick, int(len(pairs)), count, broken, value, pairs)
 
@@ -61,16 +59,6 @@ def _spectrum(robots: int, pairs: np.ndarray) -> tuple[int, float]:
     values = np.linalg.eigvalsh(lap)
     count = int((values < 1e-9 * max(1.0, float(values[-1]))).sum())
     return count, (float(max(0.0, values[1])) if count == 1 else 0.0)
-
-
-def _adjacency(robots: int, pairs: np.ndarray) -> csr_matrix:
-    """The symmetric link graph as CSR, built directly (O(N + L log L))."""
-    rows = np.concatenate([pairs[:, 0], pairs[:, 1]])
-    cols = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    order = np.argsort(rows, kind="stable")
-    indptr = np.zeros(robots + 1, dtype=np.int64)
-    np.cumsum(np.bincount(rows, minlength=robots), out=indptr[1:])
-    return csr_matrix((np.ones(len(rows), dtype=np.int8), cols[order], indptr), shape=(robots, robots))
 
 
 @dataclass

@@ -51,8 +51,9 @@ class Monitor:
         self.info, self.recording, self.clock = info, recording, clock
         self.params = Params.from_dict(info.params)
         self.rids = [keys.rid(i, info.robots) for i in range(info.robots)]
-        self.routes = {**{keys.reading(info.run, rid): ("reading", i) for i, rid in enumerate(self.rids)},
-                       **{keys.command(info.run, rid): ("command", i) for i, rid in enumerate(self.rids)}}
+        self.routes = {key: (kind, i, key) for i, rid in enumerate(self.rids)  # the key object itself, so a
+                       for kind, key in (("reading", keys.reading(info.run, rid)),  # batch pickles each once
+                                         ("command", keys.command(info.run, rid)))}
         self.tally = Tally()
         self.lambda2_every = recording.lambda2_every or lambda2_every(info.robots)
         self.lambda2 = (float("nan"), -1)  # the last λ2 computed, and its tick
@@ -90,7 +91,7 @@ class Monitor:
         route = self.routes.get(key)
         if route is not None:  # the fast path of the 2N messages a tick
             self.seen[route[0]] += 1
-            return self.on_robot(*route, key, payload)
+            return self.on_robot(*route, payload)
         parsed = keys.parse(key)
         if parsed is None or parsed[0] != self.info.run:
             return self.reject(WireError(Rejection.UNKNOWN_KEY, "not a key of this run", key))

@@ -35,6 +35,8 @@ class RobotTraffic:
         them and report rejections (a mirror-only instance leaves both to another)."""
         self.audit = Audit(Params.from_dict(params), rids)
         self.dim, self.every, self.auditing = dim, mirror_every, audit
+        self.topics: dict[str, str] = {}  # mirror topic by key, at most 2N of them (keys come off the wire)
+        self.most = 2 * len(rids)
 
     def handle(self, batch: list) -> Answer:
         """The batch in order; its readings and its commands are each decoded, and mirrored, at once."""
@@ -57,7 +59,12 @@ class RobotTraffic:
                 if self.auditing:
                     (self.audit.reading if kind == READING else self.audit.command)(robot, message)
                 if body is not None:
-                    answer.records.append((mirror.topic(key), SCHEMA_OF[kind], body, ns))
+                    topic = self.topics.get(key)
+                    if topic is None:
+                        topic = mirror.topic(key)
+                        if len(self.topics) < self.most:
+                            self.topics[key] = topic
+                    answer.records.append((topic, SCHEMA_OF[kind], body, ns))
         answer.violations += [v.to_json() for v in self.audit.settle()]
         answer.counts = self.audit.to_json()
         return answer

@@ -60,3 +60,16 @@ def test_broken_links_are_the_set_difference(seed):
         after = geometry.links(x + rng.normal(0, 1.5, x.shape), 8.0)
         lost = set(map(tuple, before.tolist())) - set(map(tuple, after.tolist()))
         assert geometry.broken(len(x), before, after).tolist() == sorted(map(list, lost))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_component_count_is_scipy_s(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        robots = int(rng.integers(1, 300))
+        pairs = rng.integers(0, robots, (int(rng.integers(0, 2 * robots)), 2))
+        pairs = np.unique(np.sort(pairs[pairs[:, 0] != pairs[:, 1]], axis=1), axis=0).reshape(-1, 2)
+        assert geometry.component_count(robots, pairs) == geometry.components(robots, pairs)[0]
+    x = rng.uniform(0, 200, (2000, 2))
+    pairs = geometry.links(x, 6.0)
+    assert geometry.component_count(2000, pairs) == geometry.components(2000, pairs)[0] > 1
