@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 
 import numpy as np
 
@@ -21,6 +22,7 @@ COUNT = {"type": "integer", "minimum": 0}
 COUNTS = {"type": "object", "properties": {}, "additionalProperties": COUNT,
           "description": "count per rejection reason"}
 CACHED = 4096  # agent ids kept
+_DOUBLE = struct.Struct("<d")
 
 
 def topic(key: str) -> str:
@@ -51,9 +53,18 @@ STATS_SCHEMA = _schema("tether.AgentStats", "An agent's totals, sent when it lea
     "commands": COUNT, "rejected": COUNTS})
 
 
+_TICK, _DIM, _RANGES, _BEARINGS, _GOAL = (proto.key(number, wire) for number, wire in (
+    (1, proto.VARINT), (2, proto.VARINT), (3, proto.LEN), (4, proto.LEN), (5, proto.LEN)))  # tether.Reading's
+_STEP, _LENGTH = proto.key(2, proto.LEN), proto.key(3, proto.I64)  # tether.Command's (tick: _TICK)
+
+
 def _reading(tick: int, dim: int, ranges: bytes, bearings: bytes, goal: bytes) -> bytes:
-    return b"".join((proto.uint(1, tick), proto.uint(2, dim), proto.packed(3, ranges), proto.packed(4, bearings),
-                     proto.packed(5, goal)))
+    """proto.uint and proto.packed of each field, with their keys made once (a mirror per message)."""
+    v = proto.varint
+    return b"".join((_TICK + v(tick) if tick else b"", _DIM + v(dim) if dim else b"",
+                     _RANGES + v(len(ranges)) + ranges if ranges else b"",
+                     _BEARINGS + v(len(bearings)) + bearings if bearings else b"",
+                     _GOAL + v(len(goal)) + goal if goal else b""))
 
 
 def reading_proto(reading: Reading) -> bytes:
@@ -82,8 +93,10 @@ def command_proto(command: Command) -> bytes:
         agent = proto.string(4, command.agent)
         if len(_AGENTS) < CACHED:  # ids come off the wire: the cache stays bounded
             _AGENTS[command.agent] = agent
-    return b"".join((proto.uint(1, command.tick), proto.packed(2, to_bytes(command.step)),
-                     proto.double(3, math.hypot(*command.step.tolist())), agent))
+    step = to_bytes(command.step)
+    return b"".join((_TICK + proto.varint(command.tick) if command.tick else b"",
+                     _STEP + proto.varint(len(step)) + step if step else b"",
+                     _LENGTH + _DOUBLE.pack(math.hypot(*command.step.tolist())), agent))
 
 
 def status_json(status: Status) -> dict:
