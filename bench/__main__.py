@@ -8,6 +8,7 @@ bench/results/bench.json and bench/results/bench.md.
 
 from __future__ import annotations
 
+import tether.threads  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
 import argparse
 import json
 import os
@@ -100,7 +101,8 @@ def machine() -> dict:
                 if line.startswith("model name")), platform.processor())
     return {"cpus": os.cpu_count(), "cpu": cpu, "python": platform.python_version(), "platform": platform.platform(),
             "eclipse-zenoh": metadata.version("eclipse-zenoh"), "numpy": metadata.version("numpy"),
-            "tether": metadata.version("tether"), "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+            "tether": metadata.version("tether"), "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+            "date": time.strftime("%Y-%m-%d %H:%M:%S")}
 
 
 def median_of(runs: list[dict], key: str) -> float:
