@@ -8,7 +8,7 @@ bench/results/bench.json and bench/results/bench.md.
 
 from __future__ import annotations
 
-import tether.threads  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
+import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
 import argparse
 import json
 import os

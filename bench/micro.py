@@ -15,7 +15,7 @@ bench/results/micro.json. Not a test: timings are noisy, compare within one run.
 
 from __future__ import annotations
 
-import tether.threads  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
+import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
 import json
 import time
 from pathlib import Path

@@ -3,7 +3,7 @@ TetherError into a clear message and exit code 1."""
 
 from __future__ import annotations
 
-import tether.threads  # noqa: F401 (first: it sets OpenBLAS's threads before numpy loads)
+import tether.blas  # noqa: F401 (first: it sets OpenBLAS's threads before numpy loads)
 
 import json
 import logging
