@@ -4,9 +4,10 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 RUNS   ?= runs
+DORA   ?= .venv-dora
 ARGS   ?=
 
-.PHONY: help venv run test test-fast bench sim clean
+.PHONY: help venv run test test-fast bench bench-dora sim clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -38,5 +39,13 @@ bench: $(STAMP) ## benchmarks; writes bench/results/*.json
 	$(BIN)/python -m bench.micro
 	$(BIN)/python -m bench $(ARGS)
 
-clean: ## remove the venv, runs and caches
-	rm -rf $(VENV) $(RUNS) .pytest_cache .hypothesis build *.egg-info
+$(DORA)/.installed:
+	$(PYTHON) -m venv $(DORA)
+	$(DORA)/bin/pip install --quiet dora-rs==1.1.0 dora-rs-cli==1.1.0 numpy
+	touch $@
+
+bench-dora: $(STAMP) $(DORA)/.installed ## the ceiling's exchange on dora-rs 1.1 (its own venv); writes bench/results/dora.json
+	$(BIN)/python -m bench.dora --dora $(DORA)/bin/dora $(ARGS)
+
+clean: ## remove the venvs, runs and caches
+	rm -rf $(VENV) $(DORA) $(RUNS) .pytest_cache .hypothesis build *.egg-info
