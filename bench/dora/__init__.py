@@ -11,14 +11,19 @@ HERE = Path(__file__).parent
 KICK = "dora/timer/millis/500"  # starts the world once every node is up, and resends a stalled tick
 
 
-def dataflow(robots: int, agents: int, ticks: int, out: Path) -> str:
+def dataflow(robots: int, agents: int, ticks: int, out: Path, policy: str | None = None) -> str:
     """The dataflow YAML: robot i's reading `w/r<i>` goes to agent a<k> (k = i·K/N), its command
-    `a<k>/c<i>` back to the world and both to the monitor. dora hands each node its part of the
-    dataflow in one environment variable, which the kernel caps at 128 kB: hence the short names."""
+    `a<k>/c<i>` back to the world and both to the monitor; `policy`: every input's queue_policy
+    (None: dora's default, which drops the oldest). dora hands each node its part of the dataflow
+    in one environment variable, which the kernel caps at 128 kB: hence the short names."""
     blocks = [range(k * robots // agents, (k + 1) * robots // agents) for k in range(agents)]
     owner = {i: k for k, block in enumerate(blocks) for i in block}
-    commands = [f"      c{i}: a{owner[i]}/c{i}" for i in range(robots)]
-    readings = [f"      r{i}: w/r{i}" for i in range(robots)]
+    if policy is None:
+        commands = [f"      c{i}: a{owner[i]}/c{i}" for i in range(robots)]
+        readings = [f"      r{i}: w/r{i}" for i in range(robots)]
+    else:
+        commands = [f"      c{i}: {{source: a{owner[i]}/c{i}, queue_policy: {policy}}}" for i in range(robots)]
+        readings = [f"      r{i}: {{source: w/r{i}, queue_policy: {policy}}}" for i in range(robots)]
     lines = ["nodes:", "  - id: w", f"    path: {HERE / 'world.py'}", "    env:", f"      ROBOTS: {robots}",
              f"      TICKS: {ticks}", f"      OUT: {out}", "    inputs:", f"      kick: {KICK}", *commands,
              "    outputs:", *[f"      - r{i}" for i in range(robots)]]

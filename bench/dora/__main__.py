@@ -19,12 +19,12 @@ from bench.dora import dataflow
 TICKS = {32: 400, 256: 100, 1024: 30}
 
 
-def run(dora: str, robots: int, agents: int, ticks: int, timeout: float) -> dict:
+def run(dora: str, robots: int, agents: int, ticks: int, timeout: float, policy: str | None = None) -> dict:
     """One `dora run` of the dataflow; the world node's measurement, or why there is none."""
     dora = str(Path(dora).resolve())  # the run's own directory is its working directory
     with tempfile.TemporaryDirectory() as tmp:
         out, spec = Path(tmp) / "result.json", Path(tmp) / "dataflow.yml"
-        spec.write_text(dataflow(robots, agents, ticks, out))
+        spec.write_text(dataflow(robots, agents, ticks, out, policy))
         env = {**os.environ, "PATH": f"{Path(dora).parent}:{os.environ.get('PATH', '')}"}
         started = time.perf_counter()
         try:
@@ -55,19 +55,23 @@ def main() -> None:
     parser.add_argument("--agents", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--timeout", type=float, default=300.0)
+    parser.add_argument("--policies", default="default,backpressure",
+                        help="inputs' queue_policy: dora's default (drop the oldest) and/or backpressure")
     parser.add_argument("--out", type=Path, default=Path("bench/results/dora.json"))
     args = parser.parse_args()
     rows = []
-    for robots in [int(s) for s in args.sizes.split(",")]:
-        runs = [run(args.dora, robots, args.agents, TICKS.get(robots, 30), args.timeout) for _ in range(args.repeats)]
+    for policy, robots in [(p, int(n)) for p in args.policies.split(",") for n in args.sizes.split(",")]:
+        chosen = None if policy == "default" else policy
+        runs = [run(args.dora, robots, args.agents, TICKS.get(robots, 30), args.timeout, chosen)
+                for _ in range(args.repeats)]
         done = [r for r in runs if r["complete"]]
-        row = {"robots": robots, "agents": args.agents, "ticks": TICKS.get(robots, 30), "runs": runs,
+        row = {"policy": policy, "robots": robots, "agents": args.agents, "ticks": TICKS.get(robots, 30), "runs": runs,
                "complete": len(done),
                "ticks_per_second": statistics.median(r["ticks_per_second"] for r in done) if done else None,
                "median_tick_ticks_per_second": (statistics.median(r["median_tick_ticks_per_second"] for r in done)
                                                 if done else None),
                "stalled_ticks": sum(r["stalled_ticks"] for r in done)}
-        print(f"N={robots}: {row['complete']}/{args.repeats} complete, {row['ticks_per_second']} ticks/s, "
+        print(f"{policy} N={robots}: {row['complete']}/{args.repeats} complete, {row['ticks_per_second']} ticks/s, "
               f"{row['stalled_ticks']} stalled ticks", flush=True)
         rows.append(row)
     machine = {"cpus": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M:%S"),

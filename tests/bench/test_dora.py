@@ -20,3 +20,9 @@ def test_each_robot_s_reading_reaches_its_agent_and_its_command_the_world_and_mo
         assert f"r{i}: w/r{i}" not in nodes[f"a{1 - k}"]
     for script in ("world.py", "agent.py", "monitor.py"):
         assert str(Path(__file__).resolve().parents[2] / "bench" / "dora" / script) in text
+
+
+def test_a_queue_policy_applies_to_every_input(tmp_path):
+    text = dataflow(3, 1, 10, tmp_path / "out.json", "backpressure")
+    assert text.count("queue_policy: backpressure") == 3 + 3 + 6  # the world's, the agent's, the monitor's
+    assert "queue_policy:" not in dataflow(3, 1, 10, tmp_path / "out.json")
