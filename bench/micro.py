@@ -5,6 +5,11 @@ bench/results/micro.json. Not a test: timings are noisy, compare within one run.
 - waiting: CPU share of a loop waiting on 4 idle subscribers, sleep-polling (bus.Idle) against
   sleeping in a bus.Pump;
 - lambda2: ms per λ2 of the `large` scenario, dense eigendecomposition against geometry.lambda2;
+- geometry: ms for the links of `large` and for counting their components, union-find
+  (geometry.component_count) against scipy (geometry.components); µs for a tick's sensing;
+- openblas: CPU ms per dense eigendecomposition at 256 robots, OpenBLAS on 1 thread against 2;
+- zstd: ms to compress the mirror messages of the paper's first 90 ticks (under a 1 MB chunk), at
+  the log's level against the library's default;
 - mirror: µs per reading mirrored, as JSON by json.dumps of a dict against protobuf by
   mirror.reading_proto (the log's);
 - audit: µs per robot-tick of the auditor's work (decode, audit, mirror: monitor.robots) over one
@@ -17,19 +22,24 @@ from __future__ import annotations
 
 import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
 import json
+import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
+import zstandard
 from scipy.sparse.csgraph import laplacian
 
 from agents.controller import Controllers
 from monitor import mirror
 from monitor.robots import COMMAND, READING, RobotTraffic
+from monitor.recorder import ZSTD_LEVEL
 from monitor.schemas import dumps
 from tether import bus, geometry
 from tether.scenario import resolve
-from tether.wire import Reading, keys
+from tether.wire import Command, Reading, keys
 from tether.wire.batch import encode_readings
 from world.model import initial, observation, setup, transition
 
@@ -157,10 +167,57 @@ def agent_batch(robots: int = 16, repeats: int = 200) -> dict:
     return {"robots": robots, "us_per_batch": round(1e6 * best_of(batch, repeats), 1)}
 
 
+def geometric(sizes=(256, 10000), repeats: int = 5) -> dict:
+    out = {}
+    for n in sizes:
+        scenario = resolve("large", robots=n)
+        world = setup(scenario)
+        state = initial(scenario, world)
+        pairs = geometry.links(state.positions, scenario.params.d_max)
+        out[n] = {"links_ms": round(1e3 * best_of(lambda: geometry.links(state.positions, scenario.params.d_max),
+                                                  repeats), 2),
+                  "component_count_ms": round(1e3 * best_of(lambda: geometry.component_count(n, pairs), repeats), 2),
+                  "scipy_components_ms": round(1e3 * best_of(lambda: geometry.components(n, pairs), repeats), 2),
+                  "sensing_us": round(1e6 * best_of(lambda: observation(world, state), repeats), 1)}
+    return out
+
+
+EIGVALSH = ("import os, time, numpy as np; from tether import geometry; from tether.scenario import resolve;"
+            "from world.model import initial, setup; from scipy.sparse.csgraph import laplacian;"
+            "s = resolve('large', robots=256); x = initial(s, setup(s)).positions;"
+            "lap = laplacian(geometry.adjacency(256, geometry.links(x, s.params.d_max))).toarray();"
+            "np.linalg.eigvalsh(lap); c = time.process_time();"
+            "[np.linalg.eigvalsh(lap) for _ in range(20)]; print((time.process_time() - c) / 20)")
+
+
+def openblas(threads=(1, 2)) -> dict:
+    """CPU per dense λ2 eigendecomposition at 256 robots in a fresh process per thread count (the
+    count is fixed when numpy loads)."""
+    out = {}
+    for n in threads:
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": str(n)}
+        text = subprocess.run([sys.executable, "-c", EIGVALSH], env=env, capture_output=True, text=True,
+                              check=True, cwd=Path(__file__).resolve().parents[1]).stdout
+        out[f"{n}_thread_cpu_ms"] = round(1e3 * float(text.strip()), 2)
+    return out
+
+
+def compressed(repeats: int = 5) -> dict:
+    """A chunk's worth of mirror messages (the paper's first ticks), compressed both ways."""
+    _, items = traffic(resolve("paper"), 90)
+    chunk = b"".join(mirror.reading_proto(Reading.decode(p)) if kind == READING else mirror.command_proto(
+        Command.decode(p)) for kind, _, _, p, _ in items)[:1 << 20]
+    level1 = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+    return {"chunk_bytes": len(chunk), "level": ZSTD_LEVEL,
+            "level_ms": round(1e3 * best_of(lambda: level1.compress(chunk), repeats), 2),
+            "default_ms": round(1e3 * best_of(lambda: zstandard.compress(chunk), repeats), 2),
+            "level_bytes": len(level1.compress(chunk)), "default_bytes": len(zstandard.compress(chunk))}
+
+
 def main() -> None:
     results = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "declarations_seconds": declarations(),
                "waiting": waiting(), "lambda2": lambda2(), "mirror": mirrored(), "audit": audit(),
-               "agent_batch": agent_batch()}
+               "agent_batch": agent_batch(), "geometry": geometric(), "openblas": openblas(), "zstd": compressed()}
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "micro.json").write_text(json.dumps(results, indent=1) + "\n")
     print(json.dumps(results, indent=1))

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import math
-import struct
 
 import numpy as np
 
@@ -22,7 +21,6 @@ COUNT = {"type": "integer", "minimum": 0}
 COUNTS = {"type": "object", "properties": {}, "additionalProperties": COUNT,
           "description": "count per rejection reason"}
 CACHED = 4096  # agent ids kept
-_DOUBLE = struct.Struct("<d")
 
 
 def topic(key: str) -> str:
@@ -55,16 +53,12 @@ STATS_SCHEMA = _schema("tether.AgentStats", "An agent's totals, sent when it lea
 
 _TICK, _DIM, _RANGES, _BEARINGS, _GOAL = (proto.key(number, wire) for number, wire in (
     (1, proto.VARINT), (2, proto.VARINT), (3, proto.LEN), (4, proto.LEN), (5, proto.LEN)))  # tether.Reading's
-_STEP, _LENGTH = proto.key(2, proto.LEN), proto.key(3, proto.I64)  # tether.Command's (tick: _TICK)
+_STEP, _LENGTH, _AGENT = proto.key(2, proto.LEN), proto.key(3, proto.I64), proto.key(4, proto.LEN)  # tether.Command's
 
 
 def _reading(tick: int, dim: int, ranges: bytes, bearings: bytes, goal: bytes) -> bytes:
-    """proto.uint and proto.packed of each field, with their keys made once (a mirror per message)."""
-    v = proto.varint
-    return b"".join((_TICK + v(tick) if tick else b"", _DIM + v(dim) if dim else b"",
-                     _RANGES + v(len(ranges)) + ranges if ranges else b"",
-                     _BEARINGS + v(len(bearings)) + bearings if bearings else b"",
-                     _GOAL + v(len(goal)) + goal if goal else b""))
+    return b"".join((proto.uint(_TICK, tick), proto.uint(_DIM, dim), proto.packed(_RANGES, ranges),
+                     proto.packed(_BEARINGS, bearings), proto.packed(_GOAL, goal)))
 
 
 def reading_proto(reading: Reading) -> bytes:
@@ -90,13 +84,11 @@ def command_proto(command: Command) -> bytes:
     """The mirror of a decoded (so finite) command: a tether.Command message."""
     agent = _AGENTS.get(command.agent)
     if agent is None:
-        agent = proto.string(4, command.agent)
+        agent = proto.string(_AGENT, command.agent)
         if len(_AGENTS) < CACHED:  # ids come off the wire: the cache stays bounded
             _AGENTS[command.agent] = agent
-    step = to_bytes(command.step)
-    return b"".join((_TICK + proto.varint(command.tick) if command.tick else b"",
-                     _STEP + proto.varint(len(step)) + step if step else b"",
-                     _LENGTH + _DOUBLE.pack(math.hypot(*command.step.tolist())), agent))
+    return b"".join((proto.uint(_TICK, command.tick), proto.packed(_STEP, to_bytes(command.step)),
+                     proto.double(_LENGTH, math.hypot(*command.step.tolist())), agent))
 
 
 def status_json(status: Status) -> dict:

@@ -32,30 +32,34 @@ def varint(value: int) -> bytes:
 
 
 def key(number: int, wire: int) -> bytes:
+    """A field's key; made once per field, it is what the encoders below take."""
     return varint(number << 3 | wire)
 
 
-def uint(number: int, value: int) -> bytes:
+def uint(field: bytes, value: int) -> bytes:
     """An integer field (omitted at 0, proto3's default)."""
-    return key(number, VARINT) + varint(value) if value else b""
+    return field + varint(value) if value else b""
 
 
-def length(number: int, data: bytes) -> bytes:
+def length(field: bytes, data: bytes) -> bytes:
     """A length-delimited field: bytes, a string, a nested message or a packed array."""
-    return key(number, LEN) + varint(len(data)) + data
+    return field + varint(len(data)) + data
 
 
-def packed(number: int, raw: bytes) -> bytes:
+def packed(field: bytes, raw: bytes) -> bytes:
     """A packed `repeated double` from its little-endian float64 bytes (omitted when empty)."""
-    return key(number, LEN) + varint(len(raw)) + raw if raw else b""
+    return field + varint(len(raw)) + raw if raw else b""
 
 
-def double(number: int, value: float) -> bytes:
-    return key(number, I64) + struct.pack("<d", value)
+_DOUBLE = struct.Struct("<d")
 
 
-def string(number: int, text: str) -> bytes:
-    return length(number, text.encode())
+def double(field: bytes, value: float) -> bytes:
+    return field + _DOUBLE.pack(value)
+
+
+def string(field: bytes, text: str) -> bytes:
+    return length(field, text.encode())
 
 
 @dataclass(frozen=True)
@@ -68,11 +72,18 @@ class Field:
 
 def descriptor(package: str, message: str, fields: list[Field]) -> bytes:
     """A FileDescriptorSet of one proto3 file that declares `package.message` with `fields`."""
-    body = b"".join(length(2, string(1, f.name) + uint(3, f.number) + uint(4, REPEATED if f.repeated else OPTIONAL)
-                           + uint(5, f.type) + string(10, f.name)) for f in fields)
-    file = (string(1, f"{package}/{message}.proto") + string(2, package) + length(4, string(1, message) + body)
-            + string(12, "proto3"))
-    return length(1, file)
+    def lk(n: int) -> bytes:
+        return key(n, LEN)
+
+    def vk(n: int) -> bytes:
+        return key(n, VARINT)
+
+    body = b"".join(length(lk(2), string(lk(1), f.name) + uint(vk(3), f.number)
+                           + uint(vk(4), REPEATED if f.repeated else OPTIONAL) + uint(vk(5), f.type)
+                           + string(lk(10), f.name)) for f in fields)
+    file = (string(lk(1), f"{package}/{message}.proto") + string(lk(2), package)
+            + length(lk(4), string(lk(1), message) + body) + string(lk(12), "proto3"))
+    return length(lk(1), file)
 
 
 def schema(package: str, message: str, description: str, fields: list[Field]) -> dict:

@@ -18,12 +18,13 @@ def dataflow(robots: int, agents: int, ticks: int, out: Path, policy: str | None
     in one environment variable, which the kernel caps at 128 kB: hence the short names."""
     blocks = [range(k * robots // agents, (k + 1) * robots // agents) for k in range(agents)]
     owner = {i: k for k, block in enumerate(blocks) for i in block}
-    if policy is None:
-        commands = [f"      c{i}: a{owner[i]}/c{i}" for i in range(robots)]
-        readings = [f"      r{i}: w/r{i}" for i in range(robots)]
-    else:
-        commands = [f"      c{i}: {{source: a{owner[i]}/c{i}, queue_policy: {policy}}}" for i in range(robots)]
-        readings = [f"      r{i}: {{source: w/r{i}, queue_policy: {policy}}}" for i in range(robots)]
+    def wire(name: str, source: str) -> str:
+        if policy is None:
+            return f"      {name}: {source}"
+        return f"      {name}: {{source: {source}, queue_policy: {policy}}}"
+
+    commands = [wire(f"c{i}", f"a{owner[i]}/c{i}") for i in range(robots)]
+    readings = [wire(f"r{i}", f"w/r{i}") for i in range(robots)]
     lines = ["nodes:", "  - id: w", f"    path: {HERE / 'world.py'}", "    env:", f"      ROBOTS: {robots}",
              f"      TICKS: {ticks}", f"      OUT: {out}", "    inputs:", f"      kick: {KICK}", *commands,
              "    outputs:", *[f"      - r{i}" for i in range(robots)]]

@@ -11,7 +11,6 @@ import statistics
 import subprocess
 import tempfile
 import time
-from importlib import metadata
 from pathlib import Path
 
 from bench.dora import dataflow
@@ -82,13 +81,13 @@ def main() -> None:
 
 
 def version(package: str, dora: str) -> str:
-    """The package's version in dora's own environment."""
+    """The package's version in dora's own environment ("" if it cannot be asked)."""
     python = Path(dora).parent / "python"
     try:
         return subprocess.run([str(python), "-c", f"import importlib.metadata as m; print(m.version({package!r}))"],
                               capture_output=True, text=True, timeout=60).stdout.strip()
     except (OSError, subprocess.TimeoutExpired):
-        return metadata.version(package) if package in {d.metadata["Name"] for d in metadata.distributions()} else ""
+        return ""
 
 
 if __name__ == "__main__":

@@ -2,7 +2,9 @@
 
 import io
 
+import mcap.writer
 import numpy as np
+import zstandard
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
@@ -39,11 +41,4 @@ def test_a_zstd_level_changes_the_chunks_not_the_messages():
     read = [[(c.topic, m.log_time, m.publish_time, m.sequence, m.data)
              for _, c, m in make_reader(io.BytesIO(f)).iter_messages()] for f in (library, fast)]
     assert read[0] == read[1] and len(read[0]) == 2000
-    assert zstandard_module_is_the_library_s()
-
-
-def zstandard_module_is_the_library_s() -> bool:
-    import mcap.writer
-    import zstandard
-
-    return mcap.writer.zstandard is zstandard
+    assert mcap.writer.zstandard is zstandard  # the library's module is back once each chunk is written
