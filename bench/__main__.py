@@ -21,11 +21,12 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-from bench import bare, ceiling, scenario_args
+from bench import bare, ceiling, scenario_args, work
 from bench.rss import Sampler
 
 RESULTS = Path(__file__).resolve().parent / "results"
 TICKS = {32: 400, 256: 100, 1024: 30, 10000: 20}
+TARGETS = {32: 0.6, 1024: 0.5, 10000: 0.5}  # the issue's tether ÷ ceiling targets
 DECIMATE_FROM = 5000  # from this size on, the per-robot mirror and /scene are recorded every 10th tick
 
 
@@ -96,6 +97,17 @@ def floor(robots: int, ticks: int) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def work_run(robots: int, agents: int, ticks: int) -> dict:
+    """bench/work.py in a fresh process: the work of `ticks` ticks, recorded as the tether run records."""
+    every = 10 if robots >= DECIMATE_FROM else 1
+    cmd = [sys.executable, "-m", "bench.work", "--robots", str(robots), "--agents", str(agents), "--ticks", str(ticks),
+           "--every", str(every)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
+    if proc.returncode != 0:
+        raise RuntimeError(f"work failed: {proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def machine() -> dict:
     cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
                 if line.startswith("model name")), platform.processor())
@@ -111,7 +123,7 @@ def median_of(runs: list[dict], key: str) -> float:
 
 def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
     ticks = ticks_for(robots, quick)
-    runs = {"tether": [], "lean": [], "bare": [], "ceiling": [], "floor": []}
+    runs = {"tether": [], "lean": [], "bare": [], "ceiling": [], "floor": [], "work": []}
     for k in range(repeats):  # interleaved, so drift on a shared machine hits all of them alike
         runs["ceiling"].append(ceiling.run(robots, agents, ticks))
         runs["tether"].append(tether_run(robots, agents, ticks))
@@ -120,18 +132,24 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         if robots < DECIMATE_FROM or k == 0:  # one bare run at the largest sizes (start-up takes minutes)
             runs["bare"].append(bare.run(robots, agents, ticks))
         runs["floor"].append(floor(robots, ticks))
+        runs["work"].append(work_run(robots, agents, ticks))
         log(f"  N={robots} run {k + 1}/{repeats}: " + ", ".join(
-            f"{name} {runs[name][-1][RATE.get(name, 'ticks_per_second')]:.1f}" for name in runs if runs[name]) + " ticks/s")
+            f"{name} {runs[name][-1][RATE.get(name, 'ticks_per_second')]:.1f}" for name in runs if name != "work" and runs[name])
+            + f" ticks/s, work {runs['work'][-1]['work_ms_per_tick']:.1f} ms/tick")
     if not runs["lean"]:
         runs["lean"] = runs["tether"]
-    rate = {name: median_of(runs[name], RATE.get(name, "ticks_per_second")) for name in runs}
+    rate = {name: median_of(runs[name], RATE.get(name, "ticks_per_second")) for name in runs if name != "work"}
     cpu = {name: median_of(runs[name], "cpu_ms_per_tick") for name in ("tether", "lean", "ceiling")}
     peaks: dict[str, float] = {}
     for r in runs["tether"] + runs["lean"]:
         for name, mb in r["peak_rss_mb"].items():
             kind = name.split(":")[0]
             peaks[kind] = max(peaks.get(kind, 0.0), mb)
+    effort = {key: median_of(runs["work"], key) for key in ("work_ms_per_tick", "critical_ms_per_tick", "agents_ms_per_tick")}
+    effort.update({role: statistics.median(r["cpu_ms_per_tick"][role] for r in runs["work"]) for role in ("world", "monitor")})
+    allowed = work.bounds(effort, {"ticks_per_second": rate["ceiling"], "cpu_ms_per_tick": cpu["ceiling"]})
     return {"robots": robots, "agents": agents, "ticks": ticks, "repeats": repeats,
+            "work_ms_per_tick": effort, "bound": allowed, "tether_over_bound": rate["tether"] / rate["ceiling"] / allowed["bound"],
             "tether_ticks_per_second": rate["tether"], "lean_ticks_per_second": rate["lean"],
             "tether_world_ticks_per_second": median_of(runs["tether"], "ticks_per_second"),
             "ceiling_ticks_per_second": rate["ceiling"], "floor_ticks_per_second": rate["floor"],
@@ -194,6 +212,19 @@ def table(rows: list[dict]) -> str:
         lines.append(f"| {r['robots']} | {c['tether']:.2f} | {c['lean']:.2f} | {c['ceiling']:.2f} | "
                      f"{c['tether'] / c['ceiling']:.1f} | {u['tether']:.1f} / {u['ceiling']:.1f} | {b['world']:.2f} | "
                      f"{b['agents']:.2f} | {b['monitor']:.2f} | {b['monitor_helpers']:.2f} |")
+    lines += ["", "What the design allows: tether's own work per tick in one process with no bus (bench/work.py, ms "
+              "of CPU, medians), and the most tether ÷ ceiling it leaves (by time: the ceiling's tick plus the world's "
+              "and the slowest agent's work; by CPU: the ceiling's CPU plus all the work, on "
+              f"{os.cpu_count()} cores):", "",
+              "| N | work: world | agents | monitor | all | critical path | ceiling: tick ms | CPU ms | bound by time | "
+              "bound by CPU | tether ÷ ceiling | target | tether ÷ bound |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        w, b, target = r["work_ms_per_tick"], r["bound"], TARGETS.get(r["robots"])
+        lines.append(f"| {r['robots']} | {w['world']:.2f} | {w['agents_ms_per_tick']:.2f} | {w['monitor']:.2f} | "
+                     f"{w['work_ms_per_tick']:.2f} | {w['critical_ms_per_tick']:.2f} | "
+                     f"{1e3 / r['ceiling_ticks_per_second']:.2f} | {r['cpu_ms_per_tick']['ceiling']:.2f} | "
+                     f"{b['by_time']:.2f} | {b['by_cpu']:.2f} | {r['tether_over_ceiling']:.2f} | "
+                     f"{'' if target is None else f'{target:.1f}'} | {r['tether_over_bound']:.2f} |")
     lines += ["", "Peak RSS (MB) and log size:", "",
               "| N | world | agent | monitor | monitor helper | MCAP bytes/tick | lean-log bytes/tick |", "|---|---|---|---|---|---|---|"]
     for r in rows:

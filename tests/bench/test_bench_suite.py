@@ -24,5 +24,9 @@ def test_a_quick_bench_measures_every_variant_and_writes_its_tables(tmp_path):
     assert row["runs"]["bare"][0]["held_steps"] == 0 and row["runs"]["bare"][0]["world_cpu_ms_per_tick"] > 0
     assert all(v > 0 for v in row["cpu_ms_per_tick"].values())
     assert row["bare_over_ceiling"] == pytest.approx(row["bare_ticks_per_second"] / row["ceiling_ticks_per_second"])
+    work, = row["runs"]["work"]
+    assert work["ticks"] == 100 and work["audited"] == 32 * 100 and row["work_ms_per_tick"]["work_ms_per_tick"] > 0
+    assert 0 < row["bound"]["bound"] <= 1 and row["tether_over_bound"] == pytest.approx(
+        row["tether_over_ceiling"] / row["bound"]["bound"])
     table = (tmp_path / "bench.md").read_text()
-    assert "bare ÷ ceiling" in table and "| 32 | 100 |" in table
+    assert "bare ÷ ceiling" in table and "| 32 | 100 |" in table and "tether ÷ bound" in table

@@ -1,0 +1,147 @@
+"""The work: tether's own computing for each tick, in one process with no bus. The world senses,
+encodes the readings, decodes and judges the commands and steps. Each agent's controllers decode,
+steer and encode. The monitor's handler checks, audits, mirrors and writes a real MCAP log. These
+are the same calls the processes make, timed per role with the process's CPU clock.
+
+tether's tick is the ceiling's exchange plus this work, so the work bounds tether ÷ ceiling from
+above, whatever the bus costs:
+- by time: the world waits for the slowest agent, so a tick lasts at least the ceiling's tick
+  plus the world's work and the slowest agent's (`critical`);
+- by CPU: the cores must carry the ceiling's CPU per tick plus all of the work.
+
+    python -m bench.work --robots N --agents K --ticks T [--every E]   (prints one JSON line)"""
+
+from __future__ import annotations
+
+import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
+import argparse
+import json
+import logging
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from agents.controller import Controllers
+from bench import scenario_args
+from monitor.auditor import Inline, Local
+from monitor.handler import Monitor, Recording
+from tether.launch import blocks, parse_robots
+from tether.scenario import resolve
+from tether.wire import RunInfo, State, keys
+from tether.wire.batch import encode_readings
+from world.model import initial, observation, setup, transition
+from world.referee import Claims, Collector
+
+RUN = "work"
+
+
+def scenario_of(robots: int):
+    name = scenario_args(robots)[0]
+    return resolve(name) if name == "paper" else resolve(name, robots=robots)
+
+
+class Clock:
+    """CPU seconds per role."""
+
+    def __init__(self, roles):
+        self.seconds = {role: 0.0 for role in roles}
+        self.role, self.since = None, 0.0
+
+    def to(self, role: str | None) -> None:
+        now = time.process_time()
+        if self.role is not None:
+            self.seconds[self.role] += now - self.since
+        self.role, self.since = role, now
+
+
+def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None = None) -> dict:
+    """`ticks` ticks of the work; CPU ms per tick of each role, the sum and the critical path."""
+    scenario = scenario_of(robots)
+    world, n, dim = setup(scenario), scenario.robots, scenario.dim
+    state = initial(scenario, world)
+    rids = [keys.rid(i, n) for i in range(n)]
+    names = [f"a{k}" for k in range(agents)]
+    teams = []
+    claims = Claims(RUN, n)
+    for name, spec in zip(names, blocks(n, agents)):
+        team = Controllers(scenario.params, name, dim)
+        for i in parse_robots(spec):
+            team.add(rids[i])
+            claims.update(keys.claim(RUN, rids[i], name), True)
+        teams.append(team)
+    routes = {keys.command(RUN, rid): i for i, rid in enumerate(rids)}
+    reading_keys, command_keys = [keys.reading(RUN, rid) for rid in rids], list(routes)
+    info = RunInfo(RUN, n, dim, ticks, world.seed, scenario.params.to_dict(), scenario.to_dict())
+    clock = Clock(["world", "monitor", *names])
+    with tempfile.TemporaryDirectory() as tmp:
+        path = out or Path(tmp) / "work.mcap"
+        recorder = Local(str(path), 0.5)
+        monitor = Monitor(info, Recording(every=every), audit=Inline(info.params, rids, dim, every, batch=True))
+        held, held_steps = np.zeros(0, dtype=np.int64), 0
+        for _ in range(ticks):
+            clock.to("world")
+            sensed = observation(world, state)
+            obs = sensed.observation
+            payloads = encode_readings(state.tick, dim, obs.offsets, obs.ranges, obs.bearings, sensed.goal, world.leader)
+            state_payload = State(state.tick, state.positions, -1 if world.leader is None else world.leader, held,
+                                  held_steps).encode()
+            commands = []
+            for name, team in zip(names, teams):
+                clock.to(name)
+                mine = [(rid, p) for rid, p in zip(rids, payloads) if rid in team]
+                commands += [(keys.command(RUN, rid), c.encode()) for rid, c in team.handle_many(mine)]
+            clock.to("world")
+            collector = Collector(RUN, state.tick, dim, claims, routes)
+            rejected = collector.offer_many(commands)
+            held = collector.held()
+            held_steps += len(held)
+            state = transition(world, state, collector.steps)
+            clock.to("monitor")
+            records = monitor.on_sample(keys.state(RUN), state_payload)
+            for key, payload in zip(reading_keys, payloads):
+                records += monitor.on_sample(key, payload)
+            for key, payload in commands:
+                records += monitor.on_sample(key, payload)
+            recorder.write(records)
+            recorder.write(monitor.audited())
+            recorder.flush()
+        recorder.write(monitor.close_audit())
+        recorder.finish()
+        clock.to(None)
+        size = path.stat().st_size
+    per_tick = {role: round(1e3 * s / ticks, 4) for role, s in clock.seconds.items()}
+    agent_ms = [per_tick[name] for name in names]
+    return {"robots": n, "agents": agents, "ticks": ticks, "every": every, "cpu_ms_per_tick": per_tick,
+            "agents_ms_per_tick": round(sum(agent_ms), 4),
+            "work_ms_per_tick": round(sum(per_tick.values()), 4),
+            "critical_ms_per_tick": round(per_tick["world"] + max(agent_ms), 4),
+            "audited": monitor.robots.counts["audited"], "violations": monitor.violations,
+            "held_steps": held_steps, "rejected": len(rejected), "mcap_bytes_per_tick": round(size / ticks)}
+
+
+def bounds(work: dict, ceiling: dict, cores: int | None = None) -> dict:
+    """The most tether ÷ ceiling the work allows: by time, the ceiling's tick plus the critical
+    path; by CPU, the ceiling's CPU per tick plus all the work on `cores` cores."""
+    cores = cores or os.cpu_count() or 1
+    rate, tick = ceiling["ticks_per_second"], 1e3 / ceiling["ticks_per_second"]
+    by_time = tick / (tick + work["critical_ms_per_tick"])
+    by_cpu = 1e3 * cores / (ceiling["cpu_ms_per_tick"] + work["work_ms_per_tick"]) / rate
+    return {"by_time": round(by_time, 3), "by_cpu": round(by_cpu, 3), "bound": round(min(by_time, by_cpu, 1.0), 3)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--robots", type=int, default=32)
+    parser.add_argument("--agents", type=int, default=2)
+    parser.add_argument("--ticks", type=int, default=100)
+    parser.add_argument("--every", type=int, default=1, help="mirror and /scene on every n-th tick")
+    args = parser.parse_args()
+    logging.getLogger("tether").setLevel(logging.ERROR)  # link breaks are the monitor's to log, not this bench's
+    print(json.dumps(run(args.robots, args.agents, args.ticks, args.every)))
+
+
+if __name__ == "__main__":
+    main()
