@@ -69,18 +69,21 @@ class LogWriter:
 
     def take(self, records: list) -> None:
         """Records from a feed: (topic, schema title, JSON, ns)."""
-        for topic, title, data, ns in records:
-            self.recorder.write(topic, SCHEMAS[title], data, ns)
+        self.recorder.write_many([(topic, SCHEMAS[title], data, ns) for topic, title, data, ns in records])
 
     def handle(self, batch: list) -> Answer:
-        answer = Answer()
+        answer, records = Answer(), []
         for item in batch:
             if item[0] == WRITE:
-                self.recorder.write(item[1], SCHEMAS[item[2]], item[3], item[4])
-            elif item[0] == METADATA:
+                records.append((item[1], SCHEMAS[item[2]], item[3], item[4]))
+                continue
+            self.recorder.write_many(records)
+            records = []
+            if item[0] == METADATA:
                 self.recorder.metadata(item[1], item[2])
             elif item[0] == FINISH:
                 answer.finished = True
+        self.recorder.write_many(records)
         self.recorder.maybe_flush()
         if answer.finished:
             self.drain(FEED_TIMEOUT)  # the auditors have finished: their feeds end
@@ -161,8 +164,7 @@ class Local:
         self.recorder = Recorder(path, flush_every)
 
     def write(self, records: list) -> None:
-        for topic, schema, data, ns in records:
-            self.recorder.write(topic, schema, data, ns)
+        self.recorder.write_many(records)
 
     def metadata(self, name: str, data: dict) -> None:
         self.recorder.metadata(name, data)

@@ -20,17 +20,16 @@ from mcap.writer import Writer
 
 HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel id, sequence, log time, publish time
 FIXED = 2 + 4 + 8 + 8  # the record's bytes before the message data
+INDEX = struct.Struct("<BQHI")  # opcode, record length, channel id, byte length of the (time, offset) pairs
 
 
 class FastIndex(MessageIndex):
     """A chunk's index of one channel, (log time, offset) per message, written in one pack."""
 
     def write(self, stream) -> None:
-        stream.start_record(Opcode.MESSAGE_INDEX)
-        stream.write2(self.channel_id)
-        stream.write4(len(self.records) * 16)
-        stream.write(struct.pack(f"<{2 * len(self.records)}Q", *itertools.chain.from_iterable(self.records)))
-        stream.finish_record()
+        pairs = 16 * len(self.records)
+        stream.write(INDEX.pack(Opcode.MESSAGE_INDEX, 2 + 4 + pairs, self.channel_id, pairs)
+                     + struct.pack(f"<{2 * len(self.records)}Q", *itertools.chain.from_iterable(self.records)))
 
 
 class Zstd:
@@ -78,3 +77,36 @@ class FastWriter(Writer):
         buffer.write(HEAD.pack(Opcode.MESSAGE, FIXED + len(data), channel_id, sequence, log_time, publish_time))
         buffer.write(data)
         self._Writer__maybe_finalize_chunk()
+
+    def add_messages(self, messages) -> None:
+        """`add_message(channel_id, log_time, data, publish_time, sequence)` for each tuple, in
+        order, with the same file as a result, in one loop."""
+        chunk = self._Writer__chunk_builder
+        if chunk is None:
+            for message in messages:
+                super().add_message(*message)
+            return
+        stats, limit, pack, opcode = self._Writer__statistics, self._Writer__chunk_size, HEAD.pack, Opcode.MESSAGE
+        counts, indices = stats.channel_message_counts, chunk.message_indices
+        buffer = chunk.record_writer._buffer
+        for channel_id, log_time, data, publish_time, sequence in messages:
+            if stats.message_count == 0 or log_time < stats.message_start_time:
+                stats.message_start_time = log_time
+            if log_time > stats.message_end_time:
+                stats.message_end_time = log_time
+            counts[channel_id] += 1
+            stats.message_count += 1
+            if chunk.num_messages == 0 or log_time < chunk.message_start_time:
+                chunk.message_start_time = log_time
+            if log_time > chunk.message_end_time:
+                chunk.message_end_time = log_time
+            index = indices.get(channel_id)
+            if index is None:
+                index = indices[channel_id] = FastIndex(channel_id=channel_id, records=[])
+            index.records.append((log_time, buffer.tell()))
+            chunk.num_messages += 1
+            buffer.write(pack(opcode, FIXED + len(data), channel_id, sequence, log_time, publish_time))
+            buffer.write(data)
+            if buffer.tell() > limit:  # what __maybe_finalize_chunk tests, after each message
+                self._Writer__finalize_chunk()
+                indices, buffer = chunk.message_indices, chunk.record_writer._buffer

@@ -55,6 +55,22 @@ class Recorder:
         self.writer.add_message(self.channel(topic, schema), log_time, data, log_time, self.sequence)
         self.maybe_flush()
 
+    def write_many(self, records) -> None:
+        """`write` each (topic, schema, data, log time ns) in order, in one call."""
+        messages, channels, sequence = [], self.channels, self.sequence
+        for topic, schema, data, log_time in records:
+            channel = channels.get(topic)
+            if channel is None:
+                channel = self.channel(topic, schema)
+            if log_time is None:
+                log_time = time.time_ns()
+            sequence += 1
+            messages.append((channel, log_time, data, log_time, sequence))
+        self.writer.add_messages(messages)
+        self.messages += sequence - self.sequence
+        self.sequence = sequence
+        self.maybe_flush()
+
     def metadata(self, name: str, data: dict) -> None:
         self.writer.add_metadata(name, {k: v if isinstance(v, str) else json.dumps(v) for k, v in data.items()})
 

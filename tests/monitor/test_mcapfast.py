@@ -11,16 +11,23 @@ from mcap.writer import CompressionType, Writer
 from monitor.mcapfast import FastWriter
 
 
-def written(kind, chunk_size: int, compression=CompressionType.ZSTD, **options) -> bytes:
+def written(kind, chunk_size: int, compression=CompressionType.ZSTD, batch: int = 0, **options) -> bytes:
+    """2000 messages on 3 channels; with `batch`, handed to add_messages that many at a time."""
     stream = io.BytesIO()
     writer = kind(stream, chunk_size=chunk_size, compression=compression, **options)
     writer.start(profile="", library="test")
     schema = writer.register_schema("s", "jsonschema", b"{}")
     channels = [writer.register_channel(f"/c{k}", "json", schema) for k in range(3)]
     rng = np.random.default_rng(1)
+    messages = []
     for k in range(2000):  # log times out of order now and then, empty and large messages, many chunks
         t = int(1e9 + k * 1000 + rng.integers(-5000, 5000))
-        writer.add_message(channels[k % 3], t, bytes(rng.integers(0, 256, k % 300, dtype=np.uint8)), t + 7, k)
+        messages.append((channels[k % 3], t, bytes(rng.integers(0, 256, k % 300, dtype=np.uint8)), t + 7, k))
+    for k in range(0, len(messages), batch or 1):
+        if batch:
+            writer.add_messages(messages[k:k + batch])
+        else:
+            writer.add_message(*messages[k])
     writer.add_metadata("m", {"a": "b"})
     writer.finish()
     return stream.getvalue()
@@ -31,6 +38,8 @@ def test_the_fast_writer_writes_what_mcap_writes():
                                     (4096, CompressionType.NONE)):
         fast = written(FastWriter, chunk_size, compression)
         assert fast == written(Writer, chunk_size, compression)
+        for batch in (1, 7, 2000):  # a batch crossing chunk boundaries too
+            assert written(FastWriter, chunk_size, compression, batch=batch) == fast
     messages = list(make_reader(io.BytesIO(fast)).iter_messages())
     assert sorted(m.sequence for _, _, m in messages) == list(range(2000))
 
