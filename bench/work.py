@@ -100,11 +100,7 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
             held_steps += len(held)
             state = transition(world, state, collector.steps)
             clock.to("monitor")
-            records = monitor.on_sample(keys.state(RUN), state_payload)
-            for key, payload in zip(reading_keys, payloads):
-                records += monitor.on_sample(key, payload)
-            for key, payload in commands:
-                records += monitor.on_sample(key, payload)
+            records = monitor.on_samples([(keys.state(RUN), state_payload), *zip(reading_keys, payloads), *commands])
             recorder.write(records)
             recorder.write(monitor.audited())
             recorder.flush()

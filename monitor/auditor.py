@@ -129,6 +129,13 @@ class Inline:
         if not self.batch:
             self._handle()
 
+    def submit_many(self, items: list) -> None:
+        if not self.batch:
+            for item in items:
+                self.submit(item)
+            return
+        self.pending += items
+
     def _handle(self) -> None:
         if self.pending:
             batch, self.pending = self.pending, []

@@ -87,6 +87,30 @@ class Monitor:
             changes.setdefault(agent, ([], []))[0 if alive else 1].append(robot)
         return self._events(self.events.claims(self.clock(), changes))
 
+    def on_samples(self, samples: list[tuple[str, bytes]]) -> list[Record]:
+        """`on_sample` of each (key, payload), in order; each run of robot messages goes to the
+        audit in one call."""
+        out, robots, routes, clock = [], [], self.routes, self.clock
+        for key, payload in samples:
+            route = routes.get(key)
+            if route is not None:
+                robots.append((*route, payload, clock()))
+                continue
+            if robots:
+                out += self._robots(robots)
+                robots = []
+            out += self.on_sample(key, payload)
+        if robots:
+            out += self._robots(robots)
+        return out
+
+    def _robots(self, items: list) -> list[Record]:
+        readings = sum(1 for item in items if item[0] == "reading")
+        self.seen["reading"] += readings
+        self.seen["command"] += len(items) - readings
+        self.robots.submit_many(items)
+        return [] if self.robots.batch else self.take(self.robots.flush())
+
     def on_sample(self, key: str, payload: bytes) -> list[Record]:
         route = self.routes.get(key)
         if route is not None:  # the fast path of the 2N messages a tick

@@ -101,9 +101,7 @@ def main(conf: zenoh.Config, run: str, out: str | Path, summary: str | Path | No
                 samples = traffic.take(timeout=WAKE, limit=4096)
                 if cpu_from is None and monitor.positions is not None:
                     cpu_from = time.process_time()  # the run's own cost starts with its first state
-                records = []
-                for sample in samples:
-                    records += monitor.on_sample(str(sample.key_expr), sample.payload.to_bytes())
+                records = monitor.on_samples([(str(s.key_expr), s.payload.to_bytes()) for s in samples])
                 changes = [(str(s.key_expr), s.kind == zenoh.SampleKind.PUT) for s in bus.drain(claims)]
                 if changes:
                     records += monitor.on_claims(changes)

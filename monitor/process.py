@@ -88,6 +88,9 @@ class Worker(Inline):
     def submit(self, item: tuple) -> None:
         self.batch.append(item)
 
+    def submit_many(self, items: list) -> None:
+        self.batch += items
+
     def write(self, records: list) -> None:
         self.batch += [(WRITE, topic, schema["title"], data, ns) for topic, schema, data, ns in records]
 
@@ -162,6 +165,12 @@ class Shards:
 
     def submit(self, item: tuple) -> None:
         self.workers[item[1] % len(self.workers)].submit(item)
+
+    def submit_many(self, items: list) -> None:
+        if len(self.workers) == 1:
+            return self.workers[0].submit_many(items)
+        for item in items:
+            self.submit(item)
 
     def advance(self, tick: int) -> None:
         for w in self.workers:

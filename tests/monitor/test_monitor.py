@@ -250,3 +250,31 @@ def test_a_batched_inline_audit_records_what_the_unbatched_one_does(strict):
     assert mirror(got) == mirror(expected) and len(mirror(got)) > 2 * strict.robots * TICKS
     assert sorted(t for t, *_ in got) == sorted(t for t, *_ in expected)
     assert batched.robots.counts == one.robots.counts and one.robots.counts["violations"] > 0
+
+
+def test_a_burst_of_samples_records_what_they_record_one_by_one(strict):
+    """`on_samples` (the loop's call for a burst) hands each run of robot messages to the audit
+    at once, and keeps the order around the others: the same records, rejections and counts."""
+    info = info_of(strict, TICKS)
+    rids = [keys.rid(i, info.robots) for i in range(info.robots)]
+    messages = list(traffic(strict, TICKS, scale={5: 4.0}))
+    messages[70:70] = [(keys.reading(info.run, rids[3]), b"\x00junk"), ("tether/another/robot/r001/reading", b"")]
+    for batch in (False, True):
+        one, burst = (Monitor(info, clock=lambda: 7, audit=Inline(info.params, rids, info.dim, 1, batch=batch))
+                      for _ in range(2))
+        expected, got = [], []
+        for k in range(0, len(messages), 50):
+            expected += feed(one, messages[k:k + 50]) + one.audited()
+            got += burst.on_samples(messages[k:k + 50]) + burst.audited()
+        expected += one.close_audit()
+        got += burst.close_audit()
+        if batch:  # running totals on /monitor/connectivity depend on when the batches were audited
+            assert sorted(t for t, *_ in got) == sorted(t for t, *_ in expected)
+            got, expected = ([r for r in records if r[0].startswith("/robot/") or r[0] == schemas.VIOLATIONS_TOPIC]
+                             for records in (got, expected))
+            got.sort(key=lambda r: (r[0], r[2]))
+            expected.sort(key=lambda r: (r[0], r[2]))
+        assert got == expected and len(got) > 2 * info.robots * TICKS
+        assert burst.seen == one.seen and burst.rejections.counts == one.rejections.counts == {
+            "undecodable": 1, "unknown-key": 1}
+        assert burst.robots.counts == one.robots.counts and one.robots.counts["violations"] > 0
