@@ -145,8 +145,9 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         for name, mb in r["peak_rss_mb"].items():
             kind = name.split(":")[0]
             peaks[kind] = max(peaks.get(kind, 0.0), mb)
-    effort = {key: median_of(runs["work"], key) for key in ("work_ms_per_tick", "critical_ms_per_tick", "agents_ms_per_tick")}
-    effort.update({role: statistics.median(r["cpu_ms_per_tick"][role] for r in runs["work"]) for role in ("world", "monitor")})
+    effort = {key: median_of(runs["work"], key) for key in ("work_ms_per_tick", "critical_ms_per_tick", "world_ms_per_tick",
+                                                             "agents_ms_per_tick")}
+    effort["monitor"] = statistics.median(r["cpu_ms_per_tick"]["monitor"] for r in runs["work"])
     allowed = work.bounds(effort, {"ticks_per_second": rate["ceiling"], "cpu_ms_per_tick": cpu["ceiling"]})
     return {"robots": robots, "agents": agents, "ticks": ticks, "repeats": repeats,
             "work_ms_per_tick": effort, "bound": allowed, "tether_over_bound": rate["tether"] / rate["ceiling"] / allowed["bound"],
@@ -213,14 +214,15 @@ def table(rows: list[dict]) -> str:
                      f"{c['tether'] / c['ceiling']:.1f} | {u['tether']:.1f} / {u['ceiling']:.1f} | {b['world']:.2f} | "
                      f"{b['agents']:.2f} | {b['monitor']:.2f} | {b['monitor_helpers']:.2f} |")
     lines += ["", "What the design allows: tether's own work per tick in one process with no bus (bench/work.py, ms "
-              "of CPU, medians), and the most tether ÷ ceiling it leaves (by time: the ceiling's tick plus the world's "
-              "and the slowest agent's work; by CPU: the ceiling's CPU plus all the work, on "
+              "of CPU, medians), and the most tether ÷ ceiling it leaves (by time: the ceiling's tick plus the critical "
+              "path, the world's sensing, encoding and stepping and the slowest agent's decoding and steering; by CPU: "
+              "the ceiling's CPU plus all the work, on "
               f"{os.cpu_count()} cores):", "",
               "| N | work: world | agents | monitor | all | critical path | ceiling: tick ms | CPU ms | bound by time | "
               "bound by CPU | tether ÷ ceiling | target | tether ÷ bound |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         w, b, target = r["work_ms_per_tick"], r["bound"], TARGETS.get(r["robots"])
-        lines.append(f"| {r['robots']} | {w['world']:.2f} | {w['agents_ms_per_tick']:.2f} | {w['monitor']:.2f} | "
+        lines.append(f"| {r['robots']} | {w['world_ms_per_tick']:.2f} | {w['agents_ms_per_tick']:.2f} | {w['monitor']:.2f} | "
                      f"{w['work_ms_per_tick']:.2f} | {w['critical_ms_per_tick']:.2f} | "
                      f"{1e3 / r['ceiling_ticks_per_second']:.2f} | {r['cpu_ms_per_tick']['ceiling']:.2f} | "
                      f"{b['by_time']:.2f} | {b['by_cpu']:.2f} | {r['tether_over_ceiling']:.2f} | "

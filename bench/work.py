@@ -1,12 +1,14 @@
 """The work: tether's own computing for each tick, in one process with no bus. The world senses,
-encodes the readings, decodes and judges the commands and steps. Each agent's controllers decode,
-steer and encode. The monitor's handler checks, audits, mirrors and writes a real MCAP log. These
-are the same calls the processes make, timed per role with the process's CPU clock.
+encodes the readings, decodes and judges the commands and steps. Each agent's controllers decode
+and steer, and encode the commands. The monitor's handler checks, audits, mirrors and writes a
+real MCAP log. These are the same calls the processes make, timed per role with the process's CPU
+clock.
 
 tether's tick is the ceiling's exchange plus this work, so the work bounds tether ÷ ceiling from
 above, whatever the bus costs:
-- by time: the world waits for the slowest agent, so a tick lasts at least the ceiling's tick
-  plus the world's work and the slowest agent's (`critical`);
+- by time: every tick, the world senses and encodes, then waits for the slowest agent to decode
+  and steer its whole batch before its first command goes out, then steps (`critical`; judging
+  the commands and encoding them can overlap the exchange, so they are left out of it);
 - by CPU: the cores must carry the ceiling's CPU per tick plus all of the work.
 
     python -m bench.work --robots N --agents K --ticks T [--every E]   (prints one JSON line)"""
@@ -75,7 +77,7 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
     routes = {keys.command(RUN, rid): i for i, rid in enumerate(rids)}
     reading_keys, command_keys = [keys.reading(RUN, rid) for rid in rids], list(routes)
     info = RunInfo(RUN, n, dim, ticks, world.seed, scenario.params.to_dict(), scenario.to_dict())
-    clock = Clock(["world", "monitor", *names])
+    clock = Clock(["world", "judging", "monitor", *names, *(f"{name}-encoding" for name in names)])
     with tempfile.TemporaryDirectory() as tmp:
         path = out or Path(tmp) / "work.mcap"
         recorder = Local(str(path), 0.5)
@@ -91,13 +93,15 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
             commands = []
             for name, team in zip(names, teams):
                 clock.to(name)
-                mine = [(rid, p) for rid, p in zip(rids, payloads) if rid in team]
-                commands += [(keys.command(RUN, rid), c.encode()) for rid, c in team.handle_many(mine)]
-            clock.to("world")
+                results = team.handle_many([(rid, p) for rid, p in zip(rids, payloads) if rid in team])
+                clock.to(f"{name}-encoding")
+                commands += [(keys.command(RUN, rid), c.encode()) for rid, c in results]
+            clock.to("judging")
             collector = Collector(RUN, state.tick, dim, claims, routes)
             rejected = collector.offer_many(commands)
             held = collector.held()
             held_steps += len(held)
+            clock.to("world")
             state = transition(world, state, collector.steps)
             clock.to("monitor")
             records = monitor.on_samples([(keys.state(RUN), state_payload), *zip(reading_keys, payloads), *commands])
@@ -109,11 +113,12 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
         clock.to(None)
         size = path.stat().st_size
     per_tick = {role: round(1e3 * s / ticks, 4) for role, s in clock.seconds.items()}
-    agent_ms = [per_tick[name] for name in names]
+    steering = [per_tick[name] for name in names]
     return {"robots": n, "agents": agents, "ticks": ticks, "every": every, "cpu_ms_per_tick": per_tick,
-            "agents_ms_per_tick": round(sum(agent_ms), 4),
+            "world_ms_per_tick": round(per_tick["world"] + per_tick["judging"], 4),
+            "agents_ms_per_tick": round(sum(steering) + sum(per_tick[f"{name}-encoding"] for name in names), 4),
             "work_ms_per_tick": round(sum(per_tick.values()), 4),
-            "critical_ms_per_tick": round(per_tick["world"] + max(agent_ms), 4),
+            "critical_ms_per_tick": round(per_tick["world"] + max(steering), 4),
             "audited": monitor.robots.counts["audited"], "violations": monitor.violations,
             "held_steps": held_steps, "rejected": len(rejected), "mcap_bytes_per_tick": round(size / ticks)}
 

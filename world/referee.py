@@ -11,7 +11,7 @@ import numpy as np
 
 from tether.errors import WireError
 from tether.wire import Command, Rejection, keys
-from tether.wire.batch import decode_commands
+from tether.wire.batch import decode_command_rows
 
 log = logging.getLogger("tether.world")
 
@@ -69,7 +69,8 @@ class Collector:
         return self._accept(robot, key, command)
 
     def offer_many(self, samples: list[tuple[str, bytes]]) -> list[WireError]:
-        """`offer` each (key, payload) in order, decoding them in one batch; the rejections, in order."""
+        """`offer` each (key, payload) in order, decoding them in one batch and storing the
+        accepted steps at once; the rejections, in order."""
         verdicts: list = [None] * len(samples)
         routed = []
         for k, (key, _) in enumerate(samples):
@@ -77,15 +78,26 @@ class Collector:
                 routed.append((k, self._robot(key)))
             except WireError as exc:
                 verdicts[k] = exc
-        commands = decode_commands([samples[k][1] for k, _ in routed], self.steps.shape[1])
-        for (k, robot), command in zip(routed, commands):
-            key = samples[k][0]
+        dim = self.steps.shape[1]
+        rows = decode_command_rows([samples[k][1] for k, _ in routed], dim)
+        row_of = dict(zip(rows.index, range(len(rows.index))))
+        robots, taken = [], []
+        for j, (k, robot) in enumerate(routed):
+            key, b = samples[k][0], row_of.get(j)
             try:
+                if b is not None:
+                    self._judge(robot, key, rows.ticks[b], dim, rows.agents[b])
+                    robots.append(robot)
+                    taken.append(b)
+                    continue
+                command = rows.others[j]
                 if isinstance(command, WireError):
                     raise WireError(command.reason, command.detail, key)
                 self._accept(robot, key, command)
             except WireError as exc:
                 verdicts[k] = exc
+        if taken:  # a robot's step is taken once a tick at most, so the order of these writes is moot
+            self.steps[robots] = rows.steps[taken]
         return [v for v in verdicts if v is not None]
 
     def _robot(self, key: str) -> int:
@@ -100,19 +112,24 @@ class Collector:
         return robot
 
     def _accept(self, robot: int, key: str, command: Command) -> int:
-        if command.tick != self.tick:
-            raise WireError(Rejection.WRONG_TICK, f"answers tick {command.tick}, current is {self.tick}", key)
-        if command.step.shape[0] != self.steps.shape[1]:
-            raise WireError(Rejection.SCHEMA, f"step has {command.step.shape[0]} components", key)
+        self._judge(robot, key, command.tick, command.step.shape[0], command.agent)
+        self.steps[robot] = command.step
+        return robot
+
+    def _judge(self, robot: int, key: str, tick: int, components: int, agent: str) -> None:
+        """Raise the WireError that rejects a command of `tick` with a step of `components` from
+        `agent`, or take it: the robot has answered this tick."""
+        if tick != self.tick:
+            raise WireError(Rejection.WRONG_TICK, f"answers tick {tick}, current is {self.tick}", key)
+        if components != self.steps.shape[1]:
+            raise WireError(Rejection.SCHEMA, f"step has {components} components", key)
         owner = self.claims.owner(robot)
-        if command.agent != owner:
-            raise WireError(Rejection.NOT_CLAIMANT, f"agent {command.agent!r} does not own it ({owner!r} does)", key)
+        if agent != owner:
+            raise WireError(Rejection.NOT_CLAIMANT, f"agent {agent!r} does not own it ({owner!r} does)", key)
         if self.answered[robot]:
             raise WireError(Rejection.WRONG_TICK, "second command for this tick", key)
-        self.steps[robot] = command.step
         self.answered[robot] = True
         self.expected.discard(robot)
-        return robot
 
     def forget(self, robot: int) -> None:
         """A claimant left mid-tick: stop waiting for it."""

@@ -8,9 +8,13 @@ from bench import work
 def test_the_work_runs_every_role_on_every_robot_and_audits_every_step():
     result = work.run(32, 2, 6)
     roles = result["cpu_ms_per_tick"]
-    assert set(roles) == {"world", "monitor", "a0", "a1"} and all(v > 0 for v in roles.values())
+    assert set(roles) == {"world", "judging", "monitor", "a0", "a1", "a0-encoding", "a1-encoding"}
+    assert all(v > 0 for v in roles.values())
     assert result["audited"] == 32 * 6 and result["violations"] == result["held_steps"] == result["rejected"] == 0
     assert result["work_ms_per_tick"] == pytest.approx(sum(roles.values()), abs=1e-3)
+    assert result["work_ms_per_tick"] == pytest.approx(
+        result["world_ms_per_tick"] + result["agents_ms_per_tick"] + roles["monitor"], abs=1e-3)
+    # the critical path: the world's own steps and the slower agent's decoding and steering
     assert result["critical_ms_per_tick"] == pytest.approx(roles["world"] + max(roles["a0"], roles["a1"]), abs=1e-3)
     assert result["mcap_bytes_per_tick"] > 0
 

@@ -168,30 +168,55 @@ def _command(payload: bytes, dim: int):
     return data["tick"], step, agent
 
 
-def decode_commands(payloads: list[bytes], dim: int) -> list[Command | WireError]:
-    """Decode many commands of a `dim`-D run: each item's Command, or the WireError that rejects it."""
-    out: list = [None] * len(payloads)
-    fast, pieces = [], []
+@dataclass(frozen=True, eq=False)
+class CommandRows:
+    """Decoded commands: row b is input item index[b], answering ticks[b] with steps[b] (B, dim)
+    from agents[b]. `others` maps every other input position to its Command (one `Command.decode`
+    takes that the fast path does not, of any dimension) or the WireError that rejects it."""
+
+    index: list
+    ticks: list
+    steps: np.ndarray
+    agents: list
+    others: dict
+
+
+def decode_command_rows(payloads: list[bytes], dim: int) -> CommandRows:
+    """Decode many commands of a `dim`-D run into rows, with no Command object for those."""
+    others: dict = {}
+    index, ticks, agents, pieces = [], [], [], []
     for i, payload in enumerate(payloads):
         got = _command(payload, dim)
         if got is None:
             try:
-                out[i] = Command.decode(payload)
+                others[i] = Command.decode(payload)
             except WireError as exc:
-                out[i] = exc
+                others[i] = exc
             continue
-        fast.append((i, got[0], got[2]))
+        index.append(i)
+        ticks.append(got[0])
         pieces.append(got[1])
+        agents.append(got[2])
     steps = np.frombuffer(b"".join(pieces), dtype="<f8").reshape(len(pieces), dim).astype(float)
-    finite = np.isfinite(steps).all(axis=1).tolist()
-    for b, (i, tick, agent) in enumerate(fast):
-        if finite[b]:
-            out[i] = Command(tick, steps[b], agent)
-            continue
-        try:  # Command.decode names the problem (and must find one)
-            Command.decode(payloads[i])
+    finite = np.isfinite(steps).all(axis=1)
+    if finite.all():
+        return CommandRows(index, ticks, steps, agents, others)
+    for b in np.flatnonzero(~finite).tolist():  # Command.decode names the problem (and must find one)
+        try:
+            Command.decode(payloads[index[b]])
         except WireError as exc:
-            out[i] = exc
+            others[index[b]] = exc
             continue
-        raise AssertionError(f"item {i}: a command the batched check rejects was accepted alone")
+        raise AssertionError(f"item {index[b]}: a command the batched check rejects was accepted alone")
+    keep = finite.tolist()
+    return CommandRows(*([x for x, k in zip(column, keep) if k] for column in (index, ticks)), steps[finite],
+                       [a for a, k in zip(agents, keep) if k], others)
+
+
+def decode_commands(payloads: list[bytes], dim: int) -> list[Command | WireError]:
+    """Decode many commands of a `dim`-D run: each item's Command, or the WireError that rejects it."""
+    rows = decode_command_rows(payloads, dim)
+    out: list = [rows.others.get(i) for i in range(len(payloads))]
+    for b, (i, tick, agent) in enumerate(zip(rows.index, rows.ticks, rows.agents)):
+        out[i] = Command(tick, rows.steps[b], agent)
     return out
