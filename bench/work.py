@@ -82,7 +82,7 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
         path = out or Path(tmp) / "work.mcap"
         recorder = Local(str(path), 0.5)
         monitor = Monitor(info, Recording(every=every), audit=Inline(info.params, rids, dim, every, batch=True))
-        held, held_steps = np.zeros(0, dtype=np.int64), 0
+        held, held_steps, rejected = np.zeros(0, dtype=np.int64), 0, 0
         for _ in range(ticks):
             clock.to("world")
             sensed = observation(world, state)
@@ -98,7 +98,7 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
                 commands += [(keys.command(RUN, rid), c.encode()) for rid, c in results]
             clock.to("judging")
             collector = Collector(RUN, state.tick, dim, claims, routes)
-            rejected = collector.offer_many(commands)
+            rejected += len(collector.offer_many(commands))
             held = collector.held()
             held_steps += len(held)
             clock.to("world")
@@ -120,7 +120,7 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
             "work_ms_per_tick": round(sum(per_tick.values()), 4),
             "critical_ms_per_tick": round(per_tick["world"] + max(steering), 4),
             "audited": monitor.robots.counts["audited"], "violations": monitor.violations,
-            "held_steps": held_steps, "rejected": len(rejected), "mcap_bytes_per_tick": round(size / ticks)}
+            "held_steps": held_steps, "rejected": rejected, "mcap_bytes_per_tick": round(size / ticks)}
 
 
 def bounds(work: dict, ceiling: dict, cores: int | None = None) -> dict:
