@@ -65,7 +65,6 @@ class Monitor:
         self.scene = Scene(self.params.d_max, self.rids, recording.ranges)
         self.final: Status | None = None
         self.agents: dict[str, AgentStats] = {}
-        self.seen: Counter = Counter()
         self.last_tick = -1
         self.claimants: set[str] = set()
         self.span: list[int | None] = [None, None]  # clock (ns) at the first state and at the final status
@@ -87,9 +86,12 @@ class Monitor:
             changes.setdefault(agent, ([], []))[0 if alive else 1].append(robot)
         return self._events(self.events.claims(self.clock(), changes))
 
+    def on_sample(self, key: str, payload: bytes) -> list[Record]:
+        return self.on_samples([(key, payload)])
+
     def on_samples(self, samples: list[tuple[str, bytes]]) -> list[Record]:
-        """`on_sample` of each (key, payload), in order; each run of robot messages goes to the
-        audit in one call."""
+        """The records of each (key, payload), in order; each run of robot messages (the 2N a tick,
+        on the run's own keys) goes to the audit in one call."""
         out, robots, routes, clock = [], [], self.routes, self.clock
         for key, payload in samples:
             route = routes.get(key)
@@ -99,34 +101,27 @@ class Monitor:
             if robots:
                 out += self._robots(robots)
                 robots = []
-            out += self.on_sample(key, payload)
+            out += self._other(key, payload)
         if robots:
             out += self._robots(robots)
         return out
 
     def _robots(self, items: list) -> list[Record]:
-        readings = sum(1 for item in items if item[0] == "reading")
-        self.seen["reading"] += readings
-        self.seen["command"] += len(items) - readings
+        """Decoding, audit and mirror happen in the audit process (inline: right here)."""
         self.robots.submit_many(items)
         return [] if self.robots.batch else self.take(self.robots.flush())
 
-    def on_sample(self, key: str, payload: bytes) -> list[Record]:
-        route = self.routes.get(key)
-        if route is not None:  # the fast path of the 2N messages a tick
-            self.seen[route[0]] += 1
-            return self.on_robot(*route, payload)
+    def _other(self, key: str, payload: bytes) -> list[Record]:
         parsed = keys.parse(key)
         if parsed is None or parsed[0] != self.info.run:
             return self.reject(WireError(Rejection.UNKNOWN_KEY, "not a key of this run", key))
         kind, name = parsed[1], parsed[2]
-        self.seen[kind] += 1
         try:
             if kind in ("reading", "command"):
                 robot = keys.robot_index(name)
                 if robot is None or robot >= self.info.robots:
                     raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {name!r} in this run")
-                return self.on_robot(kind, robot, key, payload)
+                return self._robots([(kind, robot, key, payload, self.clock())])
             if kind == "state":
                 return self.on_state(State.decode(payload))
             if kind == "status":
@@ -145,13 +140,6 @@ class Monitor:
         except WireError as exc:
             return self.reject(WireError(exc.reason, exc.detail, key))
         return []
-
-    def on_robot(self, kind: str, robot: int, key: str, payload: bytes) -> list[Record]:
-        """Decoding, audit and mirror happen in the audit process (inline: right here)."""
-        self.robots.submit((kind, robot, key, payload, self.clock()))
-        if self.robots.batch:
-            return []  # answered in `audited`, batch by batch
-        return self.take(self.robots.flush())
 
     def audited(self, wait: float = 0.0) -> list[Record]:
         """Hand the batch so far to the audit process; record what it has answered."""

@@ -1,10 +1,11 @@
-"""mcap's Writer with a cheaper `add_message`: one struct.pack and two buffer writes per message,
-where the library builds a Message record and makes seven; and each chunk's message indexes
+"""mcap's Writer with a cheaper `add_message`, and `add_messages` for a batch in one loop: one
+struct.pack and two buffer writes per message, where the library builds a Message record and
+makes seven; and each chunk's message indexes
 packed at once, where the library makes two writes per message. It keeps the Writer's own
 bookkeeping (statistics, the chunk's message index and time range), so the file is byte for byte
 what `Writer.add_message` writes (tests/monitor/test_mcapfast.py checks that). With `level`, zstd
-chunks are compressed at that level instead of the library's 3 (level 1: a third of the time, for
-a chunk 1 % larger). It reaches into mcap 1.x's private state, which pyproject.toml pins: a
+chunks are compressed at that level instead of the library's 3 (`zstd` in bench/results/micro.json
+measures level 1 against 3). It reaches into mcap 1.x's private state, which pyproject.toml pins: a
 changed library fails that test."""
 
 from __future__ import annotations
@@ -54,36 +55,14 @@ class FastWriter(Writer):
             mcap.writer.zstandard = library
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0) -> None:
-        chunk = self._Writer__chunk_builder
-        if chunk is None:  # unchunked files are written the library's way
-            return super().add_message(channel_id, log_time, data, publish_time, sequence)
-        stats = self._Writer__statistics
-        if stats.message_count == 0 or log_time < stats.message_start_time:
-            stats.message_start_time = log_time
-        if log_time > stats.message_end_time:
-            stats.message_end_time = log_time
-        stats.channel_message_counts[channel_id] += 1
-        stats.message_count += 1
-        if chunk.num_messages == 0 or log_time < chunk.message_start_time:
-            chunk.message_start_time = log_time
-        if log_time > chunk.message_end_time:
-            chunk.message_end_time = log_time
-        index = chunk.message_indices.get(channel_id)
-        if index is None:
-            index = chunk.message_indices[channel_id] = FastIndex(channel_id=channel_id, records=[])
-        buffer = chunk.record_writer._buffer
-        index.records.append((log_time, buffer.tell()))
-        chunk.num_messages += 1
-        buffer.write(HEAD.pack(Opcode.MESSAGE, FIXED + len(data), channel_id, sequence, log_time, publish_time))
-        buffer.write(data)
-        self._Writer__maybe_finalize_chunk()
+        self.add_messages([(channel_id, log_time, data, publish_time, sequence)])
 
     def add_messages(self, messages) -> None:
         """`add_message(channel_id, log_time, data, publish_time, sequence)` for each tuple, in
         order, with the same file as a result, in one loop."""
         chunk = self._Writer__chunk_builder
         if chunk is None:
-            for message in messages:
+            for message in messages:  # unchunked files are written the library's way
                 super().add_message(*message)
             return
         stats, limit, pack, opcode = self._Writer__statistics, self._Writer__chunk_size, HEAD.pack, Opcode.MESSAGE

@@ -18,7 +18,7 @@ from tether import __version__
 PROFILE = ""
 ENCODING, SCHEMA_ENCODING = "json", "jsonschema"
 CHUNK_SIZE = 1 << 20
-ZSTD_LEVEL = 1  # the library's 3 takes three times as long for a chunk 1 % smaller
+ZSTD_LEVEL = 1  # faster than the library's 3, for a chunk about 1 % larger (micro.json's `zstd`)
 
 
 class Recorder:
@@ -49,11 +49,7 @@ class Recorder:
         return self.channels[topic]
 
     def write(self, topic: str, schema: dict, data: bytes, log_time: int | None = None) -> None:
-        log_time = time.time_ns() if log_time is None else log_time
-        self.sequence += 1
-        self.messages += 1
-        self.writer.add_message(self.channel(topic, schema), log_time, data, log_time, self.sequence)
-        self.maybe_flush()
+        self.write_many([(topic, schema, data, log_time)])
 
     def write_many(self, records) -> None:
         """`write` each (topic, schema, data, log time ns) in order, in one call."""

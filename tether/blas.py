@@ -1,7 +1,7 @@
 """Imported first by the `tether` command, before numpy loads: every tether process is one of
-several sharing the machine's cores, and OpenBLAS's own worker threads only compete with them (at
-256 robots they doubled the monitor's CPU per tick). Export OPENBLAS_NUM_THREADS to choose
-otherwise. The library alone (tether.sim, in a notebook) leaves the setting alone."""
+several sharing the machine's cores, and OpenBLAS's own worker threads only compete with them
+(micro.json's `openblas`: a dense eigendecomposition's CPU on one thread and on two). Export
+OPENBLAS_NUM_THREADS to choose otherwise. The library alone (tether.sim, in a notebook) leaves the setting alone."""
 
 import os
 

@@ -9,7 +9,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, laplacian
 from scipy.spatial import cKDTree
 
-DENSE_LAMBDA2_MAX = 256  # above this, sparse shift-invert is faster (dense: 4.8 against 6.5 ms at 256 robots)
+DENSE_LAMBDA2_MAX = 256  # above this, sparse shift-invert is faster (micro.json's `lambda2`)
 
 
 def links(positions: np.ndarray, d_max: float) -> np.ndarray:
@@ -40,7 +40,7 @@ def components(robots: int, pairs: np.ndarray) -> tuple[int, np.ndarray]:
 def component_count(robots: int, pairs: np.ndarray) -> int:
     """`components(robots, pairs)[0]` without a sparse matrix: each link hooks the larger of its
     ends' roots under the smaller, then pointers jump to their roots, until no link joins two
-    roots (a few rounds on a swarm's graph; a quarter of scipy's time at 256 and at 10,000 robots)."""
+    roots (a few rounds on a swarm's graph; micro.json's `geometry` times it against scipy's)."""
     parent = np.arange(robots)
     i, j = pairs[:, 0], pairs[:, 1]
     while True:

@@ -27,7 +27,7 @@ def body_frames(robots: int, dim: int, kind: str, rng: np.random.Generator) -> n
 
 def to_body(frames: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     """World-frame vectors (P, dim) into the body frames (P, dim, dim): Rᵀ w, summed row by row
-    (the same float64 as einsum's "pij,pi->pj", at a third of its cost on a tick's readings)."""
+    (the same float64 as einsum's "pij,pi->pj", with less overhead on a tick's readings)."""
     out = frames[:, 0, :] * vectors[:, 0:1]
     for i in range(1, vectors.shape[1]):
         out += frames[:, i, :] * vectors[:, i:i + 1]

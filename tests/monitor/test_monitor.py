@@ -275,6 +275,6 @@ def test_a_burst_of_samples_records_what_they_record_one_by_one(strict):
             got.sort(key=lambda r: (r[0], r[2]))
             expected.sort(key=lambda r: (r[0], r[2]))
         assert got == expected and len(got) > 2 * info.robots * TICKS
-        assert burst.seen == one.seen and burst.rejections.counts == one.rejections.counts == {
+        assert burst.rejections.counts == one.rejections.counts == {
             "undecodable": 1, "unknown-key": 1}
         assert burst.robots.counts == one.robots.counts and one.robots.counts["violations"] > 0

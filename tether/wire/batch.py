@@ -209,8 +209,11 @@ def decode_command_rows(payloads: list[bytes], dim: int) -> CommandRows:
             continue
         raise AssertionError(f"item {index[b]}: a command the batched check rejects was accepted alone")
     keep = finite.tolist()
-    return CommandRows(*([x for x, k in zip(column, keep) if k] for column in (index, ticks)), steps[finite],
-                       [a for a, k in zip(agents, keep) if k], others)
+
+    def kept(column: list) -> list:
+        return [x for x, k in zip(column, keep) if k]
+
+    return CommandRows(kept(index), kept(ticks), steps[finite], kept(agents), others)
 
 
 def decode_commands(payloads: list[bytes], dim: int) -> list[Command | WireError]:
