@@ -1,1 +1,2 @@
-"""Robot controllers: the paper's local steering strategy (§III-§V) as pure functions of a reading."""
+"""The agent process: claims robots and steers each one from its own reading alone
+(`controller`, the handler; `node`, the process loop)."""

@@ -1,7 +1,6 @@
-"""An agent process: hosts controllers for the robots it claims (liveliness tokens), each
-subscribed only to its own robot's readings and publishing only that robot's commands. Each pass
-drains every owned robot's readings, decodes them, steers them all in one batch (each from its
-own reading alone) and publishes the commands."""
+"""The agent process: claims robots with liveliness tokens, subscribes to each one's readings and
+publishes its commands. Each pass drains every owned robot's readings, hands them to the
+Controller in one batch, and publishes what it answers."""
 
 from __future__ import annotations
 
@@ -10,11 +9,11 @@ import time
 
 import zenoh
 
-from agents.controller import Controller, Controllers
 from tether import bus
-from tether.profile import Stages
+from tether.agents.controller import Controller, Steer, steps
 from tether.errors import RunError, WireError
 from tether.params import Params
+from tether.profile import Stages
 from tether.wire import AgentStats, Rejections, Status, keys
 
 log = logging.getLogger("tether.agent")
@@ -24,18 +23,19 @@ SCAN_PER_ROBOT = 20e-6
 the world publishes a tick's readings in robot order, so by then the others are in too, and the
 whole tick is steered as one batch. While idle it also looks at every robot's readings every
 max(FULL_SCAN, SCAN_PER_ROBOT × robots) seconds, and at the run's status every FULL_SCAN."""
+CLAIMS_SETTLE = 1.0  # seconds to gather the claims that exist when an agent joins
 
 
 class Robot:
-    """The bus ends of one controller: its reading subscriber, command publisher and claim."""
+    """The bus ends of one robot steered here: its reading subscriber, command publisher and claim."""
 
-    def __init__(self, session, run: str, rid: str, agent: str):
+    def __init__(self, session: zenoh.Session, run: str, rid: str):
         self.rid = rid
         self.readings = bus.subscriber(session, keys.reading(run, rid), capacity=1024)
         self.commands = bus.publisher(session, keys.command(run, rid))
         self.token = None
 
-    def claim(self, session, run: str, agent: str) -> None:
+    def claim(self, session: zenoh.Session, run: str, agent: str) -> None:
         self.token = session.liveliness().declare_token(keys.claim(run, self.rid, agent))
 
     def release(self) -> None:
@@ -44,21 +44,19 @@ class Robot:
                 entity.undeclare()
 
 
-CLAIMS_SETTLE = 1.0  # seconds to gather the claims that exist when an agent joins
-
-
 def claimed(rivals, seconds: float = CLAIMS_SETTLE) -> dict[str, set[str]]:
-    """Current claims, robot id -> claimant agent ids, from the history of a liveliness
-    subscriber on the run's claims. (A liveliness get answered while another agent was declaring
-    its tokens was seen to block for good, so the subscriber's history is used instead; any claim
-    that comes later is settled by the smallest-id rule.)"""
+    """Current claims, robot id -> claimant agents, from the history of a liveliness subscriber
+    on the run's claims. (A liveliness get answered while another agent was declaring its tokens
+    was seen to block for good, so the subscriber's history is used; any claim that comes later is
+    settled by the smallest-id rule.)"""
     holders: dict[str, set[str]] = {}
     until = time.monotonic() + seconds
     while time.monotonic() < until:
         for sample in bus.drain(rivals):
-            parts = str(sample.key_expr).split("/")
-            agents = holders.setdefault(parts[-3], set())
-            (agents.add if sample.kind == zenoh.SampleKind.PUT else agents.discard)(parts[-1])
+            key = keys.parse(str(sample.key_expr))
+            if key is not None and key.kind == keys.CLAIM:
+                agents = holders.setdefault(key.rid, set())
+                (agents.add if sample.kind == zenoh.SampleKind.PUT else agents.discard)(key.name)
         time.sleep(0.01)
     return holders
 
@@ -71,32 +69,39 @@ def ended(sample, rejections: Rejections) -> bool:
         return False
 
 
-def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: str | None = None,
-         info_timeout: float = 30.0, orphan_timeout: float = 10.0) -> AgentStats:
-    """Claim `robots` (all if None), steer them until the world says the run is over, or the
-    world has been gone for `orphan_timeout` seconds."""
-    keys.check_run(run)
+def main(
+    conf: zenoh.Config,
+    run: str,
+    robots: list[int] | None = None,
+    agent: str | None = None,
+    info_timeout: float = 30.0,
+    orphan_timeout: float = 10.0,
+    steer: Steer = steps,
+) -> AgentStats:
+    """Claim `robots` (all if None) and steer them with `steer` until the world says the run is
+    over, or the world has been gone for `orphan_timeout` seconds."""
+    keys.check_name(run)
     with bus.open_session(conf) as session:
         agent = agent or f"a{session.zid()}"
-        keys.check_run(agent)
+        keys.check_name(agent, "agent id")
         info = bus.fetch_info(session, run, info_timeout)
-        params = Params.from_dict(info.params)
         wanted = list(range(info.robots)) if robots is None else robots
         unknown = [r for r in wanted if not 0 <= r < info.robots]
         if unknown:
             raise RunError(f"run {run!r} has {info.robots} robots; no robot {unknown[0]}")
-        rivals = session.liveliness().declare_subscriber(keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY),
-                                                         history=True)
+        rivals = session.liveliness().declare_subscriber(
+            keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True
+        )
         taken = claimed(rivals)
         mine: dict[str, Robot] = {}
-        controllers = Controllers(params, agent, info.dim, Controller)
+        controller = Controller(Params.from_dict(info.params), agent, info.dim, steer)
         for index in wanted:
             rid = keys.rid(index, info.robots)
             if taken.get(rid):
                 log.warning("robot %s is already claimed by %s; leaving it", rid, sorted(taken[rid]))
                 continue
-            mine[rid] = Robot(session, run, rid, agent)
-            controllers.add(rid)
+            mine[rid] = Robot(session, run, rid)
+            controller.add(rid)
         status = bus.subscriber(session, keys.status(run), capacity=1024)
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         for robot in mine.values():
@@ -108,6 +113,8 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
         try:
             while True:
                 if mine and (last is None or mine.get(last.rid) is not last):  # ids are zero-padded: the highest index
+                    if bell is not None:
+                        bell.close()
                     last = mine[max(mine)]
                     bell = bus.Pump(last.readings, name="tether-bell")
                 if bell is None:  # no robot left to steer: just watch the run's end
@@ -117,31 +124,34 @@ def main(conf: zenoh.Config, run: str, robots: list[int] | None = None, agent: s
                     waiting = bell.take(timeout=FULL_SCAN)
                 pending = []
                 if waiting or time.monotonic() >= scan:
-                    pending = [(robot, sample) for robot in mine.values() if robot is not last
-                               for sample in bus.drain(robot.readings)] + [(last, s) for s in waiting]
+                    pending = [
+                        (robot, sample)
+                        for robot in mine.values()
+                        if robot is not last
+                        for sample in bus.drain(robot.readings)
+                    ] + [(last, s) for s in waiting]
                     scan = time.monotonic() + max(FULL_SCAN, SCAN_PER_ROBOT * len(mine))
                 if pending:
                     if not readings:
                         stages.begin()  # the run's own cost starts with its first reading
                     readings += len(pending)
-                    with stages.stage("decoding"):
-                        decoded = controllers.decode_many((robot.rid, sample.payload.to_bytes()) for robot, sample in pending)
                     with stages.stage("steering"):
-                        results = controllers.steer_many(decoded)
+                        results = controller.handle(
+                            [(robot.rid, sample.payload.to_bytes()) for robot, sample in pending]
+                        )
                     with stages.stage("publishing"):
-                        for (robot, sample), (_, result) in zip(pending, results):
+                        for (robot, sample), result in zip(pending, results):
                             if isinstance(result, WireError):
                                 rejections.add(WireError(result.reason, result.detail, str(sample.key_expr)))
                                 continue
-                            robot.commands.put(result.encode())
+                            robot.commands.put(result)
                             commands += 1
                 for sample in bus.drain(rivals):
-                    parts = str(sample.key_expr).split("/")
-                    rid, other = parts[-3], parts[-1]
-                    if rid in mine and other < agent and sample.kind == zenoh.SampleKind.PUT:
-                        log.warning("robot %s is also claimed by %s, which owns it; releasing", rid, other)
-                        mine.pop(rid).release()
-                        controllers.remove(rid)
+                    key = keys.parse(str(sample.key_expr))
+                    if key is not None and key.rid in mine and key.name < agent and sample.kind == zenoh.SampleKind.PUT:
+                        log.warning("robot %s is also claimed by %s, which owns it; releasing", key.rid, key.name)
+                        mine.pop(key.rid).release()
+                        controller.remove(key.rid)
                 if any(ended(sample, rejections) for sample in bus.drain(status)):
                     break
                 if world.lost():

@@ -8,7 +8,6 @@ bench/results/bench.json and bench/results/bench.md.
 
 from __future__ import annotations
 
-import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
 import argparse
 import json
 import os
@@ -21,6 +20,7 @@ import time
 from importlib import metadata
 from pathlib import Path
 
+import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
 from bench import bare, ceiling, scenario_args, work
 from bench.rss import Sampler
 
@@ -44,8 +44,24 @@ LEAN = ["--no-mirror", "--every", "10"]  # the lean log: no per-robot mirror, /s
 def tether_run(robots: int, agents: int, ticks: int, recording: list[str] = ()) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out, summary = Path(tmp) / "bench.mcap", Path(tmp) / "bench.json"
-        cmd = [sys.executable, "-m", "tether", "run", *scenario_args(robots), "--agents", str(agents), "--ticks",
-               str(ticks), "--out", str(out), "--summary", str(summary), "--quiet", "--deadline", "60"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "tether",
+            "run",
+            *scenario_args(robots),
+            "--agents",
+            str(agents),
+            "--ticks",
+            str(ticks),
+            "--out",
+            str(out),
+            "--summary",
+            str(summary),
+            "--quiet",
+            "--deadline",
+            "60",
+        ]
         if robots >= DECIMATE_FROM and not recording:
             cmd += ["--every", "10"]
         cmd += list(recording)
@@ -54,21 +70,30 @@ def tether_run(robots: int, agents: int, ticks: int, recording: list[str] = ()) 
         _, err = proc.communicate(timeout=3600)
         peaks = sampler.stop()
         if proc.returncode != 0:  # the logs go with the temporary directory: keep their ends
-            tails = "".join(f"\n--- {log.name}\n" + log.read_text(errors="replace")[-1500:]
-                            for log in sorted((Path(tmp) / "bench.logs").glob("*.log")))
+            tails = "".join(
+                f"\n--- {log.name}\n" + log.read_text(errors="replace")[-1500:]
+                for log in sorted((Path(tmp) / "bench.logs").glob("*.log"))
+            )
             raise RuntimeError(f"tether run failed: {err[-2000:]}{tails}")
         result = json.loads(summary.read_text())
         result["command"] = cmd[2:]
         result["peak_rss_mb"] = peaks
         result["cpu_seconds"] = cpu_of(result.get("profile", {}))
         result["cpu_ms_per_tick"] = 1e3 * sum(result["cpu_seconds"].values()) / max(1, result["ticks"])
-        complete = (result["phase"] == "done" and result["agents"] == agents and not result["held_steps"]
-                    and result["ticks"] == ticks)
+        complete = (
+            result["phase"] == "done"
+            and result["agents"] == agents
+            and not result["held_steps"]
+            and result["ticks"] == ticks
+        )
         result["complete"] = complete
         result["startup_seconds"] = result["wall_seconds"] - result["world_seconds"]
         if not complete:
-            print(f"warning: incomplete run (phase {result['phase']}, {result['agents']} agents, "
-                  f"{result['held_steps']} held steps): {err[-500:]}", file=sys.stderr)
+            print(
+                f"warning: incomplete run (phase {result['phase']}, {result['agents']} agents, "
+                f"{result['held_steps']} held steps): {err[-500:]}",
+                file=sys.stderr,
+            )
         result["mcap_bytes"] = out.stat().st_size
         result["mcap_bytes_per_tick"] = out.stat().st_size / max(1, result["ticks"])
         return result
@@ -78,19 +103,24 @@ def cpu_of(profile: dict) -> dict:
     """CPU seconds of each kind of process over the run's ticks (start-up excluded), from the
     processes' own reports: world, agents (summed), monitor loop, monitor helpers."""
     monitor = profile.get("monitor", {})
-    return {"world": profile.get("world", {}).get("cpu_seconds", 0.0),
-            "agents": sum(a.get("cpu_seconds", 0.0) for a in profile.get("agents", {}).values()),
-            "monitor": monitor.get("cpu_seconds", 0.0), "monitor_helpers": monitor.get("workers_cpu_seconds", 0.0)}
+    return {
+        "world": profile.get("world", {}).get("cpu_seconds", 0.0),
+        "agents": sum(a.get("cpu_seconds", 0.0) for a in profile.get("agents", {}).values()),
+        "monitor": monitor.get("cpu_seconds", 0.0),
+        "monitor_helpers": monitor.get("workers_cpu_seconds", 0.0),
+    }
 
 
 def floor(robots: int, ticks: int) -> dict:
-    code = ("import json, sys, time\nfrom tether.scenario import resolve\nfrom tether.sim import simulate\n"
-            "from monitor.check import lambda2_every\n"
-            "from tether.profile import peak_rss_mb\n"
-            f"s = resolve({scenario_args(robots)[0]!r}" + (f", robots={robots})" if robots != 32 else ")") + "\n"
-            f"r = simulate(s, ticks={ticks}, lambda2=lambda2_every({robots}))\n"
-            "print(json.dumps({'ticks': r.ticks, 'seconds': r.wall_seconds, 'ticks_per_second': r.ticks / r.wall_seconds,"
-            " 'peak_rss_mb': peak_rss_mb()}))\n")
+    code = (
+        "import json, sys, time\nfrom tether.scenario import resolve\nfrom tether.sim import simulate\n"
+        "from monitor.check import lambda2_every\n"
+        "from tether.profile import peak_rss_mb\n"
+        f"s = resolve({scenario_args(robots)[0]!r}" + (f", robots={robots})" if robots != 32 else ")") + "\n"
+        f"r = simulate(s, ticks={ticks}, lambda2=lambda2_every({robots}))\n"
+        "print(json.dumps({'ticks': r.ticks, 'seconds': r.wall_seconds, 'ticks_per_second': r.ticks / r.wall_seconds,"
+        " 'peak_rss_mb': peak_rss_mb()}))\n"
+    )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=3600)
     if proc.returncode != 0:
         raise RuntimeError(f"floor failed: {proc.stderr[-2000:]}")
@@ -100,8 +130,19 @@ def floor(robots: int, ticks: int) -> dict:
 def work_run(robots: int, agents: int, ticks: int) -> dict:
     """bench/work.py in a fresh process: the work of `ticks` ticks, recorded as the tether run records."""
     every = 10 if robots >= DECIMATE_FROM else 1
-    cmd = [sys.executable, "-m", "bench.work", "--robots", str(robots), "--agents", str(agents), "--ticks", str(ticks),
-           "--every", str(every)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "bench.work",
+        "--robots",
+        str(robots),
+        "--agents",
+        str(agents),
+        "--ticks",
+        str(ticks),
+        "--every",
+        str(every),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     if proc.returncode != 0:
         raise RuntimeError(f"work failed: {proc.stderr[-2000:]}")
@@ -109,12 +150,25 @@ def work_run(robots: int, agents: int, ticks: int) -> dict:
 
 
 def machine() -> dict:
-    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                if line.startswith("model name")), platform.processor())
-    return {"cpus": os.cpu_count(), "cpu": cpu, "python": platform.python_version(), "platform": platform.platform(),
-            "eclipse-zenoh": metadata.version("eclipse-zenoh"), "numpy": metadata.version("numpy"),
-            "tether": metadata.version("tether"), "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
-            "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    cpu = next(
+        (
+            line.split(":", 1)[1].strip()
+            for line in Path("/proc/cpuinfo").read_text().splitlines()
+            if line.startswith("model name")
+        ),
+        platform.processor(),
+    )
+    return {
+        "cpus": os.cpu_count(),
+        "cpu": cpu,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "eclipse-zenoh": metadata.version("eclipse-zenoh"),
+        "numpy": metadata.version("numpy"),
+        "tether": metadata.version("tether"),
+        "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
 
 
 def median_of(runs: list[dict], key: str) -> float:
@@ -133,9 +187,15 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
             runs["bare"].append(bare.run(robots, agents, ticks))
         runs["floor"].append(floor(robots, ticks))
         runs["work"].append(work_run(robots, agents, ticks))
-        log(f"  N={robots} run {k + 1}/{repeats}: " + ", ".join(
-            f"{name} {runs[name][-1][RATE.get(name, 'ticks_per_second')]:.1f}" for name in runs if name != "work" and runs[name])
-            + f" ticks/s, work {runs['work'][-1]['work_ms_per_tick']:.1f} ms/tick")
+        log(
+            f"  N={robots} run {k + 1}/{repeats}: "
+            + ", ".join(
+                f"{name} {runs[name][-1][RATE.get(name, 'ticks_per_second')]:.1f}"
+                for name in runs
+                if name != "work" and runs[name]
+            )
+            + f" ticks/s, work {runs['work'][-1]['work_ms_per_tick']:.1f} ms/tick"
+        )
     if not runs["lean"]:
         runs["lean"] = runs["tether"]
     rate = {name: median_of(runs[name], RATE.get(name, "ticks_per_second")) for name in runs if name != "work"}
@@ -145,35 +205,51 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         for name, mb in r["peak_rss_mb"].items():
             kind = name.split(":")[0]
             peaks[kind] = max(peaks.get(kind, 0.0), mb)
-    effort = {key: median_of(runs["work"], key) for key in ("work_ms_per_tick", "critical_ms_per_tick", "world_ms_per_tick",
-                                                             "agents_ms_per_tick")}
+    effort = {
+        key: median_of(runs["work"], key)
+        for key in ("work_ms_per_tick", "critical_ms_per_tick", "world_ms_per_tick", "agents_ms_per_tick")
+    }
     effort["monitor"] = statistics.median(r["cpu_ms_per_tick"]["monitor"] for r in runs["work"])
     allowed = work.bounds(effort, {"ticks_per_second": rate["ceiling"], "cpu_ms_per_tick": cpu["ceiling"]})
-    return {"robots": robots, "agents": agents, "ticks": ticks, "repeats": repeats,
-            "work_ms_per_tick": effort, "bound": allowed, "tether_over_bound": rate["tether"] / rate["ceiling"] / allowed["bound"],
-            "tether_ticks_per_second": rate["tether"], "lean_ticks_per_second": rate["lean"],
-            "tether_world_ticks_per_second": median_of(runs["tether"], "ticks_per_second"),
-            "ceiling_ticks_per_second": rate["ceiling"], "floor_ticks_per_second": rate["floor"],
-            "bare_ticks_per_second": rate["bare"], "bare_runs": len(runs["bare"]),
-            "tether_over_ceiling": rate["tether"] / rate["ceiling"], "lean_over_ceiling": rate["lean"] / rate["ceiling"],
-            "bare_over_ceiling": rate["bare"] / rate["ceiling"],
-            "tether_over_floor": rate["tether"] / rate["floor"],
-            "tether_us_per_robot_tick": 1e6 / (rate["tether"] * robots),
-            "startup_seconds": median_of(runs["tether"], "startup_seconds"),
-            "cpu_ms_per_tick": cpu, "cpu_us_per_robot_tick": {k: 1e3 * v / robots for k, v in cpu.items()},
-            "complete": all(r["complete"] for r in runs["tether"] + runs["lean"] + runs["bare"]),
-            "mcap_bytes_per_tick": median_of(runs["tether"], "mcap_bytes_per_tick"),
-            "lean_mcap_bytes_per_tick": median_of(runs["lean"], "mcap_bytes_per_tick"),
-            "peak_rss_mb": peaks, "breakdown_ms_per_tick": breakdown(runs["tether"]),
-            "cpu_breakdown_ms_per_tick": {
-                kind: round(statistics.median(1e3 * r["cpu_seconds"][kind] / r["ticks"] for r in runs["tether"]), 3)
-                for kind in ("world", "agents", "monitor", "monitor_helpers")},
-            "runs": runs}
+    return {
+        "robots": robots,
+        "agents": agents,
+        "ticks": ticks,
+        "repeats": repeats,
+        "work_ms_per_tick": effort,
+        "bound": allowed,
+        "tether_over_bound": rate["tether"] / rate["ceiling"] / allowed["bound"],
+        "tether_ticks_per_second": rate["tether"],
+        "lean_ticks_per_second": rate["lean"],
+        "tether_world_ticks_per_second": median_of(runs["tether"], "ticks_per_second"),
+        "ceiling_ticks_per_second": rate["ceiling"],
+        "floor_ticks_per_second": rate["floor"],
+        "bare_ticks_per_second": rate["bare"],
+        "bare_runs": len(runs["bare"]),
+        "tether_over_ceiling": rate["tether"] / rate["ceiling"],
+        "lean_over_ceiling": rate["lean"] / rate["ceiling"],
+        "bare_over_ceiling": rate["bare"] / rate["ceiling"],
+        "tether_over_floor": rate["tether"] / rate["floor"],
+        "tether_us_per_robot_tick": 1e6 / (rate["tether"] * robots),
+        "startup_seconds": median_of(runs["tether"], "startup_seconds"),
+        "cpu_ms_per_tick": cpu,
+        "cpu_us_per_robot_tick": {k: 1e3 * v / robots for k, v in cpu.items()},
+        "complete": all(r["complete"] for r in runs["tether"] + runs["lean"] + runs["bare"]),
+        "mcap_bytes_per_tick": median_of(runs["tether"], "mcap_bytes_per_tick"),
+        "lean_mcap_bytes_per_tick": median_of(runs["lean"], "mcap_bytes_per_tick"),
+        "peak_rss_mb": peaks,
+        "breakdown_ms_per_tick": breakdown(runs["tether"]),
+        "cpu_breakdown_ms_per_tick": {
+            kind: round(statistics.median(1e3 * r["cpu_seconds"][kind] / r["ticks"] for r in runs["tether"]), 3)
+            for kind in ("world", "agents", "monitor", "monitor_helpers")
+        },
+        "runs": runs,
+    }
 
 
 def stages(profile: dict):
     """(stage, seconds) of a process's profile: its `<stage>_seconds` timers, CPU time aside."""
-    return [(k[:-len("_seconds")], v) for k, v in profile.items() if k.endswith("_seconds") and k != "cpu_seconds"]
+    return [(k[: -len("_seconds")], v) for k, v in profile.items() if k.endswith("_seconds") and k != "cpu_seconds"]
 
 
 def breakdown(runs: list[dict]) -> dict:
@@ -193,52 +269,81 @@ def breakdown(runs: list[dict]) -> dict:
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| N | ticks | tether ticks/s | tether's world alone | lean-log ticks/s | bare ticks/s | ceiling ticks/s | "
-             "floor ticks/s | tether ÷ ceiling | lean ÷ ceiling | bare ÷ ceiling | tether ÷ floor | µs per robot-tick | "
-             "start-up s | complete |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| N | ticks | tether ticks/s | tether's world alone | lean-log ticks/s | bare ticks/s | ceiling ticks/s | "
+        "floor ticks/s | tether ÷ ceiling | lean ÷ ceiling | bare ÷ ceiling | tether ÷ floor | µs per robot-tick | "
+        "start-up s | complete |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        lines.append(f"| {r['robots']} | {r['ticks']} | {r['tether_ticks_per_second']:.1f} | "
-                     f"{r['tether_world_ticks_per_second']:.1f} | {r['lean_ticks_per_second']:.1f} | "
-                     f"{r['bare_ticks_per_second']:.1f}{'' if r['bare_runs'] == r['repeats'] else ' (1 run)'} | "
-                     f"{r['ceiling_ticks_per_second']:.1f} | {r['floor_ticks_per_second']:.1f} | "
-                     f"{r['tether_over_ceiling']:.2f} | {r['lean_over_ceiling']:.2f} | {r['bare_over_ceiling']:.2f} | "
-                     f"{r['tether_over_floor']:.2f} | "
-                     f"{r['tether_us_per_robot_tick']:.1f} | {r['startup_seconds']:.0f} | {'yes' if r['complete'] else 'NO'} |")
-    lines += ["", "CPU time over the ticks, all processes summed (start-up excluded), and where tether's goes "
-              "(ms per tick, medians):", "",
-              "| N | tether | lean log | ceiling | tether ÷ ceiling | µs per robot-tick (tether / ceiling) | "
-              "world | agents | monitor loop | monitor helpers |", "|---|---|---|---|---|---|---|---|---|---|"]
+        lines.append(
+            f"| {r['robots']} | {r['ticks']} | {r['tether_ticks_per_second']:.1f} | "
+            f"{r['tether_world_ticks_per_second']:.1f} | {r['lean_ticks_per_second']:.1f} | "
+            f"{r['bare_ticks_per_second']:.1f}{'' if r['bare_runs'] == r['repeats'] else ' (1 run)'} | "
+            f"{r['ceiling_ticks_per_second']:.1f} | {r['floor_ticks_per_second']:.1f} | "
+            f"{r['tether_over_ceiling']:.2f} | {r['lean_over_ceiling']:.2f} | {r['bare_over_ceiling']:.2f} | "
+            f"{r['tether_over_floor']:.2f} | "
+            f"{r['tether_us_per_robot_tick']:.1f} | {r['startup_seconds']:.0f} | {'yes' if r['complete'] else 'NO'} |"
+        )
+    lines += [
+        "",
+        "CPU time over the ticks, all processes summed (start-up excluded), and where tether's goes "
+        "(ms per tick, medians):",
+        "",
+        "| N | tether | lean log | ceiling | tether ÷ ceiling | µs per robot-tick (tether / ceiling) | "
+        "world | agents | monitor loop | monitor helpers |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         c, u, b = r["cpu_ms_per_tick"], r["cpu_us_per_robot_tick"], r["cpu_breakdown_ms_per_tick"]
-        lines.append(f"| {r['robots']} | {c['tether']:.2f} | {c['lean']:.2f} | {c['ceiling']:.2f} | "
-                     f"{c['tether'] / c['ceiling']:.1f} | {u['tether']:.1f} / {u['ceiling']:.1f} | {b['world']:.2f} | "
-                     f"{b['agents']:.2f} | {b['monitor']:.2f} | {b['monitor_helpers']:.2f} |")
-    lines += ["", "What the design allows: tether's own work per tick in one process with no bus (bench/work.py, ms "
-              "of CPU, medians), and the most tether ÷ ceiling it leaves (by time: the ceiling's tick plus the critical "
-              "path, the world's sensing, encoding and stepping and the slowest agent's decoding and steering; by CPU: "
-              "the ceiling's CPU plus all the work, on "
-              f"{os.cpu_count()} cores):", "",
-              "| N | work: world | agents | monitor | all | critical path | ceiling: tick ms | CPU ms | bound by time | "
-              "bound by CPU | tether ÷ ceiling | target | tether ÷ bound |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        lines.append(
+            f"| {r['robots']} | {c['tether']:.2f} | {c['lean']:.2f} | {c['ceiling']:.2f} | "
+            f"{c['tether'] / c['ceiling']:.1f} | {u['tether']:.1f} / {u['ceiling']:.1f} | {b['world']:.2f} | "
+            f"{b['agents']:.2f} | {b['monitor']:.2f} | {b['monitor_helpers']:.2f} |"
+        )
+    lines += [
+        "",
+        "What the design allows: tether's own work per tick in one process with no bus (bench/work.py, ms "
+        "of CPU, medians), and the most tether ÷ ceiling it leaves (by time: the ceiling's tick plus the critical "
+        "path, the world's sensing, encoding and stepping and the slowest agent's decoding and steering; by CPU: "
+        "the ceiling's CPU plus all the work, on "
+        f"{os.cpu_count()} cores):",
+        "",
+        "| N | work: world | agents | monitor | all | critical path | ceiling: tick ms | CPU ms | bound by time | "
+        "bound by CPU | tether ÷ ceiling | target | tether ÷ bound |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         w, b, target = r["work_ms_per_tick"], r["bound"], TARGETS.get(r["robots"])
-        lines.append(f"| {r['robots']} | {w['world_ms_per_tick']:.2f} | {w['agents_ms_per_tick']:.2f} | {w['monitor']:.2f} | "
-                     f"{w['work_ms_per_tick']:.2f} | {w['critical_ms_per_tick']:.2f} | "
-                     f"{1e3 / r['ceiling_ticks_per_second']:.2f} | {r['cpu_ms_per_tick']['ceiling']:.2f} | "
-                     f"{b['by_time']:.2f} | {b['by_cpu']:.2f} | {r['tether_over_ceiling']:.2f} | "
-                     f"{'' if target is None else f'{target:.1f}'} | {r['tether_over_bound']:.2f} |")
-    lines += ["", "Peak RSS (MB) and log size:", "",
-              "| N | world | agent | monitor | monitor helper | MCAP bytes/tick | lean-log bytes/tick |", "|---|---|---|---|---|---|---|"]
+        lines.append(
+            f"| {r['robots']} | {w['world_ms_per_tick']:.2f} | {w['agents_ms_per_tick']:.2f} | {w['monitor']:.2f} | "
+            f"{w['work_ms_per_tick']:.2f} | {w['critical_ms_per_tick']:.2f} | "
+            f"{1e3 / r['ceiling_ticks_per_second']:.2f} | {r['cpu_ms_per_tick']['ceiling']:.2f} | "
+            f"{b['by_time']:.2f} | {b['by_cpu']:.2f} | {r['tether_over_ceiling']:.2f} | "
+            f"{'' if target is None else f'{target:.1f}'} | {r['tether_over_bound']:.2f} |"
+        )
+    lines += [
+        "",
+        "Peak RSS (MB) and log size:",
+        "",
+        "| N | world | agent | monitor | monitor helper | MCAP bytes/tick | lean-log bytes/tick |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         p = r["peak_rss_mb"]
-        lines.append(f"| {r['robots']} | " + " | ".join(f"{p.get(k, 0):.0f}" for k in ("world", "agent", "monitor", "monitor-worker"))
-                     + f" | {r['mcap_bytes_per_tick']:.0f} | {r['lean_mcap_bytes_per_tick']:.0f} |")
+        lines.append(
+            f"| {r['robots']} | "
+            + " | ".join(f"{p.get(k, 0):.0f}" for k in ("world", "agent", "monitor", "monitor-worker"))
+            + f" | {r['mcap_bytes_per_tick']:.0f} | {r['lean_mcap_bytes_per_tick']:.0f} |"
+        )
     lines += ["", "Wall time per stage (ms per tick, medians; agents summed over processes):", ""]
     names = sorted({k for r in rows for k in r["breakdown_ms_per_tick"]})
     lines.append("| N | " + " | ".join(names) + " |")
     lines.append("|---|" + "---|" * len(names))
     for r in rows:
-        lines.append(f"| {r['robots']} | " + " | ".join(f"{r['breakdown_ms_per_tick'].get(k, 0):.2f}" for k in names) + " |")
+        lines.append(
+            f"| {r['robots']} | " + " | ".join(f"{r['breakdown_ms_per_tick'].get(k, 0):.2f}" for k in names) + " |"
+        )
     return "\n".join(lines)
 
 

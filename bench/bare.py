@@ -23,14 +23,49 @@ def run(robots: int, agents: int, ticks: int) -> dict:
     tether = [sys.executable, "-m", "tether"]
     with tempfile.TemporaryDirectory() as tmp:
         summary = Path(tmp) / "world.json"
-        world = subprocess.Popen([*tether, "world", *scenario_args(robots), "--run", name, "--ticks", str(ticks),
-                                  "--listen", world_at, "--deadline", "60", "--start-timeout", str(60 + 0.05 * robots),
-                                  "--summary", str(summary)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        world = subprocess.Popen(
+            [
+                *tether,
+                "world",
+                *scenario_args(robots),
+                "--run",
+                name,
+                "--ticks",
+                str(ticks),
+                "--listen",
+                world_at,
+                "--deadline",
+                "60",
+                "--start-timeout",
+                str(60 + 0.05 * robots),
+                "--summary",
+                str(summary),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         logs = [Path(tmp) / f"agent{k}.log" for k in range(agents)]
         sinks = [log.open("w") for log in logs]
-        others = [subprocess.Popen([*tether, "agent", "--run", name, "--robots", spec, "--listen", "tcp/127.0.0.1:0",
-                                    "--connect", world_at], stdout=subprocess.DEVNULL, stderr=sink)
-                  for spec, sink in zip(blocks(robots, agents), sinks)]
+        others = [
+            subprocess.Popen(
+                [
+                    *tether,
+                    "agent",
+                    "--run",
+                    name,
+                    "--robots",
+                    spec,
+                    "--listen",
+                    "tcp/127.0.0.1:0",
+                    "--connect",
+                    world_at,
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=sink,
+            )
+            for spec, sink in zip(blocks(robots, agents), sinks)
+        ]
         lingered = []
         try:
             _, err = world.communicate(timeout=3600)
@@ -50,15 +85,26 @@ def run(robots: int, agents: int, ticks: int) -> dict:
             raise RuntimeError(f"bare world failed (exit {world.returncode}): {err[-2000:]}")
         status = json.loads(summary.read_text())
     for tail in lingered:
-        print(f"warning: a bare agent was still running 60 s after the world finished; its log ends:\n{tail}",
-              file=sys.stderr)
+        print(
+            f"warning: a bare agent was still running 60 s after the world finished; its log ends:\n{tail}",
+            file=sys.stderr,
+        )
     complete = status["phase"] == "done" and status["tick"] == ticks and not status["held_steps"]
     if not complete:
-        print(f"warning: incomplete bare run (phase {status['phase']}, tick {status['tick']} of {ticks}, "
-              f"{status['held_steps']} held steps)", file=sys.stderr)
-    return {"ticks": status["tick"], "seconds": status["seconds"], "ticks_per_second": status["ticks_per_second"],
-            "held_steps": status["held_steps"], "complete": complete, "agents_lingered": len(lingered),
-            "world_cpu_ms_per_tick": 1e3 * status["profile"].get("cpu_seconds", 0.0) / max(1, status["tick"])}
+        print(
+            f"warning: incomplete bare run (phase {status['phase']}, tick {status['tick']} of {ticks}, "
+            f"{status['held_steps']} held steps)",
+            file=sys.stderr,
+        )
+    return {
+        "ticks": status["tick"],
+        "seconds": status["seconds"],
+        "ticks_per_second": status["ticks_per_second"],
+        "held_steps": status["held_steps"],
+        "complete": complete,
+        "agents_lingered": len(lingered),
+        "world_cpu_ms_per_tick": 1e3 * status["profile"].get("cpu_seconds", 0.0) / max(1, status["tick"]),
+    }
 
 
 def main() -> None:

@@ -20,7 +20,7 @@ from tether.launch import blocks, free_port, parse_robots
 from tether.profile import peak_rss_mb
 from tether.wire import keys
 
-READING_BYTES = 8 + 16 * 10 + 40   # tick + ~10 neighbours (range, bearing) + framing, as tether's
+READING_BYTES = 8 + 16 * 10 + 40  # tick + ~10 neighbours (range, bearing) + framing, as tether's
 COMMAND_BYTES = 8 + 16 + 40
 
 
@@ -48,8 +48,7 @@ def world(args) -> dict:
         declared = bus.declare_keys(session, (keys.command(run, rid) for rid in rids))  # noqa: F841 (kept alive)
         pubs = [bus.publisher(session, keys.reading(run, rid)) for rid in rids]
         commands = bus.subscriber(session, keys.commands(run))
-        ready = session.liveliness().declare_subscriber(control(run, "*"), zenoh.handlers.FifoChannel(64),
-                                                        history=True)
+        ready = session.liveliness().declare_subscriber(control(run, "*"), zenoh.handlers.FifoChannel(64), history=True)
         seen, until = set(), time.monotonic() + 60 + 0.05 * n  # declarations cost more with N
         while len(seen) < args.agents + 1 and time.monotonic() < until:
             seen.update(str(s.key_expr) for s in bus.drain(ready))
@@ -73,8 +72,13 @@ def world(args) -> dict:
         seconds, cpu = time.perf_counter() - started, time.process_time() - cpu
         session.put(control(run, "done"), b"", congestion_control=zenoh.CongestionControl.BLOCK)
         time.sleep(0.3)
-    return {"ticks": args.ticks, "seconds": seconds, "ticks_per_second": args.ticks / seconds,
-            "peak_rss_mb": peak_rss_mb(), "cpu_seconds": cpu}
+    return {
+        "ticks": args.ticks,
+        "seconds": seconds,
+        "ticks_per_second": args.ticks / seconds,
+        "peak_rss_mb": peak_rss_mb(),
+        "cpu_seconds": cpu,
+    }
 
 
 def agent(args) -> dict:
@@ -103,8 +107,10 @@ def agent(args) -> dict:
 def monitor(args) -> dict:
     run, n = args.run, args.robots
     with bus.open_session(conf([args.listen], args.connect)) as session:
-        declared = bus.declare_keys(session, (key for i in range(n)  # noqa: F841 (kept alive)
-                                              for key in (keys.reading(run, keys.rid(i, n)), keys.command(run, keys.rid(i, n)))))
+        declared = bus.declare_keys(
+            session,
+            (key for i in range(n) for key in (keys.reading(run, keys.rid(i, n)), keys.command(run, keys.rid(i, n)))),
+        )
         traffic = bus.subscriber(session, keys.everything(run))
         done = bus.subscriber(session, control(run, "done"), 4)
         token = session.liveliness().declare_token(control(run, "monitor"))
@@ -123,12 +129,24 @@ def run(robots: int, agents: int, ticks: int, warmup: int = 3) -> dict:
     """Start the layout as fresh processes and return the world's measurement."""
     name, world_at, monitor_at = f"ceiling{free_port()}", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     base = [sys.executable, "-m", "bench.ceiling", "--run", name, "--robots", str(robots)]
-    world_p = subprocess.Popen([*base, "world", "--listen", world_at, "--agents", str(agents), "--ticks", str(ticks),
-                                "--warmup", str(warmup)], stdout=subprocess.PIPE, text=True)
-    others = [subprocess.Popen([*base, "monitor", "--listen", monitor_at, "--connect", world_at],
-                               stdout=subprocess.PIPE, text=True)]
-    others += [subprocess.Popen([*base, "agent", "--mine", spec, "--connect", world_at, "--connect", monitor_at],
-                                stdout=subprocess.PIPE, text=True) for spec in blocks(robots, agents)]
+    world_p = subprocess.Popen(
+        [*base, "world", "--listen", world_at, "--agents", str(agents), "--ticks", str(ticks), "--warmup", str(warmup)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    others = [
+        subprocess.Popen(
+            [*base, "monitor", "--listen", monitor_at, "--connect", world_at], stdout=subprocess.PIPE, text=True
+        )
+    ]
+    others += [
+        subprocess.Popen(
+            [*base, "agent", "--mine", spec, "--connect", world_at, "--connect", monitor_at],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        for spec in blocks(robots, agents)
+    ]
     try:
         out, _ = world_p.communicate(timeout=1800)
         result = json.loads(out.strip().splitlines()[-1])

@@ -20,7 +20,6 @@ bench/results/micro.json. Not a test: timings are noisy, compare within one run.
 
 from __future__ import annotations
 
-import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
 import json
 import os
 import subprocess
@@ -30,18 +29,19 @@ from pathlib import Path
 
 import numpy as np
 import zstandard
+from monitor.recorder import ZSTD_LEVEL
+from monitor.robots import COMMAND, READING, RobotTraffic
+from monitor.schemas import dumps
 from scipy.sparse.csgraph import laplacian
+from world.model import initial, observation, setup, transition
 
+import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
 from agents.controller import Controllers
 from monitor import mirror
-from monitor.robots import COMMAND, READING, RobotTraffic
-from monitor.recorder import ZSTD_LEVEL
-from monitor.schemas import dumps
 from tether import bus, geometry
 from tether.scenario import resolve
 from tether.wire import Command, Reading, keys
 from tether.wire.batch import encode_readings
-from world.model import initial, observation, setup, transition
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -101,8 +101,15 @@ def mirrored(neighbours: int = 27, repeats: int = 5000) -> dict:
     reading = Reading(100, 2, rng.uniform(0, 13, neighbours), rng.uniform(-3, 3, (neighbours, 1)))
 
     def as_dict():
-        return dumps({"tick": reading.tick, "dim": reading.dim, "ranges": reading.ranges.tolist(),
-                      "bearings": reading.bearings.ravel().tolist(), "goal": []})
+        return dumps(
+            {
+                "tick": reading.tick,
+                "dim": reading.dim,
+                "ranges": reading.ranges.tolist(),
+                "bearings": reading.bearings.ravel().tolist(),
+                "goal": [],
+            }
+        )
 
     out = {}
     for name, fn in (("json_dumps_us", as_dict), ("protobuf_us", lambda: mirror.reading_proto(reading))):
@@ -129,8 +136,10 @@ def traffic(scenario, ticks: int) -> tuple[list[str], list[tuple]]:
         payloads = encode_readings(state.tick, scenario.dim, o.offsets, o.ranges, o.bearings, sensed.goal, world.leader)
         commands = controllers.handle_many(list(zip(rids, payloads)))
         for i, (payload, (_, command)) in enumerate(zip(payloads, commands)):
-            items += [(READING, i, keys.reading("micro", rids[i]), payload, 0),
-                      (COMMAND, i, keys.command("micro", rids[i]), command.encode(), 0)]
+            items += [
+                (READING, i, keys.reading("micro", rids[i]), payload, 0),
+                (COMMAND, i, keys.command("micro", rids[i]), command.encode(), 0),
+            ]
         state = transition(world, state, np.array([command.step for _, command in commands]))
     return rids, items
 
@@ -174,20 +183,25 @@ def geometric(sizes=(256, 10000), repeats: int = 5) -> dict:
         world = setup(scenario)
         state = initial(scenario, world)
         pairs = geometry.links(state.positions, scenario.params.d_max)
-        out[n] = {"links_ms": round(1e3 * best_of(lambda: geometry.links(state.positions, scenario.params.d_max),
-                                                  repeats), 2),
-                  "component_count_ms": round(1e3 * best_of(lambda: geometry.component_count(n, pairs), repeats), 2),
-                  "scipy_components_ms": round(1e3 * best_of(lambda: geometry.components(n, pairs), repeats), 2),
-                  "sensing_us": round(1e6 * best_of(lambda: observation(world, state), repeats), 1)}
+        out[n] = {
+            "links_ms": round(
+                1e3 * best_of(lambda: geometry.links(state.positions, scenario.params.d_max), repeats), 2
+            ),
+            "component_count_ms": round(1e3 * best_of(lambda: geometry.component_count(n, pairs), repeats), 2),
+            "scipy_components_ms": round(1e3 * best_of(lambda: geometry.components(n, pairs), repeats), 2),
+            "sensing_us": round(1e6 * best_of(lambda: observation(world, state), repeats), 1),
+        }
     return out
 
 
-EIGVALSH = ("import os, time, numpy as np; from tether import geometry; from tether.scenario import resolve;"
-            "from world.model import initial, setup; from scipy.sparse.csgraph import laplacian;"
-            "s = resolve('large', robots=256); x = initial(s, setup(s)).positions;"
-            "lap = laplacian(geometry.adjacency(256, geometry.links(x, s.params.d_max))).toarray();"
-            "np.linalg.eigvalsh(lap); c = time.process_time();"
-            "[np.linalg.eigvalsh(lap) for _ in range(20)]; print((time.process_time() - c) / 20)")
+EIGVALSH = (
+    "import os, time, numpy as np; from tether import geometry; from tether.scenario import resolve;"
+    "from world.model import initial, setup; from scipy.sparse.csgraph import laplacian;"
+    "s = resolve('large', robots=256); x = initial(s, setup(s)).positions;"
+    "lap = laplacian(geometry.adjacency(256, geometry.links(x, s.params.d_max))).toarray();"
+    "np.linalg.eigvalsh(lap); c = time.process_time();"
+    "[np.linalg.eigvalsh(lap) for _ in range(20)]; print((time.process_time() - c) / 20)"
+)
 
 
 def openblas(threads=(1, 2)) -> dict:
@@ -196,8 +210,14 @@ def openblas(threads=(1, 2)) -> dict:
     out = {}
     for n in threads:
         env = {**os.environ, "OPENBLAS_NUM_THREADS": str(n)}
-        text = subprocess.run([sys.executable, "-c", EIGVALSH], env=env, capture_output=True, text=True,
-                              check=True, cwd=Path(__file__).resolve().parents[1]).stdout
+        text = subprocess.run(
+            [sys.executable, "-c", EIGVALSH],
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
+            cwd=Path(__file__).resolve().parents[1],
+        ).stdout
         out[f"{n}_thread_cpu_ms"] = round(1e3 * float(text.strip()), 2)
     return out
 
@@ -205,19 +225,34 @@ def openblas(threads=(1, 2)) -> dict:
 def compressed(repeats: int = 5) -> dict:
     """A chunk's worth of mirror messages (the paper's first ticks), compressed both ways."""
     _, items = traffic(resolve("paper"), 90)
-    chunk = b"".join(mirror.reading_proto(Reading.decode(p)) if kind == READING else mirror.command_proto(
-        Command.decode(p)) for kind, _, _, p, _ in items)[:1 << 20]
+    chunk = b"".join(
+        mirror.reading_proto(Reading.decode(p)) if kind == READING else mirror.command_proto(Command.decode(p))
+        for kind, _, _, p, _ in items
+    )[: 1 << 20]
     level1 = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
-    return {"chunk_bytes": len(chunk), "level": ZSTD_LEVEL,
-            "level_ms": round(1e3 * best_of(lambda: level1.compress(chunk), repeats), 2),
-            "default_ms": round(1e3 * best_of(lambda: zstandard.compress(chunk), repeats), 2),
-            "level_bytes": len(level1.compress(chunk)), "default_bytes": len(zstandard.compress(chunk))}
+    return {
+        "chunk_bytes": len(chunk),
+        "level": ZSTD_LEVEL,
+        "level_ms": round(1e3 * best_of(lambda: level1.compress(chunk), repeats), 2),
+        "default_ms": round(1e3 * best_of(lambda: zstandard.compress(chunk), repeats), 2),
+        "level_bytes": len(level1.compress(chunk)),
+        "default_bytes": len(zstandard.compress(chunk)),
+    }
 
 
 def main() -> None:
-    results = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "declarations_seconds": declarations(),
-               "waiting": waiting(), "lambda2": lambda2(), "mirror": mirrored(), "audit": audit(),
-               "agent_batch": agent_batch(), "geometry": geometric(), "openblas": openblas(), "zstd": compressed()}
+    results = {
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "declarations_seconds": declarations(),
+        "waiting": waiting(),
+        "lambda2": lambda2(),
+        "mirror": mirrored(),
+        "audit": audit(),
+        "agent_batch": agent_batch(),
+        "geometry": geometric(),
+        "openblas": openblas(),
+        "zstd": compressed(),
+    }
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "micro.json").write_text(json.dumps(results, indent=1) + "\n")
     print(json.dumps(results, indent=1))

@@ -16,9 +16,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from agents.batch import steer_batch, steps_batch
 from agents.steering import steer
+
 from tether.params import Params
 from tether.wire.messages import Reading
 
@@ -69,10 +69,18 @@ def measure(case: str, size: int, neighbours: int, repeats: int) -> dict:
     steps = timed(lambda: steps_batch(params, batch), repeats)
     decisions = timed(lambda: steer_batch(params, batch), repeats)
     us = lambda seconds: round(seconds / size * 1e6, 2)  # noqa: E731
-    return {"case": case, "dim": dim, "bound": params.bound, "cost": params.cost, "robots": size,
-            "mean_neighbours": round(float(np.mean([len(r.ranges) for r in batch])), 2),
-            "single_us_per_robot": us(single), "batch_steps_us_per_robot": us(steps),
-            "batch_decisions_us_per_robot": us(decisions), "speedup": round(single / steps, 1)}
+    return {
+        "case": case,
+        "dim": dim,
+        "bound": params.bound,
+        "cost": params.cost,
+        "robots": size,
+        "mean_neighbours": round(float(np.mean([len(r.ranges) for r in batch])), 2),
+        "single_us_per_robot": us(single),
+        "batch_steps_us_per_robot": us(steps),
+        "batch_decisions_us_per_robot": us(decisions),
+        "speedup": round(single / steps, 1),
+    }
 
 
 def main() -> None:
@@ -82,16 +90,27 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--cases", default=",".join(CASES))
     args = parser.parse_args()
-    rows = [measure(case, int(size), args.neighbours, args.repeats)
-            for case in args.cases.split(",") for size in args.sizes.split(",")]
+    rows = [
+        measure(case, int(size), args.neighbours, args.repeats)
+        for case in args.cases.split(",")
+        for size in args.sizes.split(",")
+    ]
     print(f"{'case':<10} {'robots':>6} {'M':>5} {'single µs':>10} {'batch µs':>9} {'decisions µs':>12} {'speedup':>8}")
     for row in rows:
-        print(f"{row['case']:<10} {row['robots']:>6} {row['mean_neighbours']:>5} {row['single_us_per_robot']:>10} "
-              f"{row['batch_steps_us_per_robot']:>9} {row['batch_decisions_us_per_robot']:>12} {row['speedup']:>7}x")
+        print(
+            f"{row['case']:<10} {row['robots']:>6} {row['mean_neighbours']:>5} {row['single_us_per_robot']:>10} "
+            f"{row['batch_steps_us_per_robot']:>9} {row['batch_decisions_us_per_robot']:>12} {row['speedup']:>7}x"
+        )
     RESULTS.mkdir(exist_ok=True)
-    report = {"benchmark": "steering", "neighbours": args.neighbours, "repeats": args.repeats,
-              "python": platform.python_version(), "numpy": np.__version__, "machine": platform.machine(),
-              "results": rows}
+    report = {
+        "benchmark": "steering",
+        "neighbours": args.neighbours,
+        "repeats": args.repeats,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "machine": platform.machine(),
+        "results": rows,
+    }
     (RESULTS / "steering.json").write_text(json.dumps(report, indent=2) + "\n")
     print(f"wrote {RESULTS / 'steering.json'}")
 

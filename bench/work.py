@@ -15,7 +15,6 @@ above, whatever the bus costs:
 
 from __future__ import annotations
 
-import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
 import argparse
 import json
 import logging
@@ -25,16 +24,17 @@ import time
 from pathlib import Path
 
 import numpy as np
-
-from agents.controller import Controllers
-from bench import scenario_args
 from monitor.auditor import Inline, Local
 from monitor.handler import Monitor, Recording
+from world.model import initial, observation, setup, transition
+
+import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
+from agents.controller import Controllers
+from bench import scenario_args
 from tether.launch import blocks, parse_robots
 from tether.scenario import resolve
 from tether.wire import RunInfo, State, keys
 from tether.wire.batch import encode_readings
-from world.model import initial, observation, setup, transition
 from world.referee import Claims, Collector
 
 RUN = "work"
@@ -87,9 +87,12 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
             clock.to("world")
             sensed = observation(world, state)
             obs = sensed.observation
-            payloads = encode_readings(state.tick, dim, obs.offsets, obs.ranges, obs.bearings, sensed.goal, world.leader)
-            state_payload = State(state.tick, state.positions, -1 if world.leader is None else world.leader, held,
-                                  held_steps).encode()
+            payloads = encode_readings(
+                state.tick, dim, obs.offsets, obs.ranges, obs.bearings, sensed.goal, world.leader
+            )
+            state_payload = State(
+                state.tick, state.positions, -1 if world.leader is None else world.leader, held, held_steps
+            ).encode()
             commands = []
             for name, team in zip(names, teams):
                 clock.to(name)
@@ -114,13 +117,22 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
         size = path.stat().st_size
     per_tick = {role: round(1e3 * s / ticks, 4) for role, s in clock.seconds.items()}
     steering = [per_tick[name] for name in names]
-    return {"robots": n, "agents": agents, "ticks": ticks, "every": every, "cpu_ms_per_tick": per_tick,
-            "world_ms_per_tick": round(per_tick["world"] + per_tick["judging"], 4),
-            "agents_ms_per_tick": round(sum(steering) + sum(per_tick[f"{name}-encoding"] for name in names), 4),
-            "work_ms_per_tick": round(sum(per_tick.values()), 4),
-            "critical_ms_per_tick": round(per_tick["world"] + max(steering), 4),
-            "audited": monitor.robots.counts["audited"], "violations": monitor.violations,
-            "held_steps": held_steps, "rejected": rejected, "mcap_bytes_per_tick": round(size / ticks)}
+    return {
+        "robots": n,
+        "agents": agents,
+        "ticks": ticks,
+        "every": every,
+        "cpu_ms_per_tick": per_tick,
+        "world_ms_per_tick": round(per_tick["world"] + per_tick["judging"], 4),
+        "agents_ms_per_tick": round(sum(steering) + sum(per_tick[f"{name}-encoding"] for name in names), 4),
+        "work_ms_per_tick": round(sum(per_tick.values()), 4),
+        "critical_ms_per_tick": round(per_tick["world"] + max(steering), 4),
+        "audited": monitor.robots.counts["audited"],
+        "violations": monitor.violations,
+        "held_steps": held_steps,
+        "rejected": rejected,
+        "mcap_bytes_per_tick": round(size / ticks),
+    }
 
 
 def bounds(work: dict, ceiling: dict, cores: int | None = None) -> dict:

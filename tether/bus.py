@@ -10,9 +10,9 @@ import signal
 import threading
 import time
 from collections import deque
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterable, Iterator
 
 import zenoh
 
@@ -24,8 +24,13 @@ FIFO_CAPACITY = 1 << 16
 MODES = ("peer", "client", "router")
 
 
-def config(mode: str = "peer", listen: Iterable[str] = (), connect: Iterable[str] = (),
-           file: str | Path | None = None, multicast: bool = False) -> zenoh.Config:
+def config(
+    mode: str = "peer",
+    listen: Iterable[str] = (),
+    connect: Iterable[str] = (),
+    file: str | Path | None = None,
+    multicast: bool = False,
+) -> zenoh.Config:
     """A zenoh config: from `file` (json5) if given, else defaults; explicit endpoints and mode
     override it. Multicast scouting stays off unless asked for, so runs are hermetic."""
     if mode not in MODES:

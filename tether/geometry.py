@@ -71,8 +71,7 @@ def lambda2(robots: int, pairs: np.ndarray) -> float:
     from scipy.sparse.linalg import ArpackError, eigsh, lobpcg
 
     try:  # the shift below 0 keeps L - σI positive definite, so its factorisation always exists
-        values = eigsh(lap.astype(float).tocsc(), k=2, sigma=-1e-2, which="LM", return_eigenvectors=False,
-                       tol=1e-10)
+        values = eigsh(lap.astype(float).tocsc(), k=2, sigma=-1e-2, which="LM", return_eigenvectors=False, tol=1e-10)
         return float(max(0.0, np.sort(values)[1]))
     except ArpackError:  # pragma: no cover (did not converge): the slower, sturdier solver
         x = np.random.default_rng(0).standard_normal((robots, 1))

@@ -12,9 +12,9 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 from tether.errors import RunError
 
@@ -32,7 +32,7 @@ class Plan:
     start_timeout: float | None = None  # None: 60 s plus 50 ms a robot (zenoh declarations cost more with N)
     run: str | None = None
     scenario_args: tuple[str, ...] = field(default_factory=tuple)
-    mirror: bool = True   # record options of the monitor (see `tether monitor --help`)
+    mirror: bool = True  # record options of the monitor (see `tether monitor --help`)
     every: int = 1
     ranges: bool = False
     lambda2_every: int = 0
@@ -79,8 +79,9 @@ class Processes:
 
     def start(self, name: str, args: list[str], stdout=None) -> subprocess.Popen:
         log = open(self.logs / f"{name}.log", "wb")
-        child = subprocess.Popen([sys.executable, "-m", "tether", *args], stdout=stdout or log,
-                                 stderr=log, stdin=subprocess.DEVNULL)
+        child = subprocess.Popen(
+            [sys.executable, "-m", "tether", *args], stdout=stdout or log, stderr=log, stdin=subprocess.DEVNULL
+        )
         log.close()
         self.children[name] = child
         return child
@@ -149,17 +150,53 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
     if plan.seed is not None:
         scenario += ["--seed", str(plan.seed)]
     try:
-        world = procs.start("world", ["world", *scenario, *common, *timing, "--listen", world_at,
-                                      "--monitors", "1", "--progress"], stdout=subprocess.PIPE)
+        world = procs.start(
+            "world",
+            ["world", *scenario, *common, *timing, "--listen", world_at, "--monitors", "1", "--progress"],
+            stdout=subprocess.PIPE,
+        )
         if on_progress is not None:
             follow_progress(world.stdout, on_progress)
-        recording = ["--mirror" if plan.mirror else "--no-mirror", "--every", str(plan.every),
-                     "--ranges" if plan.ranges else "--no-ranges", "--lambda2-every", str(plan.lambda2_every)]
-        procs.start("monitor", ["monitor", *common, "--listen", monitor_at, "--connect", world_at,
-                                "--out", str(plan.out), "--summary", str(summary), *recording])
+        recording = [
+            "--mirror" if plan.mirror else "--no-mirror",
+            "--every",
+            str(plan.every),
+            "--ranges" if plan.ranges else "--no-ranges",
+            "--lambda2-every",
+            str(plan.lambda2_every),
+        ]
+        procs.start(
+            "monitor",
+            [
+                "monitor",
+                *common,
+                "--listen",
+                monitor_at,
+                "--connect",
+                world_at,
+                "--out",
+                str(plan.out),
+                "--summary",
+                str(summary),
+                *recording,
+            ],
+        )
         for k, spec in enumerate(blocks(robots, plan.agents)):
-            procs.start(f"agent{k}", ["agent", *common, "--robots", spec, "--listen", "tcp/127.0.0.1:0",
-                                      "--connect", world_at, "--connect", monitor_at])
+            procs.start(
+                f"agent{k}",
+                [
+                    "agent",
+                    *common,
+                    "--robots",
+                    spec,
+                    "--listen",
+                    "tcp/127.0.0.1:0",
+                    "--connect",
+                    world_at,
+                    "--connect",
+                    monitor_at,
+                ],
+            )
         while procs.wait("world", 0.5) is None:
             if procs.children["monitor"].poll() not in (None, 0):
                 raise RunError(f"the monitor failed; see {logs}/monitor.log")
@@ -172,8 +209,12 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
     if not summary.exists():
         raise RunError(f"the monitor wrote no summary; see {logs}/monitor.log")
     result = json.loads(summary.read_text())
-    result.update(wall_seconds=round(time.perf_counter() - started, 3), agent_processes=plan.agents,
-                  exit_codes=codes, logs=str(logs))
+    result.update(
+        wall_seconds=round(time.perf_counter() - started, 3),
+        agent_processes=plan.agents,
+        exit_codes=codes,
+        logs=str(logs),
+    )
     summary.write_text(json.dumps(result, indent=2) + "\n")
     if result.get("phase") != "done":
         raise RunError(f"the monitor's log of the run is incomplete ({result.get('reason')}); see {logs}")

@@ -65,7 +65,7 @@ class Params:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> "Params":
+    def from_dict(cls, data: dict) -> Params:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:

@@ -34,5 +34,8 @@ class Stages:
 
     def report(self) -> dict:
         cpu = {} if self.cpu_from is None else {"cpu_seconds": round(time.process_time() - self.cpu_from, 6)}
-        return {**{f"{k}_seconds": round(v, 6) for k, v in self.seconds.items()}, **cpu,
-                "peak_rss_mb": round(peak_rss_mb(), 1)}
+        return {
+            **{f"{k}_seconds": round(v, 6) for k, v in self.seconds.items()},
+            **cpu,
+            "peak_rss_mb": round(peak_rss_mb(), 1),
+        }

@@ -1,17 +1,17 @@
-"""The whole system in one process, no bus: the floor the distributed run is measured against
-and the reference it must reproduce. Same world model, same steering, same connectivity check."""
+"""The whole system in one process, no bus: the reference the distributed run must reproduce and
+the researcher's tool for sweeps. The same world model, law and connectivity check."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
-from agents.batch import steer_rows
-from monitor.check import Connectivity, Tally, check
-from world.model import initial, observation, setup, transition
+from tether import law
+from tether.connectivity import Connectivity, Tally, check
+from tether.model import initial, observation, setup, transition
 
 
 @dataclass
@@ -28,30 +28,31 @@ class Result:
     wall_seconds: float = 0.0
 
     def summary(self) -> dict:
-        return {"robots": self.robots, "ticks": self.ticks, "seed": self.seed, **self.tally.to_json(),
-                "held_steps": 0, "rejected_messages": 0, "wall_seconds": round(self.wall_seconds, 3),
-                "ticks_per_second": round(self.ticks / self.wall_seconds, 2) if self.wall_seconds else None}
+        return {
+            "robots": self.robots,
+            "ticks": self.ticks,
+            "seed": self.seed,
+            **self.tally.to_json(),
+            "held_steps": 0,
+            "rejected_messages": 0,
+            "wall_seconds": round(self.wall_seconds, 3),
+            "ticks_per_second": round(self.ticks / self.wall_seconds, 2) if self.wall_seconds else None,
+        }
 
 
-def steps_of(params, sensed, state, leader) -> tuple[np.ndarray, int]:
-    """Every robot's body-frame step for this tick, each from its own reading alone: one batch
-    (agents.batch) over the observation's rows, bit-identical to steering each reading by itself."""
-    robots, dim = state.positions.shape
-    obs = sensed.observation
-    leaders = np.zeros(robots, dtype=bool)
-    goals = np.zeros((robots, dim))
-    if leader is not None and sensed.goal is not None:
-        leaders[leader] = True
-        goals[leader] = sensed.goal
-    batch = steer_rows(params, dim, np.diff(obs.offsets), obs.ranges, obs.bearings, goals, leaders)
-    return batch.steps, int(batch.corners.sum())
-
-
-def simulate(scenario, ticks: int | None = None, seed: int | None = None, keep_positions: bool = False,
-             lambda2: bool | int = False, on_tick: Callable[[Connectivity], None] | None = None,
-             noise: str | None = None) -> Result:
+def simulate(
+    scenario,
+    ticks: int | None = None,
+    seed: int | None = None,
+    keep_positions: bool = False,
+    lambda2: bool | int = False,
+    on_tick: Callable[[Connectivity], None] | None = None,
+    noise: str | None = None,
+    corners: bool = False,
+) -> Result:
     """Run `ticks` steps; connectivity is checked on every state from tick 0 to tick `ticks`.
-    `lambda2`: compute λ2 too, on every tick (True) or every n-th tick (n)."""
+    `lambda2`: compute λ2 too, on every tick (True) or every n-th tick (n); `corners`: count the
+    corner robots (eq. 9) of every tick in every mode."""
     ticks = scenario.ticks if ticks is None else ticks
     world = setup(scenario, seed, noise)
     state = initial(scenario, world)
@@ -60,8 +61,13 @@ def simulate(scenario, ticks: int | None = None, seed: int | None = None, keep_p
     previous = None
     started = time.perf_counter()
     for _ in range(ticks + 1):
-        c = check(state.tick, state.positions, world.params.d_max, previous,
-                  with_lambda2=bool(lambda2) and state.tick % int(lambda2) == 0)
+        c = check(
+            state.tick,
+            state.positions,
+            world.params.d_max,
+            previous,
+            with_lambda2=bool(lambda2) and state.tick % int(lambda2) == 0,
+        )
         previous = c.pairs
         result.tally.add(c)
         result.links.append(c.links)
@@ -71,10 +77,10 @@ def simulate(scenario, ticks: int | None = None, seed: int | None = None, keep_p
             on_tick(c)
         if state.tick == ticks:
             break
-        sensed = observation(world, state)
-        steps, corners = steps_of(world.params, sensed, state, world.leader)
-        result.corners.append(corners)
-        state = transition(world, state, steps)
+        decisions = law.steer(world.params, observation(world, state).readings, corners=corners)
+        if corners:
+            result.corners.append(int(decisions.corners.sum()))
+        state = transition(world, state, decisions.steps)
         if trail is not None:
             trail.append(state.positions.copy())
     result.wall_seconds = time.perf_counter() - started

@@ -26,8 +26,10 @@ def row(noise: str, bound: str, ticks: int) -> str:
     pairs = geometry.links(final, scenario.params.d_max)
     length = np.linalg.norm(final[pairs[:, 0]] - final[pairs[:, 1]], axis=1)
     links = sorted(set(result.links))
-    return (f"| {noise} | {bound} | {' / '.join(map(str, ever))} | {', '.join(map(str, links))} | "
-            f"{result.tally.link_breaks} | {length.min():.3f} / {length.mean():.3f} / {length.max():.3f} |")
+    return (
+        f"| {noise} | {bound} | {' / '.join(map(str, ever))} | {', '.join(map(str, links))} | "
+        f"{result.tally.link_breaks} | {length.min():.3f} / {length.mean():.3f} / {length.max():.3f} |"
+    )
 
 
 def main() -> None:
@@ -36,8 +38,10 @@ def main() -> None:
     parser.add_argument("--bounds", default="strict,corner")
     parser.add_argument("--noises", default="none,uniform")
     args = parser.parse_args()
-    print(f"| noise | bound | robots moved by tick {' / '.join(map(str, (*MARKS, args.ticks)))} | links | "
-          "link breaks | link lengths at the end (min / mean / max) |")
+    print(
+        f"| noise | bound | robots moved by tick {' / '.join(map(str, (*MARKS, args.ticks)))} | links | "
+        "link breaks | link lengths at the end (min / mean / max) |"
+    )
     print("|---|---|---|---|---|---|")
     for noise in args.noises.split(","):
         for bound in args.bounds.split(","):

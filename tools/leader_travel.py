@@ -1,6 +1,6 @@
 """How far the paper's leader and group travel under a bound mode (docs/results.md).
 
-    .venv/bin/python tools/leader_travel.py [--bound corner] [--ticks 4633] [--seed 0]"""
+.venv/bin/python tools/leader_travel.py [--bound corner] [--ticks 4633] [--seed 0]"""
 
 from __future__ import annotations
 
@@ -23,9 +23,11 @@ def main() -> None:
     leader = result.positions[:, scenario.leader]
     path = np.linalg.norm(np.diff(leader, axis=0), axis=1).sum()
     centroid = result.positions.mean(axis=1)
-    print(f"bound {args.bound}, seed {args.seed}, {args.ticks} ticks: leader path {path:.1f}, "
-          f"net {np.linalg.norm(leader[-1] - leader[0]):.1f}; centroid moved {np.linalg.norm(centroid[-1] - centroid[0]):.1f}; "
-          f"disconnected ticks {result.tally.disconnected_ticks}")
+    print(
+        f"bound {args.bound}, seed {args.seed}, {args.ticks} ticks: leader path {path:.1f}, "
+        f"net {np.linalg.norm(leader[-1] - leader[0]):.1f}; centroid moved {np.linalg.norm(centroid[-1] - centroid[0]):.1f}; "
+        f"disconnected ticks {result.tally.disconnected_ticks}"
+    )
 
 
 if __name__ == "__main__":

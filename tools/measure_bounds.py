@@ -39,12 +39,20 @@ def paper_run(job: tuple[int, str, str]) -> dict:
     result = simulate(builtin("paper", seed=seed, bound=bound), noise=noise)
     links = np.array(result.links)
     above = np.flatnonzero(links >= 400)
-    return {"seed": seed, "bound": bound, "noise": noise, "ticks": len(links) - 1,
-            "links_at": {str(t): int(links[t]) for t in MARKS if t < len(links)},
-            "first_at_400": int(above[0]) if len(above) else None, "max_links": int(links.max()),
-            "link_breaks": result.tally.link_breaks, "disconnected_ticks": result.tally.disconnected_ticks,
-            "max_components": result.tally.max_components, "curve_every_10": links[::10].tolist(),
-            "seconds": round(time.perf_counter() - started, 1)}
+    return {
+        "seed": seed,
+        "bound": bound,
+        "noise": noise,
+        "ticks": len(links) - 1,
+        "links_at": {str(t): int(links[t]) for t in MARKS if t < len(links)},
+        "first_at_400": int(above[0]) if len(above) else None,
+        "max_links": int(links.max()),
+        "link_breaks": result.tally.link_breaks,
+        "disconnected_ticks": result.tally.disconnected_ticks,
+        "max_components": result.tally.max_components,
+        "curve_every_10": links[::10].tolist(),
+        "seconds": round(time.perf_counter() - started, 1),
+    }
 
 
 def _link_lengths(positions: np.ndarray, d_max: float) -> np.ndarray:
@@ -55,7 +63,7 @@ def _link_lengths(positions: np.ndarray, d_max: float) -> np.ndarray:
 def deadlock_run(job: tuple[str, str]) -> dict:
     bound, noise = job
     scenario = builtin("deadlock", bound=bound)
-    result = simulate(scenario, keep_positions=True, noise=noise)
+    result = simulate(scenario, keep_positions=True, noise=noise, corners=True)
     trail, d_max = result.positions, scenario.params.d_max
     moved = np.linalg.norm(trail - trail[0], axis=2) > MOVED
     ever = moved.any(axis=0)
@@ -65,22 +73,32 @@ def deadlock_run(job: tuple[str, str]) -> dict:
     path = np.linalg.norm(np.diff(trail, axis=0), axis=2).sum(axis=0)
     marks = [t for t in DEADLOCK_MARKS if t < len(trail)]
     lengths = {t: _link_lengths(trail[t], d_max) for t in marks}
-    return {"bound": bound, "noise": noise, "robots": scenario.robots, "ticks": len(trail) - 1,
-            "corners_tick0": result.corners[0] if result.corners else 0,
-            "moved_by": {str(t): int(moved[t].sum()) for t in marks},
-            "robots_ever_moved": int(ever.sum()), "first_move_tick": sorted(int(f) for f in first if f >= 0),
-            "links_at": {str(t): int(result.links[t]) for t in marks},
-            "mean_link_length_at": {str(t): round(float(lengths[t].mean()), 4) for t in marks},
-            "max_link_length_at": {str(t): round(float(lengths[t].max()), 4) for t in marks},
-            "rms_radius_at": {str(t): round(float(np.sqrt((shape[t] ** 2).sum(axis=1).mean())), 4) for t in marks},
-            "shape_change_max": round(float(drift.max()), 4), "shape_change_median": round(float(np.median(drift)), 4),
-            "path_length_total": round(float(path.sum()), 4), "path_length_max": round(float(path.max()), 4),
-            "link_breaks": result.tally.link_breaks, "disconnected_ticks": result.tally.disconnected_ticks}
+    return {
+        "bound": bound,
+        "noise": noise,
+        "robots": scenario.robots,
+        "ticks": len(trail) - 1,
+        "corners_tick0": result.corners[0] if result.corners else 0,
+        "moved_by": {str(t): int(moved[t].sum()) for t in marks},
+        "robots_ever_moved": int(ever.sum()),
+        "first_move_tick": sorted(int(f) for f in first if f >= 0),
+        "links_at": {str(t): int(result.links[t]) for t in marks},
+        "mean_link_length_at": {str(t): round(float(lengths[t].mean()), 4) for t in marks},
+        "max_link_length_at": {str(t): round(float(lengths[t].max()), 4) for t in marks},
+        "rms_radius_at": {str(t): round(float(np.sqrt((shape[t] ** 2).sum(axis=1).mean())), 4) for t in marks},
+        "shape_change_max": round(float(drift.max()), 4),
+        "shape_change_median": round(float(np.median(drift)), 4),
+        "path_length_total": round(float(path.sum()), 4),
+        "path_length_max": round(float(path.max()), 4),
+        "link_breaks": result.tally.link_breaks,
+        "disconnected_ticks": result.tally.disconnected_ticks,
+    }
 
 
 def plot(paper: list[dict], out: Path) -> bool:
     try:
         import matplotlib
+
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
@@ -106,18 +124,36 @@ def plot(paper: list[dict], out: Path) -> bool:
 
 
 def tables(data: dict) -> str:
-    lines = ["| bound | noise | seed | " + " | ".join(f"t={t}" for t in MARKS) + " | first ≥ 400 | breaks | disconnected ticks |",
-             "|" + "---|" * (len(MARKS) + 6)]
+    lines = [
+        "| bound | noise | seed | "
+        + " | ".join(f"t={t}" for t in MARKS)
+        + " | first ≥ 400 | breaks | disconnected ticks |",
+        "|" + "---|" * (len(MARKS) + 6),
+    ]
     for r in data["paper"]:
-        lines.append(f"| {r['bound']} | {r['noise']} | {r['seed']} | " + " | ".join(str(r["links_at"].get(str(t), ""))
-                     for t in MARKS) + f" | {r['first_at_400']} | {r['link_breaks']} | {r['disconnected_ticks']} |")
-    lines += ["", "| bound | noise | moved by t=" + "/".join(map(str, DEADLOCK_MARKS[1:])) + " | mean link length t="
-              + "/".join(map(str, DEADLOCK_MARKS)) + " | links | shape change max | path total | breaks |", "|---|---|---|---|---|---|---|---|"]
+        lines.append(
+            f"| {r['bound']} | {r['noise']} | {r['seed']} | "
+            + " | ".join(str(r["links_at"].get(str(t), "")) for t in MARKS)
+            + f" | {r['first_at_400']} | {r['link_breaks']} | {r['disconnected_ticks']} |"
+        )
+    lines += [
+        "",
+        "| bound | noise | moved by t="
+        + "/".join(map(str, DEADLOCK_MARKS[1:]))
+        + " | mean link length t="
+        + "/".join(map(str, DEADLOCK_MARKS))
+        + " | links | shape change max | path total | breaks |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in data["deadlock"]:
-        lines.append(f"| {r['bound']} | {r['noise']} | " + "/".join(str(v) for k, v in r["moved_by"].items() if k != "0")
-                     + " | " + "/".join(f"{v:.2f}" for v in r["mean_link_length_at"].values())
-                     + f" | {r['links_at']['0']}→{list(r['links_at'].values())[-1]} | {r['shape_change_max']:.2f}"
-                     f" | {r['path_length_total']:.2f} | {r['link_breaks']} |")
+        lines.append(
+            f"| {r['bound']} | {r['noise']} | "
+            + "/".join(str(v) for k, v in r["moved_by"].items() if k != "0")
+            + " | "
+            + "/".join(f"{v:.2f}" for v in r["mean_link_length_at"].values())
+            + f" | {r['links_at']['0']}→{list(r['links_at'].values())[-1]} | {r['shape_change_max']:.2f}"
+            f" | {r['path_length_total']:.2f} | {r['link_breaks']} |"
+        )
     return "\n".join(lines)
 
 
@@ -133,8 +169,14 @@ def main() -> None:
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         deadlock = list(pool.map(deadlock_run, deadlock_jobs))
         paper = list(pool.map(paper_run, paper_jobs))
-    data = {"generated_by": "tools/measure_bounds.py", "seeds": seeds, "marks": list(MARKS),
-            "deadlock_marks": list(DEADLOCK_MARKS), "paper": paper, "deadlock": deadlock}
+    data = {
+        "generated_by": "tools/measure_bounds.py",
+        "seeds": seeds,
+        "marks": list(MARKS),
+        "deadlock_marks": list(DEADLOCK_MARKS),
+        "paper": paper,
+        "deadlock": deadlock,
+    }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(data, indent=1) + "\n")
     if plot(paper, args.out.with_name("bounds-paper.png")):

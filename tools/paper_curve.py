@@ -25,10 +25,17 @@ def measure(seed: int, bound: str) -> dict:
     result = simulate(builtin("paper", seed=seed, bound=bound))
     links = np.array(result.links)
     above = np.flatnonzero(links > 400)
-    return {"seed": seed, "bound": bound, "marks": {t: int(links[t]) for t in MARKS if t < len(links)},
-            "first_above_400": int(above[0]) if len(above) else None, "link_breaks": result.tally.link_breaks,
-            "disconnected_ticks": result.tally.disconnected_ticks, "max_links": int(links.max()),
-            "curve_every_10": links[::10].tolist(), "seconds": round(time.perf_counter() - started, 1)}
+    return {
+        "seed": seed,
+        "bound": bound,
+        "marks": {t: int(links[t]) for t in MARKS if t < len(links)},
+        "first_above_400": int(above[0]) if len(above) else None,
+        "link_breaks": result.tally.link_breaks,
+        "disconnected_ticks": result.tally.disconnected_ticks,
+        "max_links": int(links.max()),
+        "curve_every_10": links[::10].tolist(),
+        "seconds": round(time.perf_counter() - started, 1),
+    }
 
 
 def main() -> None:
@@ -43,8 +50,11 @@ def main() -> None:
     print("| seed | " + " | ".join(f"t={t}" for t in MARKS) + " | first > 400 | breaks | disconnected |")
     print("|" + "---|" * (len(MARKS) + 4))
     for r in rows:
-        print(f"| {r['seed']} | " + " | ".join(str(r["marks"].get(t, "")) for t in MARKS)
-              + f" | {r['first_above_400']} | {r['link_breaks']} | {r['disconnected_ticks']} |")
+        print(
+            f"| {r['seed']} | "
+            + " | ".join(str(r["marks"].get(t, "")) for t in MARKS)
+            + f" | {r['first_above_400']} | {r['link_breaks']} | {r['disconnected_ticks']} |"
+        )
 
 
 if __name__ == "__main__":

@@ -1,2 +1,2 @@
-"""The world: owner of the true positions. It senses for the robots, applies their steps and
-steers the leader's course; robots only ever see noisy readings in their own body frames."""
+"""The world process: owner of the true positions. It senses for the robots, referees each
+tick's commands (`referee`) and applies their steps (`node`); the model is `tether.model`."""

@@ -5,19 +5,18 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import zenoh
 
 from tether import bus
+from tether.errors import RunError
+from tether.model import WorldState, initial, observation, setup, transition
 from tether.profile import Stages
-from tether.errors import RunError, WireError
-from tether.wire import Rejections, RunInfo, State, Status, keys
-from tether.wire.batch import encode_readings
-from world.model import WorldState, initial, observation, setup, transition
-from world.referee import Claims, Collector
+from tether.wire import Rejections, RunInfo, State, Status, encode_readings, keys
+from tether.world.referee import Claims, Collector
 
 log = logging.getLogger("tether.world")
 SERVICE_EVERY = 5e-3  # seconds between looks at queries and claims while a tick waits for its commands
@@ -25,10 +24,10 @@ SERVICE_EVERY = 5e-3  # seconds between looks at queries and claims while a tick
 
 @dataclass(frozen=True)
 class Timing:
-    deadline: float = 1.0        # seconds a tick waits for its commands
+    deadline: float = 1.0  # seconds a tick waits for its commands
     start_timeout: float = 30.0  # seconds to wait for every robot to have a live controller
-    monitors: int = 0            # monitors to wait for before tick 0
-    linger: float = 0.3          # seconds to keep the session open after the last message
+    monitors: int = 0  # monitors to wait for before tick 0
+    linger: float = 0.3  # seconds to keep the session open after the last message
     drain_timeout: float = 600.0  # seconds to wait for the monitors to take in the whole run
 
 
@@ -53,9 +52,11 @@ class World:
         self.status_pub = bus.publisher(session, keys.status(run))
         self.commands = bus.Pump(bus.subscriber(session, keys.commands(run)), name="tether-commands")
         self.liveliness = session.liveliness().declare_subscriber(
-            keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True)
+            keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True
+        )
         self.monitor_tokens = session.liveliness().declare_subscriber(
-            keys.monitors(run), zenoh.handlers.FifoChannel(1024), history=True)
+            keys.monitors(run), zenoh.handlers.FifoChannel(1024), history=True
+        )
         self.queries = session.declare_queryable(keys.info(run), zenoh.handlers.FifoChannel(1024))
         self.token = session.liveliness().declare_token(keys.world_alive(run))
 
@@ -71,14 +72,24 @@ class World:
                 collector.forget(robot)
             busy = True
         for sample in bus.drain(self.monitor_tokens):
-            name = str(sample.key_expr).split("/")[-2]
-            (self.monitors.add if sample.kind == zenoh.SampleKind.PUT else self.monitors.discard)(name)
+            key = keys.parse(str(sample.key_expr))
+            if key is not None and key.kind == keys.MONITOR:
+                (self.monitors.add if sample.kind == zenoh.SampleKind.PUT else self.monitors.discard)(key.name)
             busy = True
         return busy
 
     def status(self, phase: str, tick: int, reason: str = "", seconds: float = 0.0) -> Status:
-        status = Status(phase, tick, self.ticks, self.claims.live(), self.held_steps,
-                        dict(self.rejections.counts), reason, seconds, self.stages.report())
+        status = Status(
+            phase,
+            tick,
+            self.ticks,
+            self.claims.live(),
+            self.held_steps,
+            dict(self.rejections.counts),
+            reason,
+            seconds,
+            self.stages.report(),
+        )
         self.status_pub.put(status.encode())
         return status
 
@@ -88,9 +99,14 @@ class World:
         n = self.scenario.robots
         while self.claims.live() < n or len(self.monitors) < self.timing.monitors:
             if time.monotonic() > until:
-                log.warning("start timeout: %d of %d robots have a live controller, %d of %d monitors; "
-                            "starting anyway, unclaimed robots stay still", self.claims.live(), n,
-                            len(self.monitors), self.timing.monitors)
+                log.warning(
+                    "start timeout: %d of %d robots have a live controller, %d of %d monitors; "
+                    "starting anyway, unclaimed robots stay still",
+                    self.claims.live(),
+                    n,
+                    len(self.monitors),
+                    self.timing.monitors,
+                )
                 return
             if time.monotonic() > announced:
                 self.status("waiting", 0)
@@ -105,8 +121,9 @@ class World:
         while self.monitors and time.monotonic() < until:
             idle.busy() if self.service() else idle.wait()
         if self.monitors:
-            log.warning("monitors %s still recording after %g s; closing", sorted(self.monitors),
-                        self.timing.drain_timeout)
+            log.warning(
+                "monitors %s still recording after %g s; closing", sorted(self.monitors), self.timing.drain_timeout
+            )
 
     def collect(self, tick: int) -> Collector:
         collector = Collector(self.run, tick, self.scenario.dim, self.claims, self.routes)
@@ -117,23 +134,29 @@ class World:
             if left <= 0:
                 break
             samples = self.commands.take(timeout=min(SERVICE_EVERY, left))  # sleeps until commands come
-            for exc in collector.offer_many([(str(s.key_expr), s.payload.to_bytes()) for s in samples]):
+            for exc in collector.offer([(str(s.key_expr), s.payload.to_bytes()) for s in samples]):
                 self.rejections.add(exc)
             if not samples:
                 self.service(collector)
         return collector
 
     def publish(self, state: WorldState, held: np.ndarray) -> None:
-        self.state_pub.put(State(state.tick, state.positions, self.setup.leader if self.setup.leader is not None else -1,
-                                 held, self.held_steps, self.rejections.total).encode())
+        self.state_pub.put(
+            State(
+                state.tick,
+                state.positions,
+                self.setup.leader if self.setup.leader is not None else -1,
+                held,
+                self.held_steps,
+                self.rejections.total,
+            ).encode()
+        )
 
     def step(self, state: WorldState) -> tuple[WorldState, np.ndarray]:
         with self.stages.stage("sensing"):
             sensed = observation(self.setup, state)
         with self.stages.stage("encoding"):
-            obs = sensed.observation
-            payloads = encode_readings(state.tick, self.scenario.dim, obs.offsets, obs.ranges, obs.bearings,
-                                       sensed.goal, self.setup.leader)
+            payloads = encode_readings(state.tick, sensed.readings)
         with self.stages.stage("publishing"):
             for pub, payload in zip(self.readings, payloads):
                 pub.put(payload)
@@ -145,10 +168,17 @@ class World:
             return transition(self.setup, state, collector.steps), held
 
 
-def main(conf: zenoh.Config, scenario, run: str, ticks: int | None = None, seed: int | None = None,
-         timing: Timing = Timing(), on_progress: Callable[[int, int, float], None] | None = None) -> Status:
+def main(
+    conf: zenoh.Config,
+    scenario,
+    run: str,
+    ticks: int | None = None,
+    seed: int | None = None,
+    timing: Timing = Timing(),
+    on_progress: Callable[[int, int, float], None] | None = None,
+) -> Status:
     """Serve one run to its end; returns the final status (phase 'done' or 'aborted')."""
-    keys.check_run(run)
+    keys.check_name(run)
     ticks = scenario.ticks if ticks is None else ticks
     with bus.open_session(conf) as session:
         world = World(session, scenario, run, ticks, seed if seed is not None else scenario.seed, timing)

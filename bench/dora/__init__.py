@@ -18,6 +18,7 @@ def dataflow(robots: int, agents: int, ticks: int, out: Path, policy: str | None
     in one environment variable, which the kernel caps at 128 kB: hence the short names."""
     blocks = [range(k * robots // agents, (k + 1) * robots // agents) for k in range(agents)]
     owner = {i: k for k, block in enumerate(blocks) for i in block}
+
     def wire(name: str, source: str) -> str:
         if policy is None:
             return f"      {name}: {source}"
@@ -25,11 +26,28 @@ def dataflow(robots: int, agents: int, ticks: int, out: Path, policy: str | None
 
     commands = [wire(f"c{i}", f"a{owner[i]}/c{i}") for i in range(robots)]
     readings = [wire(f"r{i}", f"w/r{i}") for i in range(robots)]
-    lines = ["nodes:", "  - id: w", f"    path: {HERE / 'world.py'}", "    env:", f"      ROBOTS: {robots}",
-             f"      TICKS: {ticks}", f"      OUT: {out}", "    inputs:", f"      kick: {KICK}", *commands,
-             "    outputs:", *[f"      - r{i}" for i in range(robots)]]
+    lines = [
+        "nodes:",
+        "  - id: w",
+        f"    path: {HERE / 'world.py'}",
+        "    env:",
+        f"      ROBOTS: {robots}",
+        f"      TICKS: {ticks}",
+        f"      OUT: {out}",
+        "    inputs:",
+        f"      kick: {KICK}",
+        *commands,
+        "    outputs:",
+        *[f"      - r{i}" for i in range(robots)],
+    ]
     for k, block in enumerate(blocks):
-        lines += [f"  - id: a{k}", f"    path: {HERE / 'agent.py'}", "    inputs:", *[readings[i] for i in block],
-                  "    outputs:", *[f"      - c{i}" for i in block]]
+        lines += [
+            f"  - id: a{k}",
+            f"    path: {HERE / 'agent.py'}",
+            "    inputs:",
+            *[readings[i] for i in block],
+            "    outputs:",
+            *[f"      - c{i}" for i in block],
+        ]
     lines += ["  - id: m", f"    path: {HERE / 'monitor.py'}", "    inputs:", *readings, *commands]
     return "\n".join(lines) + "\n"

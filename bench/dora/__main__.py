@@ -1,6 +1,6 @@
 """`make bench-dora`: the ceiling's exchange on dora-rs, for each size, in fresh processes.
 
-    python -m bench.dora --dora .venv-dora/bin/dora --sizes 32,256,1024 --repeats 3"""
+python -m bench.dora --dora .venv-dora/bin/dora --sizes 32,256,1024 --repeats 3"""
 
 from __future__ import annotations
 
@@ -27,9 +27,12 @@ def run(dora: str, robots: int, agents: int, ticks: int, timeout: float, policy:
         env = {**os.environ, "PATH": f"{Path(dora).parent}:{os.environ.get('PATH', '')}"}
         started = time.perf_counter()
         try:
-            done = subprocess.run([dora, "run", str(spec)], cwd=tmp, env=env, capture_output=True, text=True,
-                                  timeout=timeout)
-            failure = None if out.exists() else f"no result (exit {done.returncode}): {cause(done.stdout + done.stderr)}"
+            done = subprocess.run(
+                [dora, "run", str(spec)], cwd=tmp, env=env, capture_output=True, text=True, timeout=timeout
+            )
+            failure = (
+                None if out.exists() else f"no result (exit {done.returncode}): {cause(done.stdout + done.stderr)}"
+            )
         except subprocess.TimeoutExpired:
             failure = f"no result within {timeout:g} s"
         wall = time.perf_counter() - started
@@ -43,7 +46,7 @@ def cause(log: str) -> str:
     lines = [line.strip() for line in log.splitlines()]
     for k, line in enumerate(lines):
         if line == "Caused by:" and k + 1 < len(lines):
-            return next((later for later in lines[k + 1:] if later), "")
+            return next((later for later in lines[k + 1 :] if later), "")
     return log[-500:]
 
 
@@ -54,27 +57,45 @@ def main() -> None:
     parser.add_argument("--agents", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--timeout", type=float, default=300.0)
-    parser.add_argument("--policies", default="default,backpressure",
-                        help="inputs' queue_policy: dora's default (drop the oldest) and/or backpressure")
+    parser.add_argument(
+        "--policies",
+        default="default,backpressure",
+        help="inputs' queue_policy: dora's default (drop the oldest) and/or backpressure",
+    )
     parser.add_argument("--out", type=Path, default=Path("bench/results/dora.json"))
     args = parser.parse_args()
     rows = []
     for policy, robots in [(p, int(n)) for p in args.policies.split(",") for n in args.sizes.split(",")]:
         chosen = None if policy == "default" else policy
-        runs = [run(args.dora, robots, args.agents, TICKS.get(robots, 30), args.timeout, chosen)
-                for _ in range(args.repeats)]
+        runs = [
+            run(args.dora, robots, args.agents, TICKS.get(robots, 30), args.timeout, chosen)
+            for _ in range(args.repeats)
+        ]
         done = [r for r in runs if r["complete"]]
-        row = {"policy": policy, "robots": robots, "agents": args.agents, "ticks": TICKS.get(robots, 30), "runs": runs,
-               "complete": len(done),
-               "ticks_per_second": statistics.median(r["ticks_per_second"] for r in done) if done else None,
-               "median_tick_ticks_per_second": (statistics.median(r["median_tick_ticks_per_second"] for r in done)
-                                                if done else None),
-               "stalled_ticks": sum(r["stalled_ticks"] for r in done)}
-        print(f"{policy} N={robots}: {row['complete']}/{args.repeats} complete, {row['ticks_per_second']} ticks/s, "
-              f"{row['stalled_ticks']} stalled ticks", flush=True)
+        row = {
+            "policy": policy,
+            "robots": robots,
+            "agents": args.agents,
+            "ticks": TICKS.get(robots, 30),
+            "runs": runs,
+            "complete": len(done),
+            "ticks_per_second": statistics.median(r["ticks_per_second"] for r in done) if done else None,
+            "median_tick_ticks_per_second": (
+                statistics.median(r["median_tick_ticks_per_second"] for r in done) if done else None
+            ),
+            "stalled_ticks": sum(r["stalled_ticks"] for r in done),
+        }
+        print(
+            f"{policy} N={robots}: {row['complete']}/{args.repeats} complete, {row['ticks_per_second']} ticks/s, "
+            f"{row['stalled_ticks']} stalled ticks",
+            flush=True,
+        )
         rows.append(row)
-    machine = {"cpus": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M:%S"),
-               "dora-rs": version("dora-rs", args.dora)}
+    machine = {
+        "cpus": os.cpu_count(),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "dora-rs": version("dora-rs", args.dora),
+    }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"machine": machine, "results": rows}, indent=1) + "\n")
     print(f"wrote {args.out}")
@@ -84,8 +105,12 @@ def version(package: str, dora: str) -> str:
     """The package's version in dora's own environment ("" if it cannot be asked)."""
     python = Path(dora).parent / "python"
     try:
-        return subprocess.run([str(python), "-c", f"import importlib.metadata as m; print(m.version({package!r}))"],
-                              capture_output=True, text=True, timeout=60).stdout.strip()
+        return subprocess.run(
+            [str(python), "-c", f"import importlib.metadata as m; print(m.version({package!r}))"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        ).stdout.strip()
     except (OSError, subprocess.TimeoutExpired):
         return ""
 

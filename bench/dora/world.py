@@ -52,8 +52,13 @@ def main() -> None:
             started = now
         if tick == WARMUP + TICKS:
             seconds = now - started
-            result = {"ticks": TICKS, "seconds": seconds, "ticks_per_second": TICKS / seconds,
-                      "stalled_ticks": stalled, "median_tick_ticks_per_second": 1 / statistics.median(durations)}
+            result = {
+                "ticks": TICKS,
+                "seconds": seconds,
+                "ticks_per_second": TICKS / seconds,
+                "stalled_ticks": stalled,
+                "median_tick_ticks_per_second": 1 / statistics.median(durations),
+            }
             with open(os.environ["OUT"], "w") as out:
                 json.dump(result, out)
             break

@@ -9,13 +9,25 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from agents.batch import (
+    SCREEN_BATCH,
+    Layout,
+    bounds_batch,
+    bounds_rows,
+    corners_of,
+    limit_rows,
+    norms,
+    steer_batch,
+    steer_rows,
+    steps_batch,
+)
+from agents.steering import CORNER_SLACK, apex_angle, directions, limit, steer
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import readings
+from world.model import initial, observation, setup, transition
 
-from agents.batch import (SCREEN_BATCH, Layout, bounds_batch, bounds_rows, corners_of, limit_rows, norms, steer_batch,
-                          steer_rows, steps_batch)
 from agents.controller import Controller, Controllers
-from agents.steering import CORNER_SLACK, apex_angle, directions, limit, steer
 from tether.conformance import check_batch_equivalence
 from tether.errors import WireError
 from tether.params import BOUND_MODES, COSTS, Params
@@ -23,12 +35,10 @@ from tether.scenario import resolve
 from tether.sim import steps_of
 from tether.wire import Command, Reading, Rejection
 from tether.wire.batch import decode_readings
-from world.model import initial, observation, setup, transition
-
-from strategies import readings
 
 P = Params()
 PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
 
 @st.composite
 def malformed(draw, dim: int) -> Reading:
@@ -61,8 +71,9 @@ def batches(dims=(2, 3), most: int = 8, size: int = 12, bad: bool = True):
 
 
 MODE_PARAMS = st.builds(
-    lambda mode, v_max, gain, angle, speed: Params(bound=mode, v_max=v_max, gain=gain, angle_error_deg=angle,
-                                                   leader_speed=speed),
+    lambda mode, v_max, gain, angle, speed: Params(
+        bound=mode, v_max=v_max, gain=gain, angle_error_deg=angle, leader_speed=speed
+    ),
     st.sampled_from(BOUND_MODES),
     st.one_of(st.none(), st.floats(0.01, 2.0)),
     st.sampled_from([0.07, 0.5, 3.0]),
@@ -105,17 +116,27 @@ def test_empty_batch_and_batch_of_one():
 
 
 def test_a_malformed_reading_rejects_only_its_robot():
-    good = [Reading(0, 2, np.array([10.0, 7.0]), np.array([[0.1], [2.5]])),
-            Reading(0, 3, np.array([11.0]), np.array([[0.4, 1.0]]), goal=np.array([0.0, 0.0, 1.0])),
-            Reading(0, 2, np.zeros(0), np.zeros((0, 1)))]
-    bad = [Reading(0, 2, np.array([1.0, math.nan]), np.zeros((2, 1))),
-           Reading(0, 2, np.array([-1.0]), np.zeros((1, 1))),
-           Reading(0, 2, np.array([1.0]), np.zeros((2, 1))),
-           Reading(0, 2, np.array([1.0]), np.zeros((1, 1)), goal=np.ones(3)),
-           Reading(0, 3, np.array([1.0]), np.zeros((1, 2)), goal=np.array([0.0, math.inf, 0.0])),
-           Reading(0, 5, np.array([1.0]), np.zeros((1, 4)))]
-    reasons = [Rejection.NON_FINITE, Rejection.SCHEMA, Rejection.SCHEMA, Rejection.SCHEMA, Rejection.NON_FINITE,
-               Rejection.SCHEMA]
+    good = [
+        Reading(0, 2, np.array([10.0, 7.0]), np.array([[0.1], [2.5]])),
+        Reading(0, 3, np.array([11.0]), np.array([[0.4, 1.0]]), goal=np.array([0.0, 0.0, 1.0])),
+        Reading(0, 2, np.zeros(0), np.zeros((0, 1))),
+    ]
+    bad = [
+        Reading(0, 2, np.array([1.0, math.nan]), np.zeros((2, 1))),
+        Reading(0, 2, np.array([-1.0]), np.zeros((1, 1))),
+        Reading(0, 2, np.array([1.0]), np.zeros((2, 1))),
+        Reading(0, 2, np.array([1.0]), np.zeros((1, 1)), goal=np.ones(3)),
+        Reading(0, 3, np.array([1.0]), np.zeros((1, 2)), goal=np.array([0.0, math.inf, 0.0])),
+        Reading(0, 5, np.array([1.0]), np.zeros((1, 4))),
+    ]
+    reasons = [
+        Rejection.NON_FINITE,
+        Rejection.SCHEMA,
+        Rejection.SCHEMA,
+        Rejection.SCHEMA,
+        Rejection.NON_FINITE,
+        Rejection.SCHEMA,
+    ]
     mixed = [good[0], bad[0], bad[1], good[1], bad[2], bad[3], bad[4], good[2], bad[5]]
     results = steer_batch(P, mixed)
     for reading, result in zip(mixed, results):
@@ -203,8 +224,10 @@ def test_3d_corner_screen_agrees_with_the_cone_program(deg):
 
 def test_2d_corners_equal_apex_angle():
     rng = np.random.default_rng(5)
-    sets = [directions(rng.uniform(-math.pi, math.pi, int(rng.integers(1, 7))) * rng.choice([0.1, 1.0]), 2)
-            for _ in range(300)]
+    sets = [
+        directions(rng.uniform(-math.pi, math.pi, int(rng.integers(1, 7))) * rng.choice([0.1, 1.0]), 2)
+        for _ in range(300)
+    ]
     layout = Layout([len(s) for s in sets])
     threshold = math.pi - P.angle_error - CORNER_SLACK
     assert corners_of(layout, np.vstack(sets), P).tolist() == [apex_angle(s) < threshold for s in sets]
@@ -214,8 +237,13 @@ def test_2d_corners_equal_apex_angle():
 
 
 def _payload(tick, ranges, bearings, goal=None) -> bytes:
-    return Reading(tick, 2, np.asarray(ranges, float), np.asarray(bearings, float).reshape(-1, 1),
-                   None if goal is None else np.asarray(goal, float)).encode()
+    return Reading(
+        tick,
+        2,
+        np.asarray(ranges, float),
+        np.asarray(bearings, float).reshape(-1, 1),
+        None if goal is None else np.asarray(goal, float),
+    ).encode()
 
 
 def test_controllers_steer_many_readings_as_each_controller_alone():
@@ -223,10 +251,16 @@ def test_controllers_steer_many_readings_as_each_controller_alone():
     for rid in ("r0", "r1", "r2"):
         controllers.add(rid)
         alone[rid] = Controller(P, "a1", 2)
-    items = [("r0", _payload(0, [10.0, 12.0], [0.1, 1.2])), ("r1", _payload(0, [], [])),
-             ("r2", _payload(0, [12.5], [2.0], goal=[0.0, 1.0])), ("r0", _payload(1, [9.0], [0.5])),
-             ("r1", _payload(0, [9.0], [0.5])), ("r2", b"\x93junk"), ("r9", _payload(0, [9.0], [0.5])),
-             ("r1", _payload(1, [np.nan], [0.5]))]
+    items = [
+        ("r0", _payload(0, [10.0, 12.0], [0.1, 1.2])),
+        ("r1", _payload(0, [], [])),
+        ("r2", _payload(0, [12.5], [2.0], goal=[0.0, 1.0])),
+        ("r0", _payload(1, [9.0], [0.5])),
+        ("r1", _payload(0, [9.0], [0.5])),
+        ("r2", b"\x93junk"),
+        ("r9", _payload(0, [9.0], [0.5])),
+        ("r1", _payload(1, [np.nan], [0.5])),
+    ]
     results = controllers.handle_many(items)
     assert [rid for rid, _ in results] == [rid for rid, _ in items]
     reasons = []
@@ -241,7 +275,11 @@ def test_controllers_steer_many_readings_as_each_controller_alone():
             reasons.append(exc.reason)
             continue
         assert isinstance(result, Command)
-        assert (result.tick, result.agent, result.step.tobytes()) == (expected.tick, expected.agent, expected.step.tobytes())
+        assert (result.tick, result.agent, result.step.tobytes()) == (
+            expected.tick,
+            expected.agent,
+            expected.step.tobytes(),
+        )
     assert reasons == [Rejection.WRONG_TICK, Rejection.UNDECODABLE, Rejection.NON_FINITE]
     assert controllers.by_robot["r0"].last_tick == 1
 
@@ -265,7 +303,9 @@ def test_controllers_serve_an_overridden_handle_one_by_one():
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "scenarios"
 
 
-@pytest.mark.parametrize("name", ["paper", "paper-3d", "deadlock", str(EXAMPLES / "exact.toml"), str(EXAMPLES / "small-3d.toml")])
+@pytest.mark.parametrize(
+    "name", ["paper", "paper-3d", "deadlock", str(EXAMPLES / "exact.toml"), str(EXAMPLES / "small-3d.toml")]
+)
 def test_simulator_steps_equal_steering_each_reading_alone(name):
     scenario = resolve(name)
     world = setup(scenario, 4)
@@ -284,7 +324,6 @@ def test_steer_rows_rejects_a_malformed_row():
         steer_rows(P, 2, [1, 1], np.array([1.0, -2.0]), np.zeros((2, 1)))
     with pytest.raises(ValueError):
         steer_rows(P, 2, [3], np.array([1.0]), np.zeros((1, 1)))
-
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -9,9 +9,6 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
-
 from agents.steering import (
     admissible,
     bound_for,
@@ -19,10 +16,12 @@ from agents.steering import (
     directions,
     limit,
     position_error,
-    safe_length,
     safe_radii,
     steer,
 )
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
 from tether import geometry
 from tether.conformance import check_links_kept, check_steering_contract
 from tether.params import BOUND_MODES, Params
@@ -35,13 +34,23 @@ PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[Healt
 
 
 def reading2(ranges, degrees, goal=None) -> Reading:
-    return Reading(0, 2, np.asarray(ranges, float), np.radians(np.asarray(degrees, float)).reshape(-1, 1),
-                   None if goal is None else np.asarray(goal, float))
+    return Reading(
+        0,
+        2,
+        np.asarray(ranges, float),
+        np.radians(np.asarray(degrees, float)).reshape(-1, 1),
+        None if goal is None else np.asarray(goal, float),
+    )
 
 
 def reading3(ranges, angles, goal=None) -> Reading:
-    return Reading(0, 3, np.asarray(ranges, float), np.asarray(angles, float).reshape(-1, 2),
-                   None if goal is None else np.asarray(goal, float))
+    return Reading(
+        0,
+        3,
+        np.asarray(ranges, float),
+        np.asarray(angles, float).reshape(-1, 2),
+        None if goal is None else np.asarray(goal, float),
+    )
 
 
 def disk(params: Params, r: float, dim: int = 2) -> float:
@@ -82,8 +91,9 @@ def test_chord_bound_3d_is_the_exact_worst_case(deg):
     a = np.linspace(-d, d, 21)[None, :, None]
     b = np.linspace(-d, d, 21)[None, None, :]
     true = np.stack(np.broadcast_arrays(np.sin(theta) * 1.0, 0 * theta, np.cos(theta)), -1)
-    seen = np.stack(np.broadcast_arrays(np.sin(theta + b) * np.cos(a), np.sin(theta + b) * np.sin(a),
-                                        np.cos(theta + b)), -1)
+    seen = np.stack(
+        np.broadcast_arrays(np.sin(theta + b) * np.cos(a), np.sin(theta + b) * np.sin(a), np.cos(theta + b)), -1
+    )
     chords = np.linalg.norm(seen - true, axis=-1)
     assert chords.max() <= chi + 1e-12
     worst = np.linalg.norm(unit_vector(d, math.pi / 2 - d / 2 + d) - unit_vector(0.0, math.pi / 2 - d / 2))
@@ -98,9 +108,16 @@ ERROR_CASES = st.sampled_from([-1.0, 1.0, 0.0, 0.5, -0.37])
 
 
 @settings(max_examples=300, deadline=None)
-@given(dim=st.sampled_from([2, 3]), r=st.one_of(st.floats(0.0, 13.0), st.sampled_from([0.0, 0.05, 0.13, 12.87, 13.0])),
-       phi=st.floats(-math.pi, math.pi), theta=st.one_of(st.floats(0.0, math.pi), st.sampled_from([0.0, 1e-9, math.pi])),
-       er=ERROR_CASES, ea=ERROR_CASES, eb=ERROR_CASES, deg=st.sampled_from([0.0, 12.0, 45.0, 89.0]))
+@given(
+    dim=st.sampled_from([2, 3]),
+    r=st.one_of(st.floats(0.0, 13.0), st.sampled_from([0.0, 0.05, 0.13, 12.87, 13.0])),
+    phi=st.floats(-math.pi, math.pi),
+    theta=st.one_of(st.floats(0.0, math.pi), st.sampled_from([0.0, 1e-9, math.pi])),
+    er=ERROR_CASES,
+    ea=ERROR_CASES,
+    eb=ERROR_CASES,
+    deg=st.sampled_from([0.0, 12.0, 45.0, 89.0]),
+)
 def test_position_error_bounds_the_measured_position(dim, r, phi, theta, er, ea, eb, deg):
     """|x̂ − x| ≤ e(r̂) with r̂ = max(0, r + e_r) clamped as world/sensing does, every error ≤ its bound."""
     params = Params(angle_error_deg=deg)
@@ -172,7 +189,9 @@ def test_the_largest_alpha_may_skip_a_gap():
     assert toward(0.6, reading).bound == b
     np.testing.assert_allclose(toward(0.6, reading).step, [b, 0.0], atol=1e-15)
     np.testing.assert_array_equal(toward(1.0, reading).step, [1.0, 0.0])
-    strict = steer(Params(bound="strict", leader_speed=1.0), Reading(0, 2, reading.ranges, reading.bearings, np.array([1.0, 0.0])))
+    strict = steer(
+        Params(bound="strict", leader_speed=1.0), Reading(0, 2, reading.ranges, reading.bearings, np.array([1.0, 0.0]))
+    )
     assert np.linalg.norm(strict.step) == pytest.approx(b)
 
 
@@ -225,9 +244,9 @@ def test_bound_for_and_admissible():
     assert bound_for(params, reading) == decision.bound
     assert admissible(params, reading, decision.step, tolerance=1e-12)
     gap = AT_DM
-    assert admissible(P, gap, np.array([3.0, 0.0]))          # disk only
-    assert not admissible(P, gap, np.array([1.0, 0.0]))      # neither
-    assert admissible(P, gap, np.zeros(2))                   # standing still is always admissible
+    assert admissible(P, gap, np.array([3.0, 0.0]))  # disk only
+    assert not admissible(P, gap, np.array([1.0, 0.0]))  # neither
+    assert admissible(P, gap, np.zeros(2))  # standing still is always admissible
     assert not admissible(Params(bound="strict"), gap, np.array([3.0, 0.0]))
     with pytest.raises(ValueError):
         admissible(P, gap, np.zeros(3))
@@ -250,8 +269,13 @@ def safe_readings(draw, dim):
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(dim=st.sampled_from([2, 3]), data=st.data(), speed=st.sampled_from([0.3, 3.0, 30.0]),
-       gain=st.sampled_from([0.07, 0.5]), v_max=st.one_of(st.none(), st.floats(0.1, 5.0)))
+@given(
+    dim=st.sampled_from([2, 3]),
+    data=st.data(),
+    speed=st.sampled_from([0.3, 3.0, 30.0]),
+    gain=st.sampled_from([0.07, 0.5]),
+    v_max=st.one_of(st.none(), st.floats(0.1, 5.0)),
+)
 def test_alpha_is_the_largest_admissible_fraction(dim, data, speed, gain, v_max):
     params = Params(bound="safe", leader_speed=speed, gain=gain, v_max=v_max)
     reading = data.draw(safe_readings(dim))
@@ -272,9 +296,13 @@ def test_alpha_is_the_largest_admissible_fraction(dim, data, speed, gain, v_max)
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_steering_contract_in_safe_mode(dim, cost, data):
-    params = Params(bound="safe", cost=cost, gain=data.draw(st.sampled_from([0.07, 3.0])),
-                    v_max=data.draw(st.one_of(st.none(), st.floats(0.01, 2.0))),
-                    angle_error_deg=data.draw(st.sampled_from([0.0, 12.0, 45.0])))
+    params = Params(
+        bound="safe",
+        cost=cost,
+        gain=data.draw(st.sampled_from([0.07, 3.0])),
+        v_max=data.draw(st.one_of(st.none(), st.floats(0.01, 2.0))),
+        angle_error_deg=data.draw(st.sampled_from([0.0, 12.0, 45.0])),
+    )
     check_steering_contract(params, data.draw(safe_readings(dim)))
 
 
@@ -304,9 +332,14 @@ def _reading_of(x: np.ndarray, er: float, angles: tuple, params: Params, goal) -
 
 
 @settings(max_examples=40, deadline=None)
-@given(dim=st.sampled_from([2, 3]), distance=st.sampled_from([P.d_m, P.d_max, 12.0, 10.5, 5.0, 0.1]),
-       phi=ANGLE, theta=st.floats(0.05, math.pi - 0.05), speed=st.sampled_from([0.6, 1.5, 4.0, 30.0]),
-       aims=st.lists(st.floats(-math.pi, math.pi), min_size=2, max_size=2))
+@given(
+    dim=st.sampled_from([2, 3]),
+    distance=st.sampled_from([P.d_m, P.d_max, 12.0, 10.5, 5.0, 0.1]),
+    phi=ANGLE,
+    theta=st.floats(0.05, math.pi - 0.05),
+    speed=st.sampled_from([0.6, 1.5, 4.0, 30.0]),
+    aims=st.lists(st.floats(-math.pi, math.pi), min_size=2, max_size=2),
+)
 def test_a_pair_stays_linked_for_every_error_sign(dim, distance, phi, theta, speed, aims):
     """Both robots lead (arbitrary goals, long steps to the edge of the disks), each reads the other
     with errors at ±Δr, ±Δθ in every combination: the new distance never exceeds d_max."""
@@ -375,8 +408,12 @@ def groups(draw, dim, bound):
     most = robots * (robots - 1) // 2
     links = draw(st.integers(robots - 1, max(robots - 1, most // 2)))
     seed = draw(st.integers(0, 10_000))
-    params = Params(bound=bound, cost=draw(st.sampled_from(["gradient", "exact", "farthest"])),
-                    gain=draw(st.sampled_from([0.07, 0.5])), leader_speed=draw(st.sampled_from([0.3, 3.0, 10.0])))
+    params = Params(
+        bound=bound,
+        cost=draw(st.sampled_from(["gradient", "exact", "farthest"])),
+        gain=draw(st.sampled_from([0.07, 0.5])),
+        leader_speed=draw(st.sampled_from([0.3, 3.0, 10.0])),
+    )
     positions = scatter(robots, links, dim, params.d_max, seed)
     leader = draw(st.one_of(st.none(), st.integers(0, robots - 1)))
     heading = draw(st.lists(st.floats(-1, 1), min_size=dim, max_size=dim).filter(lambda v: np.linalg.norm(v) > 0.1))
@@ -394,19 +431,33 @@ def trees_at_the_edge(draw, dim, bound):
     points = [np.zeros(dim)]
     for k in range(1, robots):
         parent = points[draw(st.integers(0, k - 1))]
-        raw = np.array(draw(st.lists(st.floats(-1, 1), min_size=dim, max_size=dim).filter(lambda v: np.linalg.norm(v) > 0.2)))
+        raw = np.array(
+            draw(st.lists(st.floats(-1, 1), min_size=dim, max_size=dim).filter(lambda v: np.linalg.norm(v) > 0.2))
+        )
         length = draw(EDGE)
         offset = length * raw / np.linalg.norm(raw)
         while not len(geometry.links(np.array([parent, parent + offset]), length)):
             offset = offset * (1 - 2.0**-52)  # rounding must not push it past the limit, as geometry.links sees it
         points.append(parent + offset)
     positions = np.array(points)
-    assume(len(np.unique(positions, axis=0)) == robots and np.linalg.norm(positions[:, None] - positions[None], axis=2)[
-        np.triu_indices(robots, 1)].min() > 1e-6)
-    params = Params(bound=bound, gain=draw(st.sampled_from([0.07, 0.5, 2.0])), leader_speed=draw(st.sampled_from([3.0, 30.0])))
+    assume(
+        len(np.unique(positions, axis=0)) == robots
+        and np.linalg.norm(positions[:, None] - positions[None], axis=2)[np.triu_indices(robots, 1)].min() > 1e-6
+    )
+    params = Params(
+        bound=bound, gain=draw(st.sampled_from([0.07, 0.5, 2.0])), leader_speed=draw(st.sampled_from([3.0, 30.0]))
+    )
     heading = np.eye(dim)[draw(st.integers(0, dim - 1))]
-    return Scenario("edge", dim, params, positions, leader=draw(st.integers(0, robots - 1)), heading=heading,
-                    seed=draw(st.integers(0, 1000)), body_frames=draw(st.sampled_from(["random", "aligned"])))
+    return Scenario(
+        "edge",
+        dim,
+        params,
+        positions,
+        leader=draw(st.integers(0, robots - 1)),
+        heading=heading,
+        seed=draw(st.integers(0, 1000)),
+        body_frames=draw(st.sampled_from(["random", "aligned"])),
+    )
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -427,7 +478,9 @@ def test_safe_keeps_every_link_from_neighbours_at_the_limit(dim, data):
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_strict_keeps_every_link_too(dim, data):
-    check_links_kept(data.draw(st.one_of(groups(dim, "strict"), trees_at_the_edge(dim, "strict"))), ticks=15, noise="extreme")
+    check_links_kept(
+        data.draw(st.one_of(groups(dim, "strict"), trees_at_the_edge(dim, "strict"))), ticks=15, noise="extreme"
+    )
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -435,6 +488,5 @@ def test_safe_keeps_every_link_on_lattices_at_exactly_d_m_and_d_max(dim):
     for spacing, speed in ((P.d_m, 30.0), (P.d_max, 3.0)):
         params = Params(bound="safe", gain=0.5, leader_speed=speed)
         layers = 2 if dim == 3 else None
-        s = Scenario("lattice", dim, params, lattice(3, 4, spacing, layers), leader=5,
-                     heading=np.eye(dim)[1], seed=3)
+        s = Scenario("lattice", dim, params, lattice(3, 4, spacing, layers), leader=5, heading=np.eye(dim)[1], seed=3)
         check_links_kept(s, ticks=25, noise="extreme")

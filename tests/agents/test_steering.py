@@ -7,10 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
-import tether.conformance as conformance
 from agents.steering import (
     Decision,
     apex_angle,
@@ -27,10 +23,14 @@ from agents.steering import (
     spacing_cost,
     steer,
 )
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from strategies import readings as random_readings
+
+import tether.conformance as conformance
 from tether.conformance import check_steering_contract
 from tether.errors import WireError
 from tether.params import Params
-from strategies import readings as random_readings
 from tether.wire.messages import Reading
 
 P = Params()
@@ -38,13 +38,23 @@ D0 = P.d0
 
 
 def reading2(ranges, degrees, goal=None, tick=0) -> Reading:
-    return Reading(tick, 2, np.asarray(ranges, float), np.radians(np.asarray(degrees, float)).reshape(-1, 1),
-                   None if goal is None else np.asarray(goal, float))
+    return Reading(
+        tick,
+        2,
+        np.asarray(ranges, float),
+        np.radians(np.asarray(degrees, float)).reshape(-1, 1),
+        None if goal is None else np.asarray(goal, float),
+    )
 
 
 def reading3(ranges, angles, goal=None) -> Reading:
-    return Reading(0, 3, np.asarray(ranges, float), np.asarray(angles, float).reshape(-1, 2),
-                   None if goal is None else np.asarray(goal, float))
+    return Reading(
+        0,
+        3,
+        np.asarray(ranges, float),
+        np.asarray(angles, float).reshape(-1, 2),
+        None if goal is None else np.asarray(goal, float),
+    )
 
 
 def reading_of(x: np.ndarray, goal=None) -> Reading:
@@ -54,7 +64,9 @@ def reading_of(x: np.ndarray, goal=None) -> Reading:
     if x.shape[1] == 2:
         bearings = np.arctan2(x[:, 1], x[:, 0])[:, None]
     else:
-        bearings = np.stack([np.arctan2(x[:, 1], x[:, 0]), np.arccos(np.clip(x[:, 2] / np.where(r > 0, r, 1), -1, 1))], 1)
+        bearings = np.stack(
+            [np.arctan2(x[:, 1], x[:, 0]), np.arccos(np.clip(x[:, 2] / np.where(r > 0, r, 1), -1, 1))], 1
+        )
     return Reading(0, x.shape[1], r, bearings, None if goal is None else np.asarray(goal, float))
 
 
@@ -243,8 +255,13 @@ def _brute_ball_radius(points: np.ndarray) -> float:
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.integers(2, 3).flatmap(lambda dim: st.lists(
-    st.lists(st.integers(-4, 4).map(float), min_size=dim, max_size=dim), min_size=1, max_size=7)))
+@given(
+    st.integers(2, 3).flatmap(
+        lambda dim: st.lists(
+            st.lists(st.integers(-4, 4).map(float), min_size=dim, max_size=dim), min_size=1, max_size=7
+        )
+    )
+)
 def test_farthest_matches_brute_force_on_degenerate_grids(rows):
     points = np.array(rows)
     centre = farthest_target(points)
@@ -407,8 +424,11 @@ def test_corner_leader_modes():
 @pytest.mark.parametrize("mode", ["strict", "corner", "corner-all"])
 def test_v_max_caps_after_the_bound(mode):
     params = Params(bound=mode, gain=1.0, v_max=0.05)
-    for reading in (CORNER_FOLLOWER, reading2([9.0, 9.0, 9.0], [0.0, 120.0, 240.0 + 30.0]),
-                    reading2([12.5], [0.0], goal=unit(90.0))):
+    for reading in (
+        CORNER_FOLLOWER,
+        reading2([9.0, 9.0, 9.0], [0.0, 120.0, 240.0 + 30.0]),
+        reading2([12.5], [0.0], goal=unit(90.0)),
+    ):
         decision = steer(params, reading)
         assert np.linalg.norm(decision.step) == pytest.approx(0.05)
         assert np.linalg.norm(decision.step) <= min(0.05, decision.bound)
@@ -439,8 +459,9 @@ def test_conformance_catches_broken_steering(monkeypatch):
 
     def order_dependent(params, r):
         good = steer(params, r)
-        return Decision(limit(good.step + 1e-3 * r.bearings[0, 0], good.bound), good.desired, good.bound,
-                        good.corner, good.leader)
+        return Decision(
+            limit(good.step + 1e-3 * r.bearings[0, 0], good.bound), good.desired, good.bound, good.corner, good.leader
+        )
 
     monkeypatch.setattr(conformance, "steer", order_dependent)
     with pytest.raises(AssertionError, match="neighbour order"):
@@ -482,4 +503,4 @@ def test_exact_target_is_no_worse_than_obvious_points(reading):
     target = exact_target(x, P)
     J = spacing_cost(target, x, P)
     for candidate in (np.zeros(2), x.mean(axis=0), *x):
-        assert J <= spacing_cost(candidate, x, P) + 1e-9
+        assert spacing_cost(candidate, x, P) + 1e-9 >= J

@@ -45,8 +45,12 @@ def test_agents_cover_every_robot_of_the_paper_once():
     from tether.scenario import builtin
 
     services = compose()["services"]
-    robots = [r for name, s in services.items() if name.startswith("agent")
-              for r in parse_robots(s["command"][s["command"].index("--robots") + 1])]
+    robots = [
+        r
+        for name, s in services.items()
+        if name.startswith("agent")
+        for r in parse_robots(s["command"][s["command"].index("--robots") + 1])
+    ]
     assert sorted(robots) == list(range(builtin("paper").robots))
 
 

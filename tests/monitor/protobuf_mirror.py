@@ -14,5 +14,8 @@ def message_class(title: str, data: bytes):
 
 def decode(title: str, data: bytes, message: bytes) -> dict:
     """A message as a dict of its fields (defaults included, names as declared)."""
-    return json_format.MessageToDict(message_class(title, data).FromString(message),
-                                     always_print_fields_with_no_presence=True, preserving_proto_field_name=True)
+    return json_format.MessageToDict(
+        message_class(title, data).FromString(message),
+        always_print_fields_with_no_presence=True,
+        preserving_proto_field_name=True,
+    )

@@ -7,7 +7,6 @@ import numpy as np
 import zstandard
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
-
 from monitor.mcapfast import FastWriter
 
 
@@ -25,7 +24,7 @@ def written(kind, chunk_size: int, compression=CompressionType.ZSTD, batch: int 
         messages.append((channels[k % 3], t, bytes(rng.integers(0, 256, k % 300, dtype=np.uint8)), t + 7, k))
     for k in range(0, len(messages), batch or 1):
         if batch:
-            writer.add_messages(messages[k:k + batch])
+            writer.add_messages(messages[k : k + batch])
         else:
             writer.add_message(*messages[k])
     writer.add_metadata("m", {"a": "b"})
@@ -34,8 +33,11 @@ def written(kind, chunk_size: int, compression=CompressionType.ZSTD, batch: int 
 
 
 def test_the_fast_writer_writes_what_mcap_writes():
-    for chunk_size, compression in ((1 << 20, CompressionType.ZSTD), (4096, CompressionType.ZSTD),
-                                    (4096, CompressionType.NONE)):
+    for chunk_size, compression in (
+        (1 << 20, CompressionType.ZSTD),
+        (4096, CompressionType.ZSTD),
+        (4096, CompressionType.NONE),
+    ):
         fast = written(FastWriter, chunk_size, compression)
         assert fast == written(Writer, chunk_size, compression)
         for batch in (1, 7, 2000):  # a batch crossing chunk boundaries too
@@ -47,7 +49,12 @@ def test_the_fast_writer_writes_what_mcap_writes():
 def test_a_zstd_level_changes_the_chunks_not_the_messages():
     library, fast = written(Writer, 4096), written(FastWriter, 4096, level=1)
     assert fast != library
-    read = [[(c.topic, m.log_time, m.publish_time, m.sequence, m.data)
-             for _, c, m in make_reader(io.BytesIO(f)).iter_messages()] for f in (library, fast)]
+    read = [
+        [
+            (c.topic, m.log_time, m.publish_time, m.sequence, m.data)
+            for _, c, m in make_reader(io.BytesIO(f)).iter_messages()
+        ]
+        for f in (library, fast)
+    ]
     assert read[0] == read[1] and len(read[0]) == 2000
     assert mcap.writer.zstandard is zstandard  # the library's module is back once each chunk is written

@@ -8,19 +8,19 @@ import jsonschema
 import numpy as np
 import pytest
 from mcap.reader import make_reader
-
-from monitor import inspect, mirror, schemas
 from monitor.audit import Audit
 from monitor.auditor import Inline
 from monitor.logfile import open_log
 from monitor.node import Monitor, Recording
 from monitor.recorder import Recorder
 from monitor.runinfo import metadata
+from protobuf_mirror import decode
+from traffic import info_of, traffic
+
+from monitor import inspect, mirror, schemas
 from tether.params import Params
 from tether.scenario import resolve
 from tether.wire import Command, Reading, keys
-from protobuf_mirror import decode
-from traffic import info_of, traffic
 
 TICKS = 30
 
@@ -119,21 +119,37 @@ def test_record_options_thin_the_mirror_and_the_scene(strict):
     monitor = Monitor(info_of(strict, 10), Recording(every=5))
     records = feed(monitor, traffic(strict, 10))
     states = [json.loads(d)["tick"] for t, _, d, _ in records if t == schemas.STATE_TOPIC]
-    readings = {int(decode("tether.Reading", mirror.READING_SCHEMA["data"], d)["tick"]) for t, _, d, _ in records
-                if t == "/robot/r000/reading"}
-    frames = {int(m["value"]) for t, _, d, _ in records if t == schemas.SCENE_TOPIC
-              for e in json.loads(d)["entities"] if e["id"] == "robots" for m in e["metadata"] if m["key"] == "tick"}
+    readings = {
+        int(decode("tether.Reading", mirror.READING_SCHEMA["data"], d)["tick"])
+        for t, _, d, _ in records
+        if t == "/robot/r000/reading"
+    }
+    frames = {
+        int(m["value"])
+        for t, _, d, _ in records
+        if t == schemas.SCENE_TOPIC
+        for e in json.loads(d)["entities"]
+        if e["id"] == "robots"
+        for m in e["metadata"]
+        if m["key"] == "tick"
+    }
     assert states == list(range(11)) and readings == {0, 5}
-    broke = {json.loads(d)["tick"] for t, _, d, _ in records if t == schemas.CONNECTIVITY_TOPIC
-             and json.loads(d)["broken_links"]}
+    broke = {
+        json.loads(d)["tick"]
+        for t, _, d, _ in records
+        if t == schemas.CONNECTIVITY_TOPIC and json.loads(d)["broken_links"]
+    }
     assert frames == {0, 5, 10} and not broke  # strict keeps every link
 
 
 def test_a_link_break_gets_its_highlight_between_full_frames():
     corner = resolve("paper")  # the paper's mode, which breaks links
     records = feed(Monitor(info_of(corner, 10), Recording(every=5)), traffic(corner, 10))
-    broke = {json.loads(d)["tick"] for t, _, d, _ in records if t == schemas.CONNECTIVITY_TOPIC
-             and json.loads(d)["broken_links"]}
+    broke = {
+        json.loads(d)["tick"]
+        for t, _, d, _ in records
+        if t == schemas.CONNECTIVITY_TOPIC and json.loads(d)["broken_links"]
+    }
     ids = [e["id"] for t, _, d, _ in records if t == schemas.SCENE_TOPIC for e in json.loads(d)["entities"]]
     assert broke - {0, 5, 10}, "the check needs a break between full frames"
     assert {i for i in ids if i.startswith("broken/")} == {f"broken/{tick}" for tick in broke}
@@ -221,8 +237,11 @@ def test_lambda2_on_a_cadence_says_when_it_was_computed(strict, tmp_path):
     records = feed(Monitor(info_of(strict, 10), Recording(lambda2_every=4)), traffic(strict, 10))
     rows = [json.loads(d) for t, _, d, _ in records if t == schemas.CONNECTIVITY_TOPIC]
     assert [r["lambda2_tick"] for r in rows] == [0, 0, 0, 0, 4, 4, 4, 4, 8, 8, 8]
-    every = {json.loads(d)["tick"]: json.loads(d)["lambda2"] for t, _, d, _ in
-             feed(Monitor(info_of(strict, 10)), traffic(strict, 10)) if t == schemas.CONNECTIVITY_TOPIC}
+    every = {
+        json.loads(d)["tick"]: json.loads(d)["lambda2"]
+        for t, _, d, _ in feed(Monitor(info_of(strict, 10)), traffic(strict, 10))
+        if t == schemas.CONNECTIVITY_TOPIC
+    }
     for r in rows:
         jsonschema.validate(r, schemas.CONNECTIVITY_SCHEMA)
         assert r["lambda2"] == every[r["lambda2_tick"]] > 0
@@ -243,10 +262,12 @@ def test_a_batched_inline_audit_records_what_the_unbatched_one_does(strict):
     batched = Monitor(info, audit=Inline(info.params, one.rids, info.dim, 1, batch=True))
     got = []
     for k in range(0, len(messages), 50):  # a turn of the loop: some messages, then what the audit answers
-        got += feed(batched, messages[k:k + 50]) + batched.audited()
+        got += feed(batched, messages[k : k + 50]) + batched.audited()
     got += batched.take(batched.robots.close())
+
     def mirror(records):  # the per-robot mirror and the violations carry no log time in their data
         return sorted((t, d) for t, _, d, _ in records if t.startswith("/robot/") or t == schemas.VIOLATIONS_TOPIC)
+
     assert mirror(got) == mirror(expected) and len(mirror(got)) > 2 * strict.robots * TICKS
     assert sorted(t for t, *_ in got) == sorted(t for t, *_ in expected)
     assert batched.robots.counts == one.robots.counts and one.robots.counts["violations"] > 0
@@ -260,21 +281,23 @@ def test_a_burst_of_samples_records_what_they_record_one_by_one(strict):
     messages = list(traffic(strict, TICKS, scale={5: 4.0}))
     messages[70:70] = [(keys.reading(info.run, rids[3]), b"\x00junk"), ("tether/another/robot/r001/reading", b"")]
     for batch in (False, True):
-        one, burst = (Monitor(info, clock=lambda: 7, audit=Inline(info.params, rids, info.dim, 1, batch=batch))
-                      for _ in range(2))
+        one, burst = (
+            Monitor(info, clock=lambda: 7, audit=Inline(info.params, rids, info.dim, 1, batch=batch)) for _ in range(2)
+        )
         expected, got = [], []
         for k in range(0, len(messages), 50):
-            expected += feed(one, messages[k:k + 50]) + one.audited()
-            got += burst.on_samples(messages[k:k + 50]) + burst.audited()
+            expected += feed(one, messages[k : k + 50]) + one.audited()
+            got += burst.on_samples(messages[k : k + 50]) + burst.audited()
         expected += one.close_audit()
         got += burst.close_audit()
         if batch:  # running totals on /monitor/connectivity depend on when the batches were audited
             assert sorted(t for t, *_ in got) == sorted(t for t, *_ in expected)
-            got, expected = ([r for r in records if r[0].startswith("/robot/") or r[0] == schemas.VIOLATIONS_TOPIC]
-                             for records in (got, expected))
+            got, expected = (
+                [r for r in records if r[0].startswith("/robot/") or r[0] == schemas.VIOLATIONS_TOPIC]
+                for records in (got, expected)
+            )
             got.sort(key=lambda r: (r[0], r[2]))
             expected.sort(key=lambda r: (r[0], r[2]))
         assert got == expected and len(got) > 2 * info.robots * TICKS
-        assert burst.rejections.counts == one.rejections.counts == {
-            "undecodable": 1, "unknown-key": 1}
+        assert burst.rejections.counts == one.rejections.counts == {"undecodable": 1, "unknown-key": 1}
         assert burst.robots.counts == one.robots.counts and one.robots.counts["violations"] > 0

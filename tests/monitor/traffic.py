@@ -2,21 +2,28 @@
 encoders (no zenoh): what the monitor would receive, in the order it would receive it."""
 
 import numpy as np
-
 from agents.steering import steer
-from tether.wire import AgentStats, Command, RunInfo, State, Status, keys
 from world.model import initial, observation, setup, transition
+
+from tether.wire import AgentStats, Command, RunInfo, State, Status, keys
 
 RUN = "unit"
 
 
 def info_of(scenario, ticks: int, run: str = RUN) -> RunInfo:
-    return RunInfo(run, scenario.robots, scenario.dim, ticks, scenario.seed, scenario.params.to_dict(),
-                   scenario.to_dict())
+    return RunInfo(
+        run, scenario.robots, scenario.dim, ticks, scenario.seed, scenario.params.to_dict(), scenario.to_dict()
+    )
 
 
-def traffic(scenario, ticks: int, run: str = RUN, scale: dict[int, float] | None = None, agent: str = "a1",
-            silent: frozenset = frozenset()):
+def traffic(
+    scenario,
+    ticks: int,
+    run: str = RUN,
+    scale: dict[int, float] | None = None,
+    agent: str = "a1",
+    silent: frozenset = frozenset(),
+):
     """(key, payload) of a whole run: per tick the state, every reading, every command. Robots in
     `scale` command their step times that factor; robots in `silent` send no command (held)."""
     world = setup(scenario)

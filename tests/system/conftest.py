@@ -14,8 +14,9 @@ EXAMPLES = ROOT / "examples" / "scenarios"
 
 def tether(*args, timeout=300, check=True):
     """Run the real `tether` CLI in a fresh interpreter."""
-    proc = subprocess.run([sys.executable, "-m", "tether", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout, cwd=ROOT)
+    proc = subprocess.run(
+        [sys.executable, "-m", "tether", *map(str, args)], capture_output=True, text=True, timeout=timeout, cwd=ROOT
+    )
     if check and proc.returncode != 0:
         raise AssertionError(f"tether {' '.join(map(str, args))} exited {proc.returncode}:\n{proc.stderr[-3000:]}")
     return proc

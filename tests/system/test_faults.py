@@ -7,27 +7,76 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import ROOT, positions, processes_of
+
 from tether.launch import free_port
 
 pytestmark = pytest.mark.process
 
 
 def start(*args, **kwargs):
-    return subprocess.Popen([sys.executable, "-m", "tether", *map(str, args)], cwd=ROOT, stdin=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, **kwargs)
+    return subprocess.Popen(
+        [sys.executable, "-m", "tether", *map(str, args)],
+        cwd=ROOT,
+        stdin=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        **kwargs,
+    )
 
 
 def test_killing_an_agent_mid_run_holds_its_robots_and_keeps_connectivity(tmp_path):
     run, world_at, monitor_at = "kill1", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     out, summary = tmp_path / "kill.mcap", tmp_path / "kill.json"
-    world = start("world", "paper", "--bound", "strict", "--ticks", 400, "--run", run, "--listen", world_at,
-                  "--monitors", 1, "--deadline", 0.5, "--progress", stdout=subprocess.PIPE, text=True)
-    monitor = start("monitor", "--run", run, "--listen", monitor_at, "--connect", world_at, "--out", out,
-                    "--summary", summary, stdout=subprocess.DEVNULL)
-    agents = [start("agent", "--run", run, "--robots", spec, "--listen", "tcp/127.0.0.1:0", "--connect", world_at,
-                    "--connect", monitor_at, stdout=subprocess.DEVNULL) for spec in ("0-15", "16-31")]
+    world = start(
+        "world",
+        "paper",
+        "--bound",
+        "strict",
+        "--ticks",
+        400,
+        "--run",
+        run,
+        "--listen",
+        world_at,
+        "--monitors",
+        1,
+        "--deadline",
+        0.5,
+        "--progress",
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    monitor = start(
+        "monitor",
+        "--run",
+        run,
+        "--listen",
+        monitor_at,
+        "--connect",
+        world_at,
+        "--out",
+        out,
+        "--summary",
+        summary,
+        stdout=subprocess.DEVNULL,
+    )
+    agents = [
+        start(
+            "agent",
+            "--run",
+            run,
+            "--robots",
+            spec,
+            "--listen",
+            "tcp/127.0.0.1:0",
+            "--connect",
+            world_at,
+            "--connect",
+            monitor_at,
+            stdout=subprocess.DEVNULL,
+        )
+        for spec in ("0-15", "16-31")
+    ]
     try:
         killed_at = None
         for line in world.stdout:
@@ -61,13 +110,49 @@ def test_killing_an_agent_mid_run_holds_its_robots_and_keeps_connectivity(tmp_pa
 
 def test_agent_and_monitor_leave_when_their_world_dies(tmp_path):
     run, world_at = "orphan1", f"tcp/127.0.0.1:{free_port()}"
-    world = start("world", "paper", "--ticks", 100000, "--run", run, "--listen", world_at, "--progress",
-                  "--monitors", 1, stdout=subprocess.PIPE, text=True)
-    agent = start("agent", "--run", run, "--listen", "tcp/127.0.0.1:0", "--connect", world_at,
-                  "--orphan-timeout", 1.0, stdout=subprocess.DEVNULL)
-    monitor = start("monitor", "--run", run, "--listen", "tcp/127.0.0.1:0", "--connect", world_at,
-                    "--out", tmp_path / "o.mcap", "--summary", tmp_path / "o.json", "--orphan-timeout", 1.0,
-                    stdout=subprocess.DEVNULL)
+    world = start(
+        "world",
+        "paper",
+        "--ticks",
+        100000,
+        "--run",
+        run,
+        "--listen",
+        world_at,
+        "--progress",
+        "--monitors",
+        1,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    agent = start(
+        "agent",
+        "--run",
+        run,
+        "--listen",
+        "tcp/127.0.0.1:0",
+        "--connect",
+        world_at,
+        "--orphan-timeout",
+        1.0,
+        stdout=subprocess.DEVNULL,
+    )
+    monitor = start(
+        "monitor",
+        "--run",
+        run,
+        "--listen",
+        "tcp/127.0.0.1:0",
+        "--connect",
+        world_at,
+        "--out",
+        tmp_path / "o.mcap",
+        "--summary",
+        tmp_path / "o.json",
+        "--orphan-timeout",
+        1.0,
+        stdout=subprocess.DEVNULL,
+    )
     try:
         for line in world.stdout:
             if int(line.split()[1]) >= 20:

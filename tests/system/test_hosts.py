@@ -9,8 +9,8 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import ROOT, positions
+
 from tether.scenario import resolve
 from tether.sim import simulate
 
@@ -53,8 +53,12 @@ class Hosts:
         subprocess.run(["ip", *args], check=True, capture_output=True)
 
     def start(self, i: int, log, *args) -> subprocess.Popen:
-        proc = subprocess.Popen(["ip", "netns", "exec", self.names[i], sys.executable, "-m", "tether", *map(str, args)],
-                                cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+        proc = subprocess.Popen(
+            ["ip", "netns", "exec", self.names[i], sys.executable, "-m", "tether", *map(str, args)],
+            cwd=ROOT,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
         self.procs.append(proc)
         return proc
 
@@ -82,16 +86,44 @@ def test_world_monitor_and_agents_on_other_hosts_through_a_router(hosts, tmp_pat
     client = ["--mode", "client", "--connect", router]
     with open(tmp_path / "hosts.log", "wb") as log:
         hosts.start(0, log, "router", "--listen", router)
-        world = hosts.start(1, log, "world", "paper", "--ticks", 60, "--run", "hosts", "--monitors", 1,
-                            "--summary", tmp_path / "world.json", "--start-timeout", 60, *client)
-        monitor = hosts.start(1, log, "monitor", "--run", "hosts", "--out", tmp_path / "hosts.mcap",
-                              "--summary", tmp_path / "monitor.json", *client)
+        world = hosts.start(
+            1,
+            log,
+            "world",
+            "paper",
+            "--ticks",
+            60,
+            "--run",
+            "hosts",
+            "--monitors",
+            1,
+            "--summary",
+            tmp_path / "world.json",
+            "--start-timeout",
+            60,
+            *client,
+        )
+        monitor = hosts.start(
+            1,
+            log,
+            "monitor",
+            "--run",
+            "hosts",
+            "--out",
+            tmp_path / "hosts.mcap",
+            "--summary",
+            tmp_path / "monitor.json",
+            *client,
+        )
         for robots in ("0-15", "16-31"):
             hosts.start(2, log, "agent", "--run", "hosts", "--robots", robots, *client)
         codes = world.wait(timeout=240), monitor.wait(timeout=120)
     output = (tmp_path / "hosts.log").read_text(errors="replace")[-3000:]
     assert codes == (0, 0), output
-    status, summary = json.loads((tmp_path / "world.json").read_text()), json.loads((tmp_path / "monitor.json").read_text())
+    status, summary = (
+        json.loads((tmp_path / "world.json").read_text()),
+        json.loads((tmp_path / "monitor.json").read_text()),
+    )
     assert status["phase"] == "done" and status["tick"] == 60 and status["held_steps"] == 0, output
     assert summary["phase"] == "done" and summary["agents"] == 2 and summary["states_recorded"] == 61
     assert summary["audited"] == 60 * 32 and summary["unaudited"] == 0 and summary["violations"] == 0

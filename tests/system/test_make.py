@@ -4,7 +4,6 @@ import json
 import subprocess
 
 import pytest
-
 from conftest import ROOT, messages
 
 
@@ -17,8 +16,9 @@ def test_make_help_lists_every_target():
 @pytest.mark.process
 @pytest.mark.slow
 def test_make_run_runs_the_paper_scenario_end_to_end(tmp_path):
-    proc = subprocess.run(["make", "run", f"RUNS={tmp_path}", "ARGS=--quiet"], cwd=ROOT, capture_output=True,
-                          text=True, timeout=900)
+    proc = subprocess.run(
+        ["make", "run", f"RUNS={tmp_path}", "ARGS=--quiet"], cwd=ROOT, capture_output=True, text=True, timeout=900
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = json.loads((tmp_path / "paper.json").read_text())
     assert summary["robots"] == 32 and summary["ticks"] == 4633 and summary["states_recorded"] == 4634

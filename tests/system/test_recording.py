@@ -9,23 +9,42 @@ import time
 
 import jsonschema
 import pytest
+from conftest import ROOT, processes_of, tether
 from mcap.reader import NonSeekingReader, make_reader
 
-from conftest import ROOT, processes_of, tether
 from tether.launch import free_port
 
 sys.path.insert(0, str(ROOT / "tests" / "monitor"))
-from foxglove_rules import problems  # noqa: E402
-from protobuf_mirror import decode  # noqa: E402
+from foxglove_rules import problems
+from protobuf_mirror import decode
 
 pytestmark = pytest.mark.process
-ENTITY = {"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes", "spheres",
-          "cylinders", "lines", "triangles", "texts", "models"}
+ENTITY = {
+    "timestamp",
+    "frame_id",
+    "id",
+    "lifetime",
+    "frame_locked",
+    "metadata",
+    "arrows",
+    "cubes",
+    "spheres",
+    "cylinders",
+    "lines",
+    "triangles",
+    "texts",
+    "models",
+}
 
 
 def start(*args, **kwargs):
-    return subprocess.Popen([sys.executable, "-m", "tether", *map(str, args)], cwd=ROOT, stdin=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, **kwargs)
+    return subprocess.Popen(
+        [sys.executable, "-m", "tether", *map(str, args)],
+        cwd=ROOT,
+        stdin=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        **kwargs,
+    )
 
 
 def reap(*procs):
@@ -37,8 +56,9 @@ def reap(*procs):
 
 def test_a_recorded_run_opens_in_foxglove_and_validates(tmp_path):
     out, summary = tmp_path / "run.mcap", tmp_path / "run.json"
-    proc = tether("run", "paper", "--ticks", 40, "--run", "rec1", "--out", out, "--summary", summary, "--quiet",
-                  "--ranges")
+    proc = tether(
+        "run", "paper", "--ticks", 40, "--run", "rec1", "--out", out, "--summary", summary, "--quiet", "--ranges"
+    )
     result = json.loads(summary.read_text())
     assert "violations" in proc.stdout and "unaudited" in proc.stdout
     assert result["violations"] == 0 and result["unaudited"] == 0 and result["audited"] == 32 * 40
@@ -59,17 +79,25 @@ def test_a_recorded_run_opens_in_foxglove_and_validates(tmp_path):
             validators[schema.id].validate(data)
             if channel.topic == "/scene":
                 assert schema.name == "foxglove.SceneUpdate"
-                assert all(ENTITY <= set(e) for e in data["entities"])
+                assert all(set(e) >= ENTITY for e in data["entities"])
                 scenes += 1
             if channel.topic == "/monitor/events":
                 assert schema.name == "foxglove.Log"
         metadata = {m.name: m.metadata for m in reader.iter_metadata()}
     topics = {c.topic for c in stats.channels.values()}
-    assert {"/world/state", "/monitor/connectivity", "/scene", "/monitor/events", "/world/status",
-            "/robot/r000/reading", "/robot/r031/command"} <= topics
+    assert {
+        "/world/state",
+        "/monitor/connectivity",
+        "/scene",
+        "/monitor/events",
+        "/world/status",
+        "/robot/r000/reading",
+        "/robot/r031/command",
+    } <= topics
     assert scenes >= 41
-    assert mirrored == {(f"/robot/r{i:03d}/{kind}", t) for i in range(32) for kind in ("reading", "command")
-                        for t in range(40)}
+    assert mirrored == {
+        (f"/robot/r{i:03d}/{kind}", t) for i in range(32) for kind in ("reading", "command") for t in range(40)
+    }
     assert {"run", "scenario", "params", "versions", "recording", "summary"} <= set(metadata)
     assert json.loads(metadata["run"]["seed"]) == 0 and "eclipse-zenoh" in metadata["versions"]
     shown = tether("inspect", out, "--json")
@@ -81,15 +109,68 @@ def test_a_recorded_run_opens_in_foxglove_and_validates(tmp_path):
 def test_the_audit_catches_a_misbehaving_agent_and_names_its_robots(tmp_path):
     run, world_at, monitor_at = "bad1", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     out, summary = tmp_path / "bad.mcap", tmp_path / "bad.json"
-    world = start("world", "paper", "--bound", "strict", "--ticks", 50, "--run", run, "--listen", world_at,
-                  "--monitors", 1, "--deadline", 0.5, stdout=subprocess.DEVNULL)
-    monitor = start("monitor", "--run", run, "--listen", monitor_at, "--connect", world_at, "--out", out,
-                    "--summary", summary, "--no-mirror", stdout=subprocess.DEVNULL)
-    good = start("agent", "--run", run, "--robots", "0-23", "--listen", "tcp/127.0.0.1:0", "--connect", world_at,
-                 "--connect", monitor_at, stdout=subprocess.DEVNULL)
-    bad = subprocess.Popen([sys.executable, ROOT / "tests" / "system" / "misbehaving_agent.py", run, "24-31", "3",
-                            "bad", world_at, monitor_at], cwd=ROOT, stdin=subprocess.DEVNULL,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    world = start(
+        "world",
+        "paper",
+        "--bound",
+        "strict",
+        "--ticks",
+        50,
+        "--run",
+        run,
+        "--listen",
+        world_at,
+        "--monitors",
+        1,
+        "--deadline",
+        0.5,
+        stdout=subprocess.DEVNULL,
+    )
+    monitor = start(
+        "monitor",
+        "--run",
+        run,
+        "--listen",
+        monitor_at,
+        "--connect",
+        world_at,
+        "--out",
+        out,
+        "--summary",
+        summary,
+        "--no-mirror",
+        stdout=subprocess.DEVNULL,
+    )
+    good = start(
+        "agent",
+        "--run",
+        run,
+        "--robots",
+        "0-23",
+        "--listen",
+        "tcp/127.0.0.1:0",
+        "--connect",
+        world_at,
+        "--connect",
+        monitor_at,
+        stdout=subprocess.DEVNULL,
+    )
+    bad = subprocess.Popen(
+        [
+            sys.executable,
+            ROOT / "tests" / "system" / "misbehaving_agent.py",
+            run,
+            "24-31",
+            "3",
+            "bad",
+            world_at,
+            monitor_at,
+        ],
+        cwd=ROOT,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         assert world.wait(120) == 0 and monitor.wait(60) == 0
         assert good.wait(30) == 0 and bad.wait(30) == 0
@@ -106,14 +187,60 @@ def test_the_audit_catches_a_misbehaving_agent_and_names_its_robots(tmp_path):
 
 @pytest.mark.parametrize("audit_processes", [0, 1])  # the loop writes the log itself, or a log writer does
 def test_a_log_survives_its_monitor_being_killed(tmp_path, audit_processes):
-    run, world_at, monitor_at = f"kill9x{audit_processes}", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
+    run, world_at, monitor_at = (
+        f"kill9x{audit_processes}",
+        f"tcp/127.0.0.1:{free_port()}",
+        f"tcp/127.0.0.1:{free_port()}",
+    )
     out = tmp_path / "killed.mcap"
-    world = start("world", "paper", "--ticks", 700, "--run", run, "--listen", world_at, "--monitors", 1,
-                  "--deadline", 0.5, "--progress", stdout=subprocess.PIPE, text=True)
-    monitor = start("monitor", "--run", run, "--listen", monitor_at, "--connect", world_at, "--out", out,
-                    "--audit-processes", audit_processes, stdout=subprocess.DEVNULL)
-    agents = [start("agent", "--run", run, "--robots", spec, "--listen", "tcp/127.0.0.1:0", "--connect", world_at,
-                    "--connect", monitor_at, stdout=subprocess.DEVNULL) for spec in ("0-15", "16-31")]
+    world = start(
+        "world",
+        "paper",
+        "--ticks",
+        700,
+        "--run",
+        run,
+        "--listen",
+        world_at,
+        "--monitors",
+        1,
+        "--deadline",
+        0.5,
+        "--progress",
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    monitor = start(
+        "monitor",
+        "--run",
+        run,
+        "--listen",
+        monitor_at,
+        "--connect",
+        world_at,
+        "--out",
+        out,
+        "--audit-processes",
+        audit_processes,
+        stdout=subprocess.DEVNULL,
+    )
+    agents = [
+        start(
+            "agent",
+            "--run",
+            run,
+            "--robots",
+            spec,
+            "--listen",
+            "tcp/127.0.0.1:0",
+            "--connect",
+            world_at,
+            "--connect",
+            monitor_at,
+            stdout=subprocess.DEVNULL,
+        )
+        for spec in ("0-15", "16-31")
+    ]
     try:
         killed = None
         for line in world.stdout:
@@ -136,8 +263,10 @@ def test_a_log_survives_its_monitor_being_killed(tmp_path, audit_processes):
         except Exception:
             pass  # the last chunk was cut mid-write
     last_ns, last_tick = states[-1]
-    print(f"killed at world tick {world_tick} ({rate} ticks/s); log up to tick {last_tick}, "
-          f"{(kill_ns - last_ns) / 1e9:.2f} s before the kill")
+    print(
+        f"killed at world tick {world_tick} ({rate} ticks/s); log up to tick {last_tick}, "
+        f"{(kill_ns - last_ns) / 1e9:.2f} s before the kill"
+    )
     assert [t for _, t in states] == list(range(last_tick + 1))
     # everything the monitor recorded up to about one second before the kill is there ...
     assert kill_ns - last_ns < 1.2e9, f"last recorded state {(kill_ns - last_ns) / 1e9:.2f} s before the kill"

@@ -4,8 +4,8 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import messages, positions, processes_of, tether
+
 from tether.scenario import resolve
 from tether.sim import simulate
 
@@ -14,12 +14,24 @@ pytestmark = pytest.mark.process
 
 def test_three_agents_end_to_end_summary_agrees_with_the_log(tmp_path):
     out, summary = tmp_path / "paper.mcap", tmp_path / "paper.json"
-    proc = tether("run", "paper", "--agents", 3, "--ticks", 40, "--run", "e2e3", "--out", out,
-                  "--summary", summary, "--quiet")
+    proc = tether(
+        "run", "paper", "--agents", 3, "--ticks", 40, "--run", "e2e3", "--out", out, "--summary", summary, "--quiet"
+    )
     result = json.loads(summary.read_text())
     assert "links_final" in proc.stdout
-    for key in ("robots", "ticks", "links_initial", "links_final", "link_breaks", "disconnected_ticks",
-                "held_steps", "rejected_messages", "wall_seconds", "ticks_per_second", "mcap"):
+    for key in (
+        "robots",
+        "ticks",
+        "links_initial",
+        "links_final",
+        "link_breaks",
+        "disconnected_ticks",
+        "held_steps",
+        "rejected_messages",
+        "wall_seconds",
+        "ticks_per_second",
+        "mcap",
+    ):
         assert key in result, key
     assert result["robots"] == 32 and result["ticks"] == 40 and result["states_recorded"] == 41
     # the run counts until the monitor has taken in the final status, too
@@ -38,7 +50,9 @@ def test_same_positions_with_one_agent_process_and_with_four(tmp_path):
     runs = {}
     for k in (1, 4):
         out = tmp_path / f"k{k}.mcap"
-        tether("run", "paper", "--agents", k, "--ticks", 30, "--seed", 11, "--run", f"split{k}", "--out", out, "--quiet")
+        tether(
+            "run", "paper", "--agents", k, "--ticks", 30, "--seed", 11, "--run", f"split{k}", "--out", out, "--quiet"
+        )
         runs[k], ticks = positions(out)
         assert ticks == list(range(31))
     np.testing.assert_array_equal(runs[1], runs[4])

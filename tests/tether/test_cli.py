@@ -51,12 +51,15 @@ def test_the_command_runs_openblas_on_one_thread_unless_told_otherwise():
     import subprocess
     import sys
 
-    probe = "import tether.cli, numpy, os; print(os.environ['OPENBLAS_NUM_THREADS'], len(os.listdir('/proc/self/task')))"
+    probe = (
+        "import tether.cli, numpy, os; print(os.environ['OPENBLAS_NUM_THREADS'], len(os.listdir('/proc/self/task')))"
+    )
     env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
 
     def threads(**extra) -> str:
-        return subprocess.run([sys.executable, "-c", probe], env={**env, **extra}, capture_output=True, text=True,
-                              check=True).stdout.strip()
+        return subprocess.run(
+            [sys.executable, "-c", probe], env={**env, **extra}, capture_output=True, text=True, check=True
+        ).stdout.strip()
 
     assert threads() == "1 1"
     assert threads(OPENBLAS_NUM_THREADS="2") == "2 2"

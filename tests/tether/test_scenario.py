@@ -82,7 +82,15 @@ def test_paper_3d_and_deadlock_builtins():
 
 def test_builtin_overrides():
     s = builtin("paper", seed=3, ticks=10, d0=8.0, params={"gain": 0.05}, leader=None)
-    assert (s.seed, s.ticks, s.params.d0, s.params.gain, s.leader, s.turns, s.arena) == (3, 10, 8.0, 0.05, None, (), None)
+    assert (s.seed, s.ticks, s.params.d0, s.params.gain, s.leader, s.turns, s.arena) == (
+        3,
+        10,
+        8.0,
+        0.05,
+        None,
+        (),
+        None,
+    )
     assert builtin("paper", robots=40, links=200).initial_links == pytest.approx(200, abs=3)
     assert builtin("paper", heading=90.0).heading == pytest.approx([0, 1])
     with pytest.raises(ScenarioError) as e:
@@ -158,17 +166,20 @@ BAD = [
     ("arena misses leader", GOOD.replace("[-5, 30]", "[5, 30]"), "leader.arena"),
     ("arena min >= max", GOOD.replace("[-5, 5]", "[5, -5]"), "leader.arena[1]"),
     ("zero heading", GOOD.replace("heading = 90", "heading = [0, 0]"), "leader.heading"),
-    ("3D angle heading", GOOD.replace("dim = 2", "dim = 3").replace("[0, 0], [10, 0], [20, 0]",
-                                                                   "[0, 0, 0], [10, 0, 0], [20, 0, 0]"), "leader.heading"),
+    (
+        "3D angle heading",
+        GOOD.replace("dim = 2", "dim = 3").replace("[0, 0], [10, 0], [20, 0]", "[0, 0, 0], [10, 0, 0], [20, 0, 0]"),
+        "leader.heading",
+    ),
     ("both positions and generator", GOOD + '[generator]\nkind = "lattice"\nrows = 2\ncols = 2\n', "positions"),
     ("unknown generator kind", 'dim = 2\n[generator]\nkind = "spiral"\n', "generator.kind"),
     ("generator bad links", '[generator]\nkind = "scatter"\nrobots = 10\nlinks = 3\n', "generator.links"),
     ("generator missing links", '[generator]\nkind = "scatter"\nrobots = 10\n', "generator.links"),
     ("generator unknown key", '[generator]\nkind = "lattice"\nrows = 2\ncols = 2\nlinks = 3\n', "generator.links"),
     ("bad body frames", 'body_frames = "tilted"\npositions = [[0, 0]]\n', "body_frames"),
-    ("negative seed", 'seed = -1\npositions = [[0, 0]]\n', "seed"),
-    ("coincident robots", 'positions = [[0, 0], [0, 0]]\n', "positions[1]"),
-    ("turns without leader", 'positions = [[0, 0]]\n[leader]\nturns = [[1, 0.0]]\n', "leader.turns"),
+    ("negative seed", "seed = -1\npositions = [[0, 0]]\n", "seed"),
+    ("coincident robots", "positions = [[0, 0], [0, 0]]\n", "positions[1]"),
+    ("turns without leader", "positions = [[0, 0]]\n[leader]\nturns = [[1, 0.0]]\n", "leader.turns"),
     ("bad name", 'name = "a b"\npositions = [[0, 0]]\n', "name"),
     ("not toml", "positions = [[0, 0]\n", "file"),
 ]
@@ -191,7 +202,7 @@ def test_params_errors_keep_their_class(tmp_path):
 
 def test_disconnected_message_counts_components(tmp_path):
     with pytest.raises(ScenarioError, match="3 robots form 2 components"):
-        load(write(tmp_path, 'positions = [[0, 0], [10, 0], [40, 0]]\n'))
+        load(write(tmp_path, "positions = [[0, 0], [10, 0], [40, 0]]\n"))
 
 
 def test_missing_file():

@@ -11,8 +11,9 @@ from tether.wire.codec import pack
 
 def test_reading_round_trip_2d_and_3d():
     for dim in (2, 3):
-        r = Reading(7, dim, np.array([1.0, 2.5]), np.arange(2 * (dim - 1), dtype=float).reshape(2, dim - 1),
-                    np.eye(dim)[0])
+        r = Reading(
+            7, dim, np.array([1.0, 2.5]), np.arange(2 * (dim - 1), dtype=float).reshape(2, dim - 1), np.eye(dim)[0]
+        )
         back = Reading.decode(r.encode())
         assert back.tick == 7 and back.dim == dim
         np.testing.assert_array_equal(back.ranges, r.ranges)
@@ -44,19 +45,28 @@ def test_other_messages_round_trip():
     assert AgentStats.decode(a.encode()) == a
 
 
-@pytest.mark.parametrize("payload, reason", [
-    (b"\xc1garbage", Rejection.UNDECODABLE),
-    (msgpack.packb([1, 2]), Rejection.UNDECODABLE),
-    (msgpack.packb({"v": 99, "kind": "command"}), Rejection.VERSION),
-    (pack("reading", {"tick": 1, "dim": 2, "step": b""}), Rejection.SCHEMA),
-    (pack("command", {"tick": 1, "dim": 2, "agent": "a"}), Rejection.SCHEMA),
-    (pack("command", {"tick": 1, "dim": 4, "step": b"", "agent": "a"}), Rejection.SCHEMA),
-    (pack("command", {"tick": 1, "dim": 2, "step": b"123", "agent": "a"}), Rejection.SCHEMA),
-    (pack("command", {"tick": -1, "dim": 2, "step": np.zeros(2).tobytes(), "agent": "a"}), Rejection.SCHEMA),
-    (pack("command", {"tick": True, "dim": 2, "step": np.zeros(2).tobytes(), "agent": "a"}), Rejection.SCHEMA),
-    (pack("command", {"tick": 1, "dim": 2, "step": np.array([math.nan, 0]).tobytes(), "agent": "a"}), Rejection.NON_FINITE),
-    (pack("command", {"tick": 1, "dim": 2, "step": np.array([math.inf, 0]).tobytes(), "agent": "a"}), Rejection.NON_FINITE),
-])
+@pytest.mark.parametrize(
+    "payload, reason",
+    [
+        (b"\xc1garbage", Rejection.UNDECODABLE),
+        (msgpack.packb([1, 2]), Rejection.UNDECODABLE),
+        (msgpack.packb({"v": 99, "kind": "command"}), Rejection.VERSION),
+        (pack("reading", {"tick": 1, "dim": 2, "step": b""}), Rejection.SCHEMA),
+        (pack("command", {"tick": 1, "dim": 2, "agent": "a"}), Rejection.SCHEMA),
+        (pack("command", {"tick": 1, "dim": 4, "step": b"", "agent": "a"}), Rejection.SCHEMA),
+        (pack("command", {"tick": 1, "dim": 2, "step": b"123", "agent": "a"}), Rejection.SCHEMA),
+        (pack("command", {"tick": -1, "dim": 2, "step": np.zeros(2).tobytes(), "agent": "a"}), Rejection.SCHEMA),
+        (pack("command", {"tick": True, "dim": 2, "step": np.zeros(2).tobytes(), "agent": "a"}), Rejection.SCHEMA),
+        (
+            pack("command", {"tick": 1, "dim": 2, "step": np.array([math.nan, 0]).tobytes(), "agent": "a"}),
+            Rejection.NON_FINITE,
+        ),
+        (
+            pack("command", {"tick": 1, "dim": 2, "step": np.array([math.inf, 0]).tobytes(), "agent": "a"}),
+            Rejection.NON_FINITE,
+        ),
+    ],
+)
 def test_bad_commands_are_typed_rejections(payload, reason):
     with pytest.raises(WireError) as err:
         Command.decode(payload)

@@ -5,12 +5,12 @@ import math
 import msgpack
 import numpy as np
 import pytest
+from world.model import initial, observation, setup
 
 from tether.errors import WireError
 from tether.scenario import resolve
 from tether.wire import Command, Reading
 from tether.wire.batch import decode_commands, decode_readings, encode_readings
-from world.model import initial, observation, setup
 
 
 def tick_readings(name: str = "paper", **overrides):
@@ -41,24 +41,24 @@ MALFORMED = [
     b"\xc1 not msgpack",
     msgpack.packb([1, 2, 3]),
     msgpack.packb({"v": 2, "kind": "reading"}),
-    pack(tick=1, dim=2, ranges=f8(1.0, 2.0), bearings=f8(0.1)),           # rows do not match
+    pack(tick=1, dim=2, ranges=f8(1.0, 2.0), bearings=f8(0.1)),  # rows do not match
     pack(tick=1, dim=2, ranges=f8(1.0, math.nan), bearings=f8(0.1, 0.2)),  # NaN range
-    pack(tick=1, dim=2, ranges=f8(1.0, -2.0), bearings=f8(0.1, 0.2)),      # negative range
-    pack(tick=1, dim=2, ranges=f8(1.0), bearings=f8(math.inf)),            # inf bearing
+    pack(tick=1, dim=2, ranges=f8(1.0, -2.0), bearings=f8(0.1, 0.2)),  # negative range
+    pack(tick=1, dim=2, ranges=f8(1.0), bearings=f8(math.inf)),  # inf bearing
     pack(tick=1, dim=2, ranges=f8(1.0), bearings=f8(0.1), goal=f8(1.0, math.nan)),
-    pack(tick=1, dim=2, ranges=f8(1.0), bearings=f8(0.1), goal=f8(1.0)),   # goal of the wrong width
+    pack(tick=1, dim=2, ranges=f8(1.0), bearings=f8(0.1), goal=f8(1.0)),  # goal of the wrong width
     pack(tick=-1, dim=2, ranges=f8(1.0), bearings=f8(0.1)),
     pack(tick=True, dim=2, ranges=f8(1.0), bearings=f8(0.1)),
     pack(tick=1.0, dim=2, ranges=f8(1.0), bearings=f8(0.1)),
     pack(tick=1, dim=2.0, ranges=f8(1.0), bearings=f8(0.1)),
     pack(tick=1, dim=4, ranges=f8(1.0), bearings=f8(0.1)),
-    pack(tick=1, dim=3, ranges=f8(1.0), bearings=f8(0.1, 0.2)),            # a 3D reading in a 2D run
+    pack(tick=1, dim=3, ranges=f8(1.0), bearings=f8(0.1, 0.2)),  # a 3D reading in a 2D run
     pack(tick=1, dim=2, ranges="text", bearings=f8(0.1)),
     pack(tick=1, dim=2, ranges=f8(1.0)[:5], bearings=f8(0.1)),
 ]
 ACCEPTED = [
-    pack(tick=1, dim=2, ranges=b"", bearings=b""),                          # no neighbours
-    pack(tick=1, dim=2, ranges=f8(1.0), bearings=f8(0.1), goal=None),       # an explicit null goal
+    pack(tick=1, dim=2, ranges=b"", bearings=b""),  # no neighbours
+    pack(tick=1, dim=2, ranges=f8(1.0), bearings=f8(0.1), goal=None),  # an explicit null goal
     pack(tick=3, dim=2, ranges=f8(0.0, 5.5), bearings=f8(-3.0, 3.0), goal=f8(0.6, 0.8)),
 ]
 
@@ -111,15 +111,15 @@ BAD_COMMANDS = [
     msgpack.packb({"v": 1, "kind": "reading", "tick": 1}),
     command(tick=1, dim=2, step=f8(1.0, math.nan), agent="a"),
     command(tick=1, dim=2, step=f8(math.inf, 0.0), agent="a"),
-    command(tick=1, dim=2, step=f8(1.0), agent="a"),                 # one number short
+    command(tick=1, dim=2, step=f8(1.0), agent="a"),  # one number short
     command(tick=-1, dim=2, step=f8(1.0, 0.0), agent="a"),
     command(tick=True, dim=2, step=f8(1.0, 0.0), agent="a"),
     command(tick=1, dim=2.0, step=f8(1.0, 0.0), agent="a"),
     command(tick=1, dim=2, step=f8(1.0, 0.0), agent=7),
-    command(tick=1, dim=2, step=f8(1.0, 0.0)),                       # no agent
+    command(tick=1, dim=2, step=f8(1.0, 0.0)),  # no agent
 ]
 ODD_COMMANDS = [
-    command(tick=1, dim=3, step=f8(1.0, 0.0, 2.0), agent="a"),       # a 3D command in a 2D run
+    command(tick=1, dim=3, step=f8(1.0, 0.0, 2.0), agent="a"),  # a 3D command in a 2D run
     command(tick=0, dim=2, step=f8(-0.0, 5e-324), agent="", extra=1),
 ]
 

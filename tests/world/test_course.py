@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from world.course import Course, next_heading, path, reflect, scheduled
 
 from tether.scenario import builtin
-from world.course import Course, next_heading, path, reflect, scheduled
 
 BOX2 = np.array([[0.0, 10.0], [0.0, 10.0]])
 BOX3 = np.array([[0.0, 10.0], [0.0, 10.0], [0.0, 10.0]])
@@ -52,7 +52,7 @@ def test_reflects_off_each_wall_2d(axis, side):
 @pytest.mark.parametrize("side", [0, 1])
 def test_reflects_off_each_wall_3d(axis, side):
     position = np.full(3, 5.0)
-    position[axis] = 10.05 if side else -0.05          # already outside
+    position[axis] = 10.05 if side else -0.05  # already outside
     h = unit(1, 1, 1)
     h[axis] = abs(h[axis]) * (1 if side else -1)
     out = next_heading(Course(h, (), BOX3, 0.3), 0, position, h)
@@ -62,7 +62,7 @@ def test_reflects_off_each_wall_3d(axis, side):
 
 def test_no_reflection_when_step_stays_inside_or_points_inward():
     h = unit(-1, 0)
-    assert reflect(BOX2, [0.5, 5], h, 0.3) == pytest.approx(h)       # 0.5 - 0.3 stays inside
+    assert reflect(BOX2, [0.5, 5], h, 0.3) == pytest.approx(h)  # 0.5 - 0.3 stays inside
     assert reflect(BOX2, [-1.0, 5], unit(1, 0), 0.3) == pytest.approx([1, 0])  # outside but heading in
     assert reflect(BOX2, [0.2, 5], h, 0.3) == pytest.approx([1, 0])  # would cross x = 0
 

@@ -30,11 +30,14 @@ def test_accepts_current_tick_from_the_claimant_and_holds_the_rest():
     np.testing.assert_array_equal(col.steps[0], [0.1, 0.2])
 
 
-@pytest.mark.parametrize("kwargs, reason", [
-    ({"tick": 1}, Rejection.WRONG_TICK),
-    ({"agent": "a2"}, Rejection.NOT_CLAIMANT),
-    ({"step": (1.0, 2.0, 3.0)}, Rejection.SCHEMA),
-])
+@pytest.mark.parametrize(
+    "kwargs, reason",
+    [
+        ({"tick": 1}, Rejection.WRONG_TICK),
+        ({"agent": "a2"}, Rejection.NOT_CLAIMANT),
+        ({"step": (1.0, 2.0, 3.0)}, Rejection.SCHEMA),
+    ],
+)
 def test_rejects_with_a_reason(kwargs, reason):
     col = Collector(RUN, 0, 2, claims())
     with pytest.raises(WireError) as err:
@@ -83,11 +86,21 @@ def test_smaller_agent_id_owns_a_contested_robot_and_leaving_releases_it():
 
 def test_a_batch_is_judged_as_each_command_alone():
     good = lambda robot, agent="a1", tick=0, step=(0.1, 0.2): (  # noqa: E731
-        keys.command(RUN, keys.rid(robot, 3)), Command(tick, np.array(step), agent).encode())
-    samples = [good(0), (keys.command(RUN, "r099"), good(0)[1]), good(1, tick=3), (keys.command(RUN, "r001"), b"\x00"),
-               good(0, step=(5.0, 5.0)), good(2, agent="a1"), good(2, agent="a2", step=(1.0, 2.0, 3.0)),
-               (keys.command(RUN, "r001"), Command(0, np.array([np.nan, 0.0]), "a1").encode()),
-               ("tether/other/command/r001", good(1)[1]), good(2, agent="a2")]
+        keys.command(RUN, keys.rid(robot, 3)),
+        Command(tick, np.array(step), agent).encode(),
+    )
+    samples = [
+        good(0),
+        (keys.command(RUN, "r099"), good(0)[1]),
+        good(1, tick=3),
+        (keys.command(RUN, "r001"), b"\x00"),
+        good(0, step=(5.0, 5.0)),
+        good(2, agent="a1"),
+        good(2, agent="a2", step=(1.0, 2.0, 3.0)),
+        (keys.command(RUN, "r001"), Command(0, np.array([np.nan, 0.0]), "a1").encode()),
+        ("tether/other/command/r001", good(1)[1]),
+        good(2, agent="a2"),
+    ]
     alone, batch = Collector(RUN, 0, 2, claims()), Collector(RUN, 0, 2, claims())
     expected = []
     for key, payload in samples:

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
+from world.sensing import body_frames, observe, to_body, to_world
 
 from tether import geometry, rng
 from tether.params import Params
-from world.sensing import body_frames, observe, to_body, to_world
 
 
 def cartesian(ranges, bearings):

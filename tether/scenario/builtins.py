@@ -8,34 +8,54 @@ import math
 from pathlib import Path
 
 from tether.errors import ScenarioError
-from tether.scenario.model import Scenario
 from tether.params import Params
+from tether.scenario.model import Scenario
 from tether.scenario.parse import GENERATORS, LEADER, PARAM_FIELDS, TOP, from_dict, read
 
 PAPER_TURNS = [[700, 50.0], [1500, 170.0], [2300, 280.0], [3000, 30.0], [3700, 210.0], [4200, 120.0]]
 PAPER_ARENA = [[-60.0, 180.0], [-60.0, 120.0]]
 
 PAPER = {
-    "name": "paper", "dim": 2, "ticks": 4633, "seed": 0, "body_frames": "random",
+    "name": "paper",
+    "dim": 2,
+    "ticks": 4633,
+    "seed": 0,
+    "body_frames": "random",
     "params": {"bound": "corner", "leader_speed": 0.3},
     "generator": {"kind": "scatter", "robots": 32, "links": 167},
     "leader": {"index": -1, "heading": 0.0, "turns": PAPER_TURNS, "arena": PAPER_ARENA},
 }
 
 DEADLOCK = {
-    "name": "deadlock", "dim": 2, "ticks": 200, "seed": 0, "body_frames": "random", "noise": "none",
+    "name": "deadlock",
+    "dim": 2,
+    "ticks": 200,
+    "seed": 0,
+    "body_frames": "random",
+    "noise": "none",
     "params": {"bound": "strict"},
     "generator": {"kind": "lattice", "rows": 4, "cols": 4},
 }
 
 PAPER_3D = {
-    "name": "paper-3d", "dim": 3, "ticks": 4633, "seed": 0, "body_frames": "random",
+    "name": "paper-3d",
+    "dim": 3,
+    "ticks": 4633,
+    "seed": 0,
+    "body_frames": "random",
     "params": {"bound": "corner", "leader_speed": 0.3},
     "generator": {"kind": "scatter", "robots": 32, "links": 167},
     "leader": {
-        "index": -1, "heading": [1.0, 0.0, 0.2],
-        "turns": [[700, [1.0, 1.0, 0.5]], [1500, [-1.0, 0.3, -0.4]], [2300, [0.2, -1.0, 0.6]],
-                  [3000, [1.0, 0.2, -0.8]], [3700, [-0.7, -0.5, 0.5]], [4200, [0.3, 1.0, 0.1]]],
+        "index": -1,
+        "heading": [1.0, 0.0, 0.2],
+        "turns": [
+            [700, [1.0, 1.0, 0.5]],
+            [1500, [-1.0, 0.3, -0.4]],
+            [2300, [0.2, -1.0, 0.6]],
+            [3000, [1.0, 0.2, -0.8]],
+            [3700, [-0.7, -0.5, 0.5]],
+            [4200, [0.3, 1.0, 0.1]],
+        ],
         "arena": [[-60.0, 180.0], [-60.0, 120.0], [-50.0, 70.0]],
     },
 }

@@ -85,8 +85,14 @@ def vector(value, field: str, dim: int) -> np.ndarray:
 
 def matrix(value, field: str, width: int) -> np.ndarray:
     """A non-empty (rows, width) float array, validated row by row (fast path for clean arrays)."""
-    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf" and value.ndim == 2 \
-            and value.shape[1] == width and len(value) and np.isfinite(value).all():
+    if (
+        isinstance(value, np.ndarray)
+        and value.dtype.kind in "iuf"
+        and value.ndim == 2
+        and value.shape[1] == width
+        and len(value)
+        and np.isfinite(value).all()
+    ):
         return np.array(value, dtype=float)
     rows = sequence(value, field)
     if not rows:

@@ -14,10 +14,10 @@ from tether import geometry
 from tether import rng as streams
 from tether.errors import ScenarioError
 
-TOLERANCE = 3      # accept a scatter whose link count is within this of the target
-ATTEMPTS = 8       # fresh samples tried before settling for the closest one
-REFINES = 24       # size corrections per sample after long spanning-tree edges are contracted
-REACH = 0.9        # a contracted edge ends REACH·d_max long
+TOLERANCE = 3  # accept a scatter whose link count is within this of the target
+ATTEMPTS = 8  # fresh samples tried before settling for the closest one
+REFINES = 24  # size corrections per sample after long spanning-tree edges are contracted
+REACH = 0.9  # a contracted edge ends REACH·d_max long
 
 
 def lattice(rows: int, cols: int, spacing: float, layers: int | None = None) -> np.ndarray:
@@ -62,23 +62,26 @@ def contract(points: np.ndarray, parent: np.ndarray, radius: float) -> np.ndarra
     child's whole subtree (its internal distances stay): the result is connected at `radius`."""
     edge = points - points[parent]
     length = np.linalg.norm(edge, axis=1)
-    shift = np.where((length > radius)[:, None], -edge * (1 - REACH * radius / np.maximum(length, 1e-300))[:, None], 0.0)
+    shift = np.where(
+        (length > radius)[:, None], -edge * (1 - REACH * radius / np.maximum(length, 1e-300))[:, None], 0.0
+    )
     up = parent.copy()
-    while (up != 0).any():       # pointer jumping: each shift becomes the sum over its ancestors
+    while (up != 0).any():  # pointer jumping: each shift becomes the sum over its ancestors
         shift = shift + shift[up]
         up = up[up]
     return points + shift
 
 
-def scatter(robots: int, links: int, dim: int, d_max: float, seed: int,
-            box=None, center=None) -> np.ndarray:
+def scatter(robots: int, links: int, dim: int, d_max: float, seed: int, box=None, center=None) -> np.ndarray:
     """A connected scatter: uniform in a box (sides in proportion `box`, centred on `center`) sized
     so that the link count (pairs within d_max) is as close to `links` as practical, with any
     cut-off pieces pulled in along a spanning tree."""
     maximum = robots * (robots - 1) // 2
     if not robots - 1 <= links <= maximum:
-        raise ScenarioError("generator.links", f"a connected group of {robots} robots has between "
-                            f"{robots - 1} and {maximum} links, got {links}")
+        raise ScenarioError(
+            "generator.links",
+            f"a connected group of {robots} robots has between {robots - 1} and {maximum} links, got {links}",
+        )
     shape = np.ones(dim) if box is None else np.asarray(box, dtype=float) / max(box)
     center = np.zeros(dim) if center is None else np.asarray(center, dtype=float)
     if robots == 1:

@@ -65,12 +65,16 @@ class Scenario:
     def _leader(self, robots: int, put) -> None:
         heading = default_heading(self.dim) if self.heading is None else self.heading
         put("heading", checks.frozen(checks.direction(heading, "leader.heading", self.dim)))
-        turns = tuple(turn_of(t, f"leader.turns[{i}]", self.dim) for i, t in enumerate(checks.sequence(
-            self.turns, "leader.turns")))
+        turns = tuple(
+            turn_of(t, f"leader.turns[{i}]", self.dim)
+            for i, t in enumerate(checks.sequence(self.turns, "leader.turns"))
+        )
         for i in range(1, len(turns)):
             if turns[i][0] <= turns[i - 1][0]:
-                raise ScenarioError(f"leader.turns[{i}]", f"tick {turns[i][0]} must be greater than the "
-                                    f"previous turn's tick {turns[i - 1][0]}")
+                raise ScenarioError(
+                    f"leader.turns[{i}]",
+                    f"tick {turns[i][0]} must be greater than the previous turn's tick {turns[i - 1][0]}",
+                )
         put("turns", turns)
         if self.leader is None:
             if turns:
@@ -80,8 +84,9 @@ class Scenario:
             return
         index = checks.integer(self.leader, "leader.index")
         if not -robots <= index < robots:
-            raise ScenarioError("leader.index", f"must be in [{-robots}, {robots - 1}] for {robots} robots, "
-                                f"got {index}")
+            raise ScenarioError(
+                "leader.index", f"must be in [{-robots}, {robots - 1}] for {robots} robots, got {index}"
+            )
         put("leader", index % robots)
         if self.arena is not None:
             put("arena", checks.frozen(arena_of(self.arena, self.dim, self.positions[index % robots])))
@@ -98,11 +103,17 @@ class Scenario:
     def to_dict(self) -> dict:
         """Plain lists, floats and ints (JSON/msgpack-friendly); `from_dict` rebuilds this scenario."""
         return {
-            "name": self.name, "dim": self.dim, "ticks": self.ticks, "seed": self.seed,
-            "body_frames": self.body_frames, "noise": self.noise, "params": self.params.to_dict(),
+            "name": self.name,
+            "dim": self.dim,
+            "ticks": self.ticks,
+            "seed": self.seed,
+            "body_frames": self.body_frames,
+            "noise": self.noise,
+            "params": self.params.to_dict(),
             "positions": self.positions.tolist(),
             "leader": {
-                "index": self.leader, "heading": self.heading.tolist(),
+                "index": self.leader,
+                "heading": self.heading.tolist(),
                 "turns": [[tick, h.tolist()] for tick, h in self.turns],
                 "arena": None if self.arena is None else self.arena.tolist(),
             },
@@ -127,8 +138,11 @@ def arena_of(value, dim: int, leader_position: np.ndarray) -> np.ndarray:
             raise ScenarioError(f"leader.arena[{k}]", f"min must be < max, got [{low:g}, {high:g}]")
     outside = (leader_position < arena[:, 0]) | (leader_position > arena[:, 1])
     if outside.any():
-        raise ScenarioError("leader.arena", f"must contain the leader's initial position "
-                            f"{np.round(leader_position, 6).tolist()} (outside on axis {int(np.argmax(outside))})")
+        raise ScenarioError(
+            "leader.arena",
+            f"must contain the leader's initial position "
+            f"{np.round(leader_position, 6).tolist()} (outside on axis {int(np.argmax(outside))})",
+        )
     return arena
 
 
@@ -144,7 +158,10 @@ def check_group(positions: np.ndarray, d_max: float) -> None:
         sizes = np.bincount(labels)
         smallest = int(np.argmin(sizes))
         cut = np.flatnonzero(labels == smallest)[:5].tolist()
-        raise ScenarioError("positions", f"initial group is disconnected at d_max = {d_max:g}: {robots} robots "
-                            f"form {count} components (sizes {', '.join(map(str, sorted(sizes, reverse=True)[:8]))}"
-                            f"{', ...' if count > 8 else ''}); e.g. robots {cut} are cut off. Theorem 1 needs "
-                            f"a connected group at tick 0")
+        raise ScenarioError(
+            "positions",
+            f"initial group is disconnected at d_max = {d_max:g}: {robots} robots "
+            f"form {count} components (sizes {', '.join(map(str, sorted(sizes, reverse=True)[:8]))}"
+            f"{', ...' if count > 8 else ''}); e.g. robots {cut} are cut off. Theorem 1 needs "
+            f"a connected group at tick 0",
+        )

@@ -55,7 +55,9 @@ def from_dict(data: dict, source: str | None = None) -> Scenario:
 def params_of(data) -> Params:
     values = checks.table(data, "params", PARAM_FIELDS, TOP)
     for key, value in values.items():
-        values[key] = checks.text(value, f"params.{key}") if key in PARAM_TEXT else checks.number(value, f"params.{key}")
+        values[key] = (
+            checks.text(value, f"params.{key}") if key in PARAM_TEXT else checks.number(value, f"params.{key}")
+        )
     try:
         return Params(**values)
     except ParamsError as e:
@@ -79,10 +81,18 @@ def _build(data) -> Scenario:
         raise ScenarioError("positions", "missing: give positions = [[x, y], ...] or a [generator] table")
     leader = checks.table(top.get("leader", {}), "leader", LEADER, TOP)
     return Scenario(
-        name=top.get("name", "scenario"), dim=dim, params=params, positions=positions,
-        leader=leader.get("index"), heading=leader.get("heading"), turns=leader.get("turns", ()),
-        arena=leader.get("arena"), ticks=top.get("ticks", DEFAULT_TICKS), seed=seed,
-        body_frames=top.get("body_frames", "random"), noise=top.get("noise", "uniform"),
+        name=top.get("name", "scenario"),
+        dim=dim,
+        params=params,
+        positions=positions,
+        leader=leader.get("index"),
+        heading=leader.get("heading"),
+        turns=leader.get("turns", ()),
+        arena=leader.get("arena"),
+        ticks=top.get("ticks", DEFAULT_TICKS),
+        seed=seed,
+        body_frames=top.get("body_frames", "random"),
+        noise=top.get("noise", "uniform"),
     )
 
 
@@ -97,7 +107,7 @@ def generate(data, dim: int, params: Params, seed: int):
     if kind == "scatter":
         for key in ("robots", "links"):
             if key not in gen:
-                raise ScenarioError(f"generator.{key}", "missing (required by kind = \"scatter\")")
+                raise ScenarioError(f"generator.{key}", 'missing (required by kind = "scatter")')
         robots = checks.integer(gen["robots"], "generator.robots", low=1)
         links = checks.integer(gen["links"], "generator.links", low=0)
         box = None
@@ -109,7 +119,7 @@ def generate(data, dim: int, params: Params, seed: int):
         return scatter(robots, links, dim, params.d_max, seed, box=box, center=center)
     for key in ("rows", "cols"):
         if key not in gen:
-            raise ScenarioError(f"generator.{key}", "missing (required by kind = \"lattice\")")
+            raise ScenarioError(f"generator.{key}", 'missing (required by kind = "lattice")')
     rows = checks.integer(gen["rows"], "generator.rows", low=1)
     cols = checks.integer(gen["cols"], "generator.cols", low=1)
     spacing = checks.positive(gen["spacing"], "generator.spacing") if "spacing" in gen else params.d_m

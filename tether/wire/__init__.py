@@ -2,7 +2,23 @@
 
 from tether.wire import keys
 from tether.wire.codec import VERSION, Rejection
+from tether.wire.messages import AgentStats, RunInfo, State, Status
 from tether.wire.rejections import Rejections
-from tether.wire.messages import AgentStats, Command, Reading, RunInfo, State, Status
+from tether.wire.robots import CommandsIn, ReadingsIn, decode_commands, decode_readings, encode_command, encode_readings
 
-__all__ = ["keys", "VERSION", "Rejection", "Rejections", "AgentStats", "Command", "Reading", "RunInfo", "State", "Status"]
+__all__ = [
+    "VERSION",
+    "AgentStats",
+    "CommandsIn",
+    "ReadingsIn",
+    "Rejection",
+    "Rejections",
+    "RunInfo",
+    "State",
+    "Status",
+    "decode_commands",
+    "decode_readings",
+    "encode_command",
+    "encode_readings",
+    "keys",
+]

@@ -1,24 +1,38 @@
-"""Every zenoh key expression of a run. No key string is written anywhere else.
+"""Every zenoh key expression of a run, built and parsed here alone.
 
-Keys are grouped by the role that writes them, so router ACL rules can separate roles:
-the world puts `robot/*/reading` and `world/**`, agents put `robot/*/command` and `agent/**`
-and declare the `robot/*/claim/*` liveliness tokens, the monitor only subscribes.
+Keys are grouped by the role that writes them, so router ACL rules can separate roles: the world
+puts `robot/*/reading` and `world/**`, agents put `robot/*/command` and `agent/**` and declare
+the `robot/*/claim/*` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
+live view, puts `monitor/*/target`.
 """
 
 from __future__ import annotations
 
 import re
+from typing import NamedTuple
 
 ROOT = "tether"
-_RUN = re.compile(r"^[A-Za-z0-9_\-]{1,64}$")
+_NAME = re.compile(r"^[A-Za-z0-9_\-]{1,64}$")
 _ROBOT = re.compile(r"^r(\d+)$")
 
+READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS, MONITOR, TARGET = (
+    "reading",
+    "command",
+    "claim",
+    "state",
+    "status",
+    "info",
+    "stats",
+    "monitor",
+    "target",
+)
 
-def check_run(run: str) -> str:
-    """A run name is a single key chunk of letters, digits, '_' and '-'."""
-    if not _RUN.match(run):
-        raise ValueError(f"run name {run!r} must be 1-64 characters of [A-Za-z0-9_-]")
-    return run
+
+def check_name(name: str, what: str = "run name") -> str:
+    """A run, agent or monitor name is one key chunk of letters, digits, '_' and '-'."""
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ValueError(f"{what} {name!r} must be 1-64 characters of [A-Za-z0-9_-]")
+    return name
 
 
 def rid(index: int, robots: int) -> str:
@@ -87,19 +101,45 @@ def everything(run: str) -> str:
     return f"{ROOT}/{run}/**"
 
 
-def parse(key: str) -> tuple[str, str, str] | None:
-    """Split a concrete key into (run, kind, name): kind is 'reading', 'command', 'state',
-    'status', 'info', 'stats' or 'claim'; name is the robot id, agent id or ''."""
-    parts = key.split("/")
+class Key(NamedTuple):
+    """A concrete key of a run: its `kind` (READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS,
+    MONITOR), the robot id and index of a robot key, the agent of a claim or stats key, the
+    monitor's name of a monitor key."""
+
+    run: str
+    kind: str
+    rid: str = ""
+    robot: int | None = None
+    name: str = ""
+
+
+def parse(key: str) -> Key | None:
+    """The Key of a concrete key of the contract, or None for any other key."""
+    parts = str(key).split("/")
     if len(parts) < 4 or parts[0] != ROOT:
         return None
-    run = parts[1]
-    if parts[2] == "robot" and len(parts) == 5 and parts[4] in ("reading", "command"):
-        return run, parts[4], parts[3]
-    if parts[2] == "robot" and len(parts) == 6 and parts[4] == "claim":
-        return run, "claim", parts[3]
-    if parts[2] == "world" and len(parts) == 4 and parts[3] in ("state", "status", "info"):
-        return run, parts[3], ""
-    if parts[2] == "agent" and len(parts) == 5 and parts[4] == "stats":
-        return run, "stats", parts[3]
+    run, group = parts[1], parts[2]
+    if group == "robot" and len(parts) == 5 and parts[4] in (READING, COMMAND):
+        return Key(run, parts[4], parts[3], robot_index(parts[3]))
+    if group == "robot" and len(parts) == 6 and parts[4] == CLAIM:
+        return Key(run, CLAIM, parts[3], robot_index(parts[3]), parts[5])
+    if group == "world" and len(parts) == 4 and parts[3] in (STATE, STATUS, INFO):
+        return Key(run, parts[3])
+    if group == "world" and len(parts) == 4 and parts[3] == "alive":
+        return Key(run, "world")
+    if group == "agent" and len(parts) == 5 and parts[4] == STATS:
+        return Key(run, STATS, name=parts[3])
+    if group == "monitor" and len(parts) == 5 and parts[4] == "alive":
+        return Key(run, MONITOR, name=parts[3])
+    if group == "monitor" and len(parts) == 5 and parts[4] == TARGET:
+        return Key(run, TARGET, name=parts[3])
     return None
+
+
+def target(run: str, name: str) -> str:
+    """A new leader target, forwarded by monitor `name` from a live viewer to the world."""
+    return f"{ROOT}/{run}/monitor/{name}/target"
+
+
+def targets(run: str) -> str:
+    return f"{ROOT}/{run}/monitor/*/target"

@@ -55,7 +55,7 @@ class Course:
         put("speed", float(self.speed))
 
     @classmethod
-    def from_scenario(cls, scenario) -> "Course":
+    def from_scenario(cls, scenario) -> Course:
         return cls(scenario.heading, scenario.turns, scenario.arena, scenario.params.leader_speed)
 
 

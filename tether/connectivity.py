@@ -19,8 +19,13 @@ class Connectivity:
     pairs: np.ndarray
 
     def to_json(self) -> dict:
-        return {"tick": self.tick, "links": self.links, "components": self.components,
-                "broken_links": self.broken.tolist(), "lambda2": self.lambda2}
+        return {
+            "tick": self.tick,
+            "links": self.links,
+            "components": self.components,
+            "broken_links": self.broken.tolist(),
+            "lambda2": self.lambda2,
+        }
 
 
 SMALL = geometry.DENSE_LAMBDA2_MAX
@@ -36,8 +41,9 @@ def lambda2_every(robots: int) -> int:
     return 1 if robots <= EVERY_TICK_UP_TO else 10
 
 
-def check(tick: int, positions: np.ndarray, d_max: float, previous: np.ndarray | None,
-          with_lambda2: bool = True) -> Connectivity:
+def check(
+    tick: int, positions: np.ndarray, d_max: float, previous: np.ndarray | None, with_lambda2: bool = True
+) -> Connectivity:
     """Check one tick; `previous` are the links of the tick before (None at the first). Without
     `with_lambda2`, λ2 is NaN (not computed)."""
     robots = len(positions)
@@ -48,7 +54,7 @@ def check(tick: int, positions: np.ndarray, d_max: float, previous: np.ndarray |
     else:
         count = geometry.component_count(robots, pairs)
         value = (0.0 if count > 1 else geometry.lambda2(robots, pairs)) if with_lambda2 else float("nan")
-    return Connectivity(tick, int(len(pairs)), count, broken, value, pairs)
+    return Connectivity(tick, len(pairs), count, broken, value, pairs)
 
 
 def _spectrum(robots: int, pairs: np.ndarray) -> tuple[int, float]:
@@ -82,6 +88,10 @@ class Tally:
         self.max_components = max(self.max_components, c.components)
 
     def to_json(self) -> dict:
-        return {"links_initial": self.links_initial, "links_final": self.links_final,
-                "link_breaks": self.link_breaks, "disconnected_ticks": self.disconnected_ticks,
-                "max_components": self.max_components}
+        return {
+            "links_initial": self.links_initial,
+            "links_final": self.links_final,
+            "link_breaks": self.link_breaks,
+            "disconnected_ticks": self.disconnected_ticks,
+            "max_components": self.max_components,
+        }

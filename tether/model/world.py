@@ -8,9 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from tether import rng as streams
+from tether.model.course import Course, next_heading
+from tether.model.sensing import Observation, body_frames, observe, to_body, to_world
 from tether.params import Params
-from world.course import Course, next_heading
-from world.sensing import Observation, body_frames, observe, to_body, to_world
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,8 +42,9 @@ def setup(scenario, seed: int | None = None, noise: str | None = None) -> Setup:
     return Setup(scenario.params, frames, scenario.leader, course, seed, noise or scenario.noise)
 
 
-def initial(scenario, world: Setup, tick: int = 0, positions: np.ndarray | None = None,
-            heading: np.ndarray | None = None) -> WorldState:
+def initial(
+    scenario, world: Setup, tick: int = 0, positions: np.ndarray | None = None, heading: np.ndarray | None = None
+) -> WorldState:
     """State at `tick` (0, or a resumed tick with its logged positions and previous heading)."""
     positions = np.array(scenario.positions if positions is None else positions, dtype=float)
     if world.course is None:
@@ -52,23 +53,22 @@ def initial(scenario, world: Setup, tick: int = 0, positions: np.ndarray | None 
     return WorldState(tick, positions, next_heading(world.course, tick, positions[world.leader], previous))
 
 
-@dataclass(frozen=True, eq=False)
-class Sensed:
-    observation: Observation
-    goal: np.ndarray | None
-
-    def reading(self, robot: int, tick: int, leader: int | None):
-        return self.observation.reading(robot, tick, self.goal if robot == leader else None)
-
-
-def observation(world: Setup, state: WorldState) -> Sensed:
+def observation(world: Setup, state: WorldState) -> Observation:
     """Every robot's reading of this tick; the leader's alone carries its goal in body frame."""
-    sensed = observe(state.positions, world.frames, world.params, streams.sensing(world.seed, state.tick),
-                     noise=world.noise)
-    goal = None
+    robots, dim = state.positions.shape
+    goals, leaders = np.zeros((robots, dim)), np.zeros(robots, dtype=bool)
     if world.leader is not None:
-        goal = to_body(world.frames[world.leader][None], state.heading[None])[0]
-    return Sensed(sensed, goal)
+        goals[world.leader] = to_body(world.frames[world.leader][None], state.heading[None])[0]
+        leaders[world.leader] = True
+    return observe(
+        state.positions,
+        world.frames,
+        world.params,
+        streams.sensing(world.seed, state.tick),
+        noise=world.noise,
+        goals=goals,
+        leaders=leaders,
+    )
 
 
 def transition(world: Setup, state: WorldState, steps: np.ndarray) -> WorldState:

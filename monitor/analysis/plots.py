@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from monitor.inspect import Series
 from tether.errors import TetherError
+from tether.monitor.analysis.inspect import Series
 
 FIG4, FIG5, FIG6 = "fig4-trajectories.png", "fig5-trajectories.png", "fig6-links.png"
 PARTS = 4
@@ -36,14 +36,14 @@ def _bounds(series: Series) -> list[tuple[int, int]]:
 def _part(ax, series: Series, frames: np.ndarray, lo: int, hi: int, title: str) -> None:
     from matplotlib.collections import LineCollection
 
-    part = frames[lo:hi + 1]
+    part = frames[lo : hi + 1]
     ticks = series.frame_ticks[lo], series.frame_ticks[hi]
     paths = np.swapaxes(part[:, :, :2], 0, 1)
     ax.add_collection(LineCollection(paths, colors="tab:blue", linewidths=0.4, alpha=0.45))
     ax.scatter(*part[0, :, :2].T, s=14, c="0.65", edgecolors="0.45", linewidths=0.4, zorder=3, label="initial")
     ax.scatter(*part[-1, :, :2].T, s=14, c="tab:blue", edgecolors="k", linewidths=0.4, zorder=4, label="final")
     if series.leader >= 0 and series.leader_path:
-        path = np.asarray(series.leader_path)[ticks[0]:ticks[1] + 1]
+        path = np.asarray(series.leader_path)[ticks[0] : ticks[1] + 1]
         ax.plot(path[:, 0], path[:, 1], "k--", linewidth=1.1, label="leader", zorder=5)
         ax.plot(*path[-1, :2], marker="*", color="tab:orange", markersize=11, markeredgecolor="k", zorder=6)
     ax.set_title(f"{title}: iterations {ticks[0]}–{ticks[1]}", fontsize=10)
@@ -83,22 +83,32 @@ def trajectories(series: Series, out: Path, name: str) -> list[Path]:
 def links(series: Series, out: Path, name: str, robots: int) -> Path:
     """Fig. 6: links over time; below, λ2 and the links broken at each tick."""
     plt = _pyplot()
-    fig, (top, middle, bottom) = plt.subplots(3, 1, figsize=(8, 7), dpi=130, sharex=True,
-                                              gridspec_kw={"height_ratios": [3, 1.3, 1]})
+    fig, (top, middle, bottom) = plt.subplots(
+        3, 1, figsize=(8, 7), dpi=130, sharex=True, gridspec_kw={"height_ratios": [3, 1.3, 1]}
+    )
     ticks = np.asarray(series.ticks)
     top.plot(ticks, series.links, color="tab:blue", linewidth=1.0, label="links")
     if robots > 1:
-        top.axhline(robots * (robots - 1) / 2, color="0.5", linestyle=":", linewidth=1,
-                    label=f"maximum N(N−1)/2 = {robots * (robots - 1) // 2}")
+        top.axhline(
+            robots * (robots - 1) / 2,
+            color="0.5",
+            linestyle=":",
+            linewidth=1,
+            label=f"maximum N(N−1)/2 = {robots * (robots - 1) // 2}",
+        )
     split = np.asarray(series.components) > 1
     for ax in (top, middle, bottom):
         if split.any():
-            ax.fill_between(ticks, 0, 1, where=split, color="tab:red", alpha=0.15, linewidth=0,
-                            transform=ax.get_xaxis_transform())
+            ax.fill_between(
+                ticks, 0, 1, where=split, color="tab:red", alpha=0.15, linewidth=0, transform=ax.get_xaxis_transform()
+            )
         ax.grid(True, linewidth=0.3, alpha=0.5)
     top.set_ylabel("links")
-    top.set_title(f"{name}: connectivity of the group of {robots} robots (Fig. 6)"
-                  + (" — shaded: disconnected" if split.any() else ""), fontsize=11)
+    top.set_title(
+        f"{name}: connectivity of the group of {robots} robots (Fig. 6)"
+        + (" — shaded: disconnected" if split.any() else ""),
+        fontsize=11,
+    )
     top.legend(loc="lower right", fontsize=8)
     middle.plot(series.lambda2_ticks, series.lambda2, color="tab:green", linewidth=0.8)
     middle.set_ylabel("λ2")
@@ -132,8 +142,9 @@ def compare(runs: list[tuple[str, Series]], out: str | Path, title: str = "links
     plt = _pyplot()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), dpi=130, sharex=True,
-                                      gridspec_kw={"height_ratios": [3, 1.2]})
+    fig, (top, bottom) = plt.subplots(
+        2, 1, figsize=(8, 6), dpi=130, sharex=True, gridspec_kw={"height_ratios": [3, 1.2]}
+    )
     for label, series in runs:
         ticks = np.asarray(series.ticks)
         top.plot(ticks, series.links, linewidth=1.0, label=label)

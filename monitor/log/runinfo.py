@@ -11,7 +11,7 @@ from tether import __version__
 from tether.wire import VERSION, RunInfo
 
 RUN, SCENARIO, PARAMS, VERSIONS, RECORDING, SUMMARY = "run", "scenario", "params", "versions", "recording", "summary"
-PACKAGES = ("eclipse-zenoh", "numpy", "scipy", "mcap", "msgpack")
+PACKAGES = ("eclipse-zenoh", "numpy", "scipy", "msgpack", "foxglove-sdk", "protobuf")
 
 
 def versions() -> dict:
@@ -25,6 +25,18 @@ def versions() -> dict:
 
 
 def metadata(info: RunInfo, recording: dict) -> dict[str, dict]:
-    return {RUN: {"run": info.run, "seed": info.seed, "robots": info.robots, "dim": info.dim, "ticks": info.ticks,
-                  "scenario": info.scenario.get("name", ""), "bound": info.params.get("bound", "")},
-            SCENARIO: info.scenario, PARAMS: info.params, VERSIONS: versions(), RECORDING: recording}
+    return {
+        RUN: {
+            "run": info.run,
+            "seed": info.seed,
+            "robots": info.robots,
+            "dim": info.dim,
+            "ticks": info.ticks,
+            "scenario": info.scenario.get("name", ""),
+            "bound": info.params.get("bound", ""),
+        },
+        SCENARIO: info.scenario,
+        PARAMS: info.params,
+        VERSIONS: versions(),
+        RECORDING: recording,
+    }

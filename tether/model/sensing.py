@@ -10,8 +10,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from tether import geometry
-from tether.params import NOISES, Params  # noqa: F401  (NOISES: the choices of errors())
-from tether.wire import Reading
+from tether.params import Params
+from tether.readings import Readings
 
 
 def body_frames(robots: int, dim: int, kind: str, rng: np.random.Generator) -> np.ndarray:
@@ -30,7 +30,7 @@ def to_body(frames: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     (the same float64 as einsum's "pij,pi->pj", with less overhead on a tick's readings)."""
     out = frames[:, 0, :] * vectors[:, 0:1]
     for i in range(1, vectors.shape[1]):
-        out += frames[:, i, :] * vectors[:, i:i + 1]
+        out += frames[:, i, :] * vectors[:, i : i + 1]
     return out
 
 
@@ -41,16 +41,10 @@ def to_world(frames: np.ndarray, vectors: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Observation:
-    """All readings of one tick, grouped by sensing robot: rows offsets[i]:offsets[i+1]."""
+    """All readings of one tick, robot i's as reading i, and the links they were sensed over."""
 
-    offsets: np.ndarray
-    ranges: np.ndarray
-    bearings: np.ndarray
+    readings: Readings
     pairs: np.ndarray
-
-    def reading(self, robot: int, tick: int, goal: np.ndarray | None = None) -> Reading:
-        lo, hi = self.offsets[robot], self.offsets[robot + 1]
-        return Reading(tick, self.bearings.shape[1] + 1, self.ranges[lo:hi], self.bearings[lo:hi], goal)
 
 
 def errors(rng: np.random.Generator, bound: float, shape, noise: str) -> np.ndarray:
@@ -65,9 +59,18 @@ def errors(rng: np.random.Generator, bound: float, shape, noise: str) -> np.ndar
     return rng.uniform(-bound, bound, shape)
 
 
-def observe(positions: np.ndarray, frames: np.ndarray, params: Params, rng: np.random.Generator,
-            pairs: np.ndarray | None = None, noise: str = "uniform") -> Observation:
-    """Readings of every robot from the true positions; `pairs` are the links if already known."""
+def observe(
+    positions: np.ndarray,
+    frames: np.ndarray,
+    params: Params,
+    rng: np.random.Generator,
+    pairs: np.ndarray | None = None,
+    noise: str = "uniform",
+    goals: np.ndarray | None = None,
+    leaders: np.ndarray | None = None,
+) -> Observation:
+    """Readings of every robot from the true positions (`pairs`: the links, if already known);
+    `goals` (N, dim) where `leaders` (N,) are set."""
     robots, dim = positions.shape
     if pairs is None:
         pairs = geometry.links(positions, params.d_max)
@@ -92,4 +95,6 @@ def observe(positions: np.ndarray, frames: np.ndarray, params: Params, rng: np.r
     #   to src + 1 ties, and stays in its robot's rows: the sort is stable)
     offsets = np.zeros(robots + 1, dtype=np.int64)
     np.cumsum(np.bincount(src, minlength=robots), out=offsets[1:])
-    return Observation(offsets, ranges[shuffled], angles[shuffled], pairs)
+    goals = np.zeros((robots, dim)) if goals is None else goals
+    leaders = np.zeros(robots, dtype=bool) if leaders is None else leaders
+    return Observation(Readings(dim, offsets, ranges[shuffled], angles[shuffled], goals, leaders), pairs)

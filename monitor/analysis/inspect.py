@@ -1,0 +1,173 @@
+"""`tether inspect`: one streaming pass over a log (through its index when it has one) that
+gathers the run's summary and the series the figures need. Memory stays bounded: trajectories
+keep at most about MAX_POINTS robot positions (every k-th tick), the rest are per-tick scalars."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from tether.monitor.analysis.logfile import Log, records
+from tether.monitor.log import robots, runinfo, world
+from tether.monitor.log import tether_pb2 as pb
+
+MAX_POINTS = 4_000_000
+
+
+@dataclass
+class Series:
+    """Per-tick curves and a thinned trajectory record."""
+
+    ticks: list = field(default_factory=list)
+    links: list = field(default_factory=list)
+    lambda2: list = field(default_factory=list)
+    lambda2_ticks: list = field(default_factory=list)
+    components: list = field(default_factory=list)
+    breaks: list = field(default_factory=list)
+    frame_ticks: list = field(default_factory=list)
+    frames: list = field(default_factory=list)
+    leader_path: list = field(default_factory=list)
+    lag: list = field(default_factory=list)
+    leader: int = -1
+    first_tick: int | None = None
+    dim: int = 2
+    states: int = 0
+
+
+def _stride(log: Log) -> int:
+    run = log.metadata.get(runinfo.RUN, {})
+    robots, ticks = int(run.get("robots") or 1), int(run.get("ticks") or 1)
+    return max(1, math.ceil((ticks + 1) * robots / MAX_POINTS))
+
+
+TOPICS = {world.STATE, world.CONNECTIVITY, world.STATUS, robots.VIOLATIONS, robots.STATS}
+
+
+def read(path: str | Path) -> tuple[dict, Series]:
+    """One verified pass over a log: its summary and the series the figures need."""
+    log, series, stride = Log(Path(path)), Series(), 0
+    last_state, last_conn, violators, agents, final = None, None, Counter(), {}, None
+    for topic, message in records(path, TOPICS, log):
+        if topic == world.STATE:
+            state = pb.WorldState.FromString(message.data)
+            positions = world.positions(state)
+            stride = stride or _stride(log)
+            last_state = (state, positions)
+            series.states += 1
+            series.dim, series.leader = positions.shape[1], state.leader
+            if series.first_tick is None:
+                series.first_tick = state.tick
+            if state.tick % stride == 0:
+                series.frame_ticks.append(state.tick)
+                series.frames.append(positions)
+            if state.leader >= 0:
+                series.leader_path.append(positions[state.leader])
+        elif topic == world.CONNECTIVITY:
+            conn = last_conn = pb.Connectivity.FromString(message.data)
+            series.ticks.append(conn.tick)
+            series.links.append(conn.links)
+            series.components.append(conn.components)
+            series.breaks.append(conn.breaks)
+            series.lag.append(conn.leader_lag)
+            if conn.lambda2_tick == conn.tick:  # λ2 computed on this tick
+                series.lambda2_ticks.append(conn.tick)
+                series.lambda2.append(conn.lambda2)
+        elif topic == robots.VIOLATIONS:
+            violators[pb.Violation.FromString(message.data).rid] += 1
+        elif topic == world.STATUS:
+            status = pb.WorldStatus.FromString(message.data)
+            final = status if status.phase in ("done", "aborted") else final
+        else:
+            stats = pb.AgentStats.FromString(message.data)
+            agents[stats.agent] = stats
+    if last_state is not None and (not series.frame_ticks or series.frame_ticks[-1] != last_state[0].tick):
+        series.frame_ticks.append(last_state[0].tick)
+        series.frames.append(last_state[1])
+    return summarize(log, series, last_state[0] if last_state else None, last_conn, violators, agents, final), series
+
+
+def summarize(log: Log, series: Series, state, conn, violators: Counter, agents: dict, final) -> dict:
+    run = log.metadata.get(runinfo.RUN, {})
+    size = log.path.stat().st_size
+    states = series.states
+    rejected = (conn.rejected if conn else 0) + sum(sum(a.rejected.values()) for a in agents.values())
+    return {
+        "file": str(log.path),
+        "bytes": size,
+        "indexed": log.indexed,
+        "cut_short": log.cut_short,
+        "phase": final.phase if final else "incomplete",
+        "run": run.get("run"),
+        "scenario": run.get("scenario"),
+        "robots": run.get("robots"),
+        "dim": run.get("dim"),
+        "bound": run.get("bound"),
+        "seed": run.get("seed"),
+        "ticks_planned": run.get("ticks"),
+        "first_tick": series.first_tick,
+        "ticks": state.tick if state else None,
+        "states": states,
+        "links_first": series.links[0] if series.links else None,
+        "links_last": series.links[-1] if series.links else None,
+        "link_breaks": int(sum(series.breaks)),
+        "disconnected_ticks": int(sum(c > 1 for c in series.components)),
+        "max_components": max(series.components, default=0),
+        "lambda2_min": min(series.lambda2, default=None),
+        "leader_path": round(conn.leader_path, 3) if conn else None,
+        "centroid_path": round(conn.centroid_path, 3) if conn else None,
+        "max_leader_lag": round(max(series.lag), 3) if series.lag else None,
+        "violations": int(sum(violators.values())),
+        "violators": dict(violators.most_common(20)),
+        "unaudited": conn.unaudited if conn else None,
+        "held_steps": state.held_steps if state else None,
+        "rejected_messages": rejected,
+        "agents": len(agents),
+        "bytes_per_tick": round(size / max(states, 1)),
+        "channels": {
+            t: {"messages": log.counts.get(t, 0), "encoding": c.message_encoding, "schema": log.schemas.get(t, "")}
+            for t, c in sorted(log.channels.items())
+        },
+        "metadata": sorted(log.metadata),
+    }
+
+
+LINES = [
+    ("robots", "robots"),
+    ("dim", "dimension"),
+    ("bound", "bound mode"),
+    ("first_tick", "first tick"),
+    ("ticks", "last tick"),
+    ("states", "states recorded"),
+    ("links_first", "links first"),
+    ("links_last", "links last"),
+    ("link_breaks", "link breaks"),
+    ("disconnected_ticks", "disconnected ticks"),
+    ("leader_path", "leader path"),
+    ("centroid_path", "centroid path"),
+    ("max_leader_lag", "max leader lag"),
+    ("violations", "violations"),
+    ("unaudited", "unaudited"),
+    ("held_steps", "held steps"),
+    ("rejected_messages", "rejected messages"),
+    ("agents", "agents reported"),
+    ("phase", "phase"),
+    ("bytes", "bytes"),
+    ("bytes_per_tick", "bytes per tick"),
+]
+
+
+def text(summary: dict) -> str:
+    head = f"{summary['file']}: run {summary['run']} ({summary['scenario']}, seed {summary['seed']})"
+    if summary["cut_short"]:
+        head += (
+            f"\n  CUT SHORT: the log has no MCAP summary (its recorder did not close it); read up to tick "
+            f"{summary['ticks']} of {summary['ticks_planned']}"
+        )
+    rows = [f"  {label:<20} {summary[key]}" for key, label in LINES]
+    if summary["violators"]:
+        rows.append("  violators            " + ", ".join(f"{r} ({n})" for r, n in summary["violators"].items()))
+    rows.append("  channels:")
+    rows += [f"    {t:<24} {c['messages']:>8}  {c['encoding']}  {c['schema']}" for t, c in summary["channels"].items()]
+    return "\n".join([head, *rows])

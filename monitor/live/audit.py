@@ -1,0 +1,166 @@
+"""The audit: for every robot and tick, the commanded step against the bound that the robot's own
+reading allows (eq. 3, eq. 10 or the `safe` rule), decided by `tether.law.admissible`, a tick at
+a time. Readings and first commands are gathered per tick; a tick is settled once the world's
+state is SETTLE_AFTER ticks further on (commands reach the monitor on other links than the
+world's, so they may trail its state a little). A reading without a command, or a command
+without a reading, is unaudited, never a violation: a robot held still sends nothing."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tether import law
+from tether.params import Params
+from tether.readings import Readings
+from tether.wire import CommandsIn, ReadingsIn
+
+SETTLE_AFTER = 4
+
+
+@dataclass(frozen=True, eq=False)
+class Violation:
+    """A commanded step over the bound its reading allows."""
+
+    tick: int
+    robot: int
+    agent: str
+    bound: str
+    step: np.ndarray
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(self.step))
+
+
+@dataclass(eq=False)
+class _Open:
+    """What has arrived of one tick."""
+
+    robots: int
+    dim: int
+    parts: list[tuple[np.ndarray, Readings]] = field(default_factory=list)
+    read: np.ndarray = field(init=False)
+    answered: np.ndarray = field(init=False)
+    steps: np.ndarray = field(init=False)
+    agents: list[str] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.read = np.zeros(self.robots, dtype=bool)
+        self.answered = np.zeros(self.robots, dtype=bool)
+        self.steps = np.zeros((self.robots, self.dim))
+        self.agents = [""] * self.robots
+
+
+@dataclass(frozen=True, eq=False)
+class Settled:
+    """One tick, audited: the readings of the robots in `robots` (in robot order), every robot's
+    first command (`answered`, `steps` (N, dim), `agents`), the violations and the unaudited count."""
+
+    tick: int
+    robots: np.ndarray
+    readings: Readings
+    answered: np.ndarray
+    steps: np.ndarray
+    agents: list[str]
+    violations: list[Violation]
+    unaudited: int
+
+
+class Audit:
+    def __init__(self, params: Params, robots: int, dim: int):
+        self.params, self.robots, self.dim = params, robots, dim
+        self.open: dict[int, _Open] = {}
+        self.floor = 0  # ticks below it are settled
+        self.audited = self.violations = self.unaudited = 0
+        self.by_robot: Counter = Counter()
+
+    def _tick(self, tick: int) -> _Open | None:
+        if tick < self.floor:
+            self.unaudited += 1  # it came after its tick was settled
+            return None
+        found = self.open.get(tick)
+        if found is None:
+            found = self.open[tick] = _Open(self.robots, self.dim)
+        return found
+
+    def take_readings(self, robots: list[int], decoded: ReadingsIn) -> None:
+        """Readings decoded in one batch; `robots[b]` is the robot of decoded reading b."""
+        by_tick: dict[int, list[int]] = {}
+        for b, tick in enumerate(decoded.ticks):
+            by_tick.setdefault(tick, []).append(b)
+        for tick, rows in by_tick.items():
+            book = self._tick(tick)
+            if book is None:
+                self.unaudited += len(rows) - 1
+                continue
+            fresh = [b for b in rows if not book.read[robots[b]]]  # a repeat is ignored
+            if not fresh:
+                continue
+            mine = np.array([robots[b] for b in fresh])
+            if len(np.unique(mine)) < len(mine):  # repeats within the batch: the first of each
+                _, first = np.unique(mine, return_index=True)
+                fresh = [fresh[k] for k in sorted(first.tolist())]
+                mine = np.array([robots[b] for b in fresh])
+            book.read[mine] = True
+            keep = np.zeros(len(decoded.ticks), dtype=bool)
+            keep[fresh] = True
+            book.parts.append((mine, decoded.readings.select(keep)))
+
+    def take_commands(self, robots: list[int], decoded: CommandsIn) -> None:
+        """Commands decoded in one batch; `robots[b]` is the robot of decoded command b. The first
+        command of a robot and tick counts (as the world takes it); repeats are ignored."""
+        for b, tick in enumerate(decoded.ticks):
+            book = self._tick(tick)
+            robot = robots[b]
+            if book is None or book.answered[robot]:
+                continue
+            book.answered[robot] = True
+            book.steps[robot] = decoded.steps[b]
+            book.agents[robot] = decoded.agents[b]
+
+    def advance(self, tick: int) -> list[Settled]:
+        """The world's state of `tick` arrived: settle every tick SETTLE_AFTER or more before it."""
+        return self._settle(tick - SETTLE_AFTER)
+
+    def close(self) -> list[Settled]:
+        """The end of the run: settle every tick still open."""
+        return self._settle(max(self.open, default=self.floor - 1))
+
+    def _settle(self, last: int) -> list[Settled]:
+        done = sorted(t for t in self.open if t <= last)
+        self.floor = max(self.floor, last + 1)
+        return [self._audit(tick, self.open.pop(tick)) for tick in done]
+
+    def _audit(self, tick: int, book: _Open) -> Settled:
+        if book.parts:
+            robots = np.concatenate([r for r, _ in book.parts])
+            readings = Readings.concat([p for _, p in book.parts], self.dim)
+            if (np.diff(robots) < 0).any():
+                order = np.argsort(robots, kind="stable")
+                robots, readings = robots[order], readings.take(order)
+        else:
+            robots, readings = np.zeros(0, dtype=np.int64), Readings.concat([], self.dim)
+        paired = book.answered[robots]
+        both = robots[paired]
+        unaudited = int(len(robots) - paired.sum()) + int(book.answered.sum() - paired.sum())
+        violations = []
+        if len(both):
+            ok = law.admissible(self.params, readings.select(paired), book.steps[both])
+            for robot in both[~ok].tolist():
+                violations.append(
+                    Violation(tick, robot, book.agents[robot], self.params.bound, book.steps[robot].copy())
+                )
+                self.by_robot[robot] += 1
+        self.audited += len(both)
+        self.violations += len(violations)
+        self.unaudited += unaudited
+        return Settled(tick, robots, readings, book.answered, book.steps, book.agents, violations, unaudited)
+
+    def to_json(self) -> dict:
+        return {"audited": self.audited, "violations": self.violations, "unaudited": self.unaudited}
+
+    def violators(self, rids: list[str], limit: int = 100) -> dict[str, int]:
+        return {rids[robot]: n for robot, n in self.by_robot.most_common(limit)}

@@ -1,0 +1,275 @@
+"""The monitor's handler: takes the bus samples of one run and returns the log entries that
+describe it: true state and connectivity, the scene, events, the audit's violations and, a tick
+at a time, every robot's reading and command. It does no I/O of its own."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from tether.connectivity import Tally, check, lambda2_every
+from tether.errors import WireError
+from tether.monitor.live.audit import Audit, Settled
+from tether.monitor.live.events import Events
+from tether.monitor.log import records as r
+from tether.params import Params
+from tether.profile import peak_rss_mb
+from tether.travel import Travel
+from tether.wire import (
+    AgentStats,
+    Rejection,
+    Rejections,
+    RunInfo,
+    State,
+    Status,
+    decode_commands,
+    decode_readings,
+    keys,
+)
+
+log = logging.getLogger("tether.monitor")
+
+
+@dataclass(frozen=True)
+class Recording:
+    """What the log keeps. `mirror`: every robot's reading and command (/robots/readings and
+    /robots/commands, one record a tick each); `every`: record those and /scene on every n-th tick only (/world/state,
+    /monitor/connectivity, events and violations always); `ranges`: draw each robot's sensing
+    range on /scene; `lambda2_every`: compute λ2 on every n-th tick (0: the default for the
+    group's size, `tether.connectivity.lambda2_every`)."""
+
+    mirror: bool = True
+    every: int = 1
+    ranges: bool = False
+    lambda2_every: int = 0
+
+
+class Monitor:
+    """Handler: takes bus samples (key, payload), returns log entries."""
+
+    def __init__(self, info: RunInfo, recording: Recording = Recording(), clock: Callable[[], int] = time.time_ns):
+        self.info, self.recording, self.clock = info, recording, clock
+        self.params = Params.from_dict(info.params)
+        self.rids = [keys.rid(i, info.robots) for i in range(info.robots)]
+        self.routes = {
+            key: (kind, i)
+            for i, rid in enumerate(self.rids)
+            for kind, key in ((keys.READING, keys.reading(info.run, rid)), (keys.COMMAND, keys.command(info.run, rid)))
+        }
+        self.audit = Audit(self.params, info.robots, info.dim)
+        self.tally, self.travel = Tally(), Travel(info.robots)
+        self.lambda2_every = recording.lambda2_every or lambda2_every(info.robots)
+        self.lambda2 = (float("nan"), -1)  # the last λ2 computed, and its tick
+        self.previous: np.ndarray | None = None
+        self.positions: np.ndarray | None = None
+        self.leader = -1
+        self.rejections = Rejections(log)
+        self.events = Events(self.rids)
+        self.final: Status | None = None
+        self.agents: dict[str, AgentStats] = {}
+        self.first_tick: int | None = None
+        self.last_tick = -1
+        self.claimants: set[str] = set()
+        self.span: list[int | None] = [None, None]  # clock (ns) at the first state and at the final status
+
+    def sampled(self, tick: int) -> bool:
+        return tick % self.recording.every == 0
+
+    # ------------------------------------------------------------ samples
+
+    def on_samples(self, samples: list[tuple[str, bytes]]) -> list[r.Entry]:
+        """The entries of each (key, payload), in order; each run of robot messages is decoded in one batch."""
+        out: list[r.Entry] = []
+        robots: list[tuple[str, int, str, bytes]] = []
+        for key, payload in samples:
+            route = self.routes.get(key)
+            if route is not None:
+                robots.append((route[0], route[1], key, payload))
+                continue
+            if robots:
+                out += self._robots(robots)
+                robots = []
+            out += self._other(key, payload)
+        if robots:
+            out += self._robots(robots)
+        return out
+
+    def _robots(self, items: list[tuple[str, int, str, bytes]]) -> list[r.Entry]:
+        out: list[r.Entry] = []
+        for kind in (keys.READING, keys.COMMAND):
+            mine = [item for item in items if item[0] == kind]
+            if not mine:
+                continue
+            payloads = [payload for *_, payload in mine]
+            decoded = (decode_readings if kind == keys.READING else decode_commands)(payloads, self.info.dim)
+            for j, exc in decoded.errors.items():
+                out += self.reject(WireError(exc.reason, exc.detail, mine[j][2]))
+            robots = [mine[j][1] for j in decoded.index]
+            if kind == keys.READING:
+                self.audit.take_readings(robots, decoded)  # type: ignore[arg-type]
+            else:
+                self.audit.take_commands(robots, decoded)  # type: ignore[arg-type]
+        return out
+
+    def _other(self, key: str, payload: bytes) -> list[r.Entry]:
+        parsed = keys.parse(key)
+        if parsed is None or parsed.run != self.info.run:
+            return self.reject(WireError(Rejection.UNKNOWN_KEY, "not a key of this run", key))
+        try:
+            if parsed.kind in (keys.READING, keys.COMMAND):
+                raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid!r} in this run")
+            if parsed.kind == keys.STATE:
+                return self.on_state(State.decode(payload))
+            if parsed.kind == keys.STATUS:
+                return self.on_status(Status.decode(payload))
+            if parsed.kind == keys.STATS:
+                stats = AgentStats.decode(payload)
+                self.agents[stats.agent] = stats
+                return [self._entry(stats), *self._events(self.events.stats(stats))]
+        except WireError as exc:
+            return self.reject(WireError(exc.reason, exc.detail, key))
+        return []
+
+    def on_claims(self, samples: list[tuple[str, bool]]) -> list[r.Entry]:
+        """A batch of liveliness samples (key, alive): remember every claimant (each owes its stats
+        at the end) and log who joined and left."""
+        changes: dict[str, tuple[list[int], list[int]]] = {}
+        for key, alive in samples:
+            parsed = keys.parse(key)
+            if parsed is None or parsed.kind != keys.CLAIM or parsed.robot is None:
+                continue
+            self.claimants.add(parsed.name)
+            changes.setdefault(parsed.name, ([], []))[0 if alive else 1].append(parsed.robot)
+        return self._events(self.events.claims(changes))
+
+    def on_status(self, status: Status) -> list[r.Entry]:
+        out = [self._entry(status)]
+        if status.phase in ("done", "aborted"):
+            self.final, self.span[1] = status, self.clock()
+        return out + self._events(self.events.status(status))
+
+    def on_state(self, state: State) -> list[r.Entry]:
+        if state.positions.shape != (self.info.robots, self.info.dim):
+            raise WireError(Rejection.SCHEMA, f"positions of shape {state.positions.shape}")
+        if state.tick <= self.last_tick:
+            raise WireError(Rejection.WRONG_TICK, f"state of tick {state.tick} after {self.last_tick}")
+        if self.first_tick is None:
+            self.first_tick, self.span[0] = state.tick, self.clock()
+            if state.tick > 0:
+                log.warning("recording from tick %d: the ticks before were not seen", state.tick)
+        self.last_tick, self.positions, self.leader = state.tick, state.positions, state.leader
+        out = self._settled(self.audit.advance(state.tick))
+        c = check(
+            state.tick,
+            state.positions,
+            self.params.d_max,
+            self.previous,
+            with_lambda2=state.tick % self.lambda2_every == 0,
+        )
+        if c.lambda2 == c.lambda2:  # computed this tick (not NaN)
+            self.lambda2 = (c.lambda2, c.tick)
+        self.previous = c.pairs
+        self.tally.add(c)
+        self.travel.add(state.positions, state.leader)
+        if len(c.broken):
+            log.warning("tick %d: %d links broke: %s", c.tick, len(c.broken), c.broken[:5].tolist())
+        rejected = state.rejected + self.rejections.total
+        link = r.Link(
+            c,
+            len(state.held),
+            state.held_steps,
+            rejected,
+            self.audit.violations,
+            self.audit.unaudited,
+            *self.lambda2,
+            self.travel.to_json(),
+        )
+        out += [self._entry(state), self._entry(link)]
+        if self.sampled(state.tick):  # a break gets its highlight below, not a full frame: at 10,000
+            # robots nearly every tick has one, and a frame is megabytes
+            out.append(self._entry(r.Frame(state.tick, state.positions, state.leader, c.pairs)))
+        if len(c.broken):
+            out.append(self._entry(r.Broken(state.tick, state.positions, c.broken)))
+        return out + self._events(self.events.state(state.tick, c.broken, c.components, state.held, rejected))
+
+    def _settled(self, ticks: list[Settled]) -> list[r.Entry]:
+        out: list[r.Entry] = []
+        for settled in ticks:
+            if self.recording.mirror and self.sampled(settled.tick):
+                out += [
+                    self._entry(r.TickReadings(settled.tick, settled.robots, settled.readings)),
+                    self._entry(r.TickCommands(settled.tick, settled.answered, settled.steps, settled.agents)),
+                ]
+            for v in settled.violations:
+                offence = r.Offence(
+                    v.tick,
+                    v.robot,
+                    self.rids[v.robot],
+                    v.agent,
+                    v.bound,
+                    v.step,
+                    None if self.positions is None else self.positions[v.robot],
+                )
+                out += [self._entry(offence), *self._events(self.events.violation(offence))]
+        return out
+
+    def close(self) -> list[r.Entry]:
+        """The end of the recording: settle the audit of every tick still open."""
+        return self._settled(self.audit.close())
+
+    # ------------------------------------------------------------ helpers
+
+    def reject(self, error: WireError) -> list[r.Entry]:
+        self.rejections.add(error)
+        return self._events(self.events.rejection(error))
+
+    def _entry(self, message: object) -> r.Entry:
+        return r.Entry(self.clock(), message)
+
+    def _events(self, events: list[r.Event]) -> list[r.Entry]:
+        return [self._entry(e) for e in events]
+
+    def summary(self, mcap: str) -> dict:
+        final = self.final
+        rejected: Counter = Counter(self.rejections.counts)
+        if final is not None:
+            rejected.update(final.rejected)
+        for stats in self.agents.values():
+            rejected.update(stats.rejected)
+        seconds = final.seconds if final else 0.0
+        ticks = final.tick if final else max(self.last_tick, 0)
+        recorded = (self.span[1] - self.span[0]) / 1e9 if self.span[0] is not None and self.span[1] is not None else 0.0
+        return {
+            "run": self.info.run,
+            "robots": self.info.robots,
+            "ticks": ticks,
+            "first_tick": self.first_tick,
+            **self.tally.to_json(),
+            "states_recorded": self.tally.ticks_seen,
+            **self.travel.to_json(),
+            "held_steps": final.held_steps if final else None,
+            "rejected_messages": sum(rejected.values()),
+            "rejected_by_reason": dict(rejected),
+            **self.audit.to_json(),
+            "violators": self.audit.violators(self.rids),
+            "agents": len(self.agents),
+            "phase": final.phase if final else "incomplete",
+            "reason": final.reason if final else "no final status from the world",
+            "world_seconds": round(seconds, 3),
+            "ticks_per_second": round(ticks / seconds, 2) if seconds else None,
+            "monitor_seconds": round(recorded, 3),  # from the first state to the final status, as taken in here
+            "recorded_ticks_per_second": round(ticks / max(seconds, recorded), 2) if seconds else None,
+            "seed": self.info.seed,
+            "recording": asdict(self.recording),
+            "mcap": mcap,
+            "profile": {
+                "world": dict(final.profile) if final else {},
+                "agents": {a: dict(s.profile) for a, s in sorted(self.agents.items())},
+                "monitor": {"peak_rss_mb": round(peak_rss_mb(), 1)},
+            },
+        }

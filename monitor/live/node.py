@@ -1,0 +1,100 @@
+"""The monitor process: subscribes to all of a run's traffic, hands it to the handler (the audit
+of every step, the connectivity of every state) and writes what it answers to the log. It steers
+nothing and publishes nothing but its presence."""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import zenoh
+
+from tether import bus
+from tether.monitor.live.handler import Monitor, Recording
+from tether.monitor.log.recorder import Recorder
+from tether.monitor.log.runinfo import SUMMARY, metadata
+from tether.monitor.log.scene import Scene
+from tether.wire import keys
+
+log = logging.getLogger("tether.monitor")
+BACKLOG_TICKS = 1024
+WAKE = 2e-3  # seconds the loop sleeps at most with nothing arriving
+FLUSH_EVERY = 0.5  # seconds between chunks written to disk: what a SIGKILL can lose
+
+
+def backlog(robots: int, ticks: int = BACKLOG_TICKS) -> int:
+    """FIFO capacity for about `ticks` ticks of traffic (2N + a few messages each), at most 2^20
+    samples. A monitor that falls that far behind holds the run back (BLOCK congestion control)."""
+    return min(max(1024, ticks * (2 * robots + 8)), 1 << 20)
+
+
+def main(
+    conf: zenoh.Config,
+    run: str,
+    out: str | Path,
+    summary: str | Path | None = None,
+    info_timeout: float = 30.0,
+    grace: float = 2.0,
+    name: str | None = None,
+    recording: Recording = Recording(),
+    orphan_timeout: float = 10.0,
+) -> dict:
+    """Record one run until the world's final status (plus `grace` s for agents' stats), or until
+    the world has been gone for `orphan_timeout` seconds (the log then says it is incomplete)."""
+    keys.check_name(run)
+    with bus.open_session(conf) as session:
+        info = bus.fetch_info(session, run, info_timeout)
+        monitor = Monitor(info, recording)
+        recorder = Recorder(out, Scene(monitor.params.d_max, monitor.rids, recording.ranges), FLUSH_EVERY)
+        for record, data in metadata(info, asdict(recording)).items():
+            recorder.metadata(record, data)
+        declared = bus.declare_keys(session, monitor.routes)  # noqa: F841 (kept alive)
+        depth = backlog(info.robots)
+        traffic = bus.Pump(
+            bus.subscriber(session, keys.everything(run), capacity=depth), capacity=depth, name="tether-traffic"
+        )
+        claims = session.liveliness().declare_subscriber(
+            keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True
+        )
+        token = session.liveliness().declare_token(keys.monitor(run, name or f"m{session.zid()}"))
+        world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
+        bus.settle()
+        until, cpu_from, cpu_to = None, None, None
+        try:
+            while until is None or time.monotonic() < until:
+                samples = traffic.take(timeout=WAKE, limit=4096)
+                if cpu_from is None and monitor.positions is not None:
+                    cpu_from = time.process_time()  # the run's own cost starts with its first state
+                entries = monitor.on_samples([(str(s.key_expr), s.payload.to_bytes()) for s in samples])
+                changes = [(str(s.key_expr), s.kind == zenoh.SampleKind.PUT) for s in bus.drain(claims)]
+                if changes:
+                    entries += monitor.on_claims(changes)
+                recorder.write(entries)
+                if monitor.final is not None and until is None:
+                    until = time.monotonic() + grace
+                    cpu_to = time.process_time()  # the run's cost ends with its final status
+                if until is not None and monitor.claimants <= set(monitor.agents):
+                    until = min(until, time.monotonic() + 0.05)
+                if until is None and not samples and world.lost():  # a backlog still holds the world's words
+                    log.warning("the world of run %s is gone for %g s; closing the log", run, orphan_timeout)
+                    break
+        except KeyboardInterrupt:
+            log.info("monitor interrupted; closing the log")
+        finally:
+            traffic.close()
+            token.undeclare()
+            recorder.write(monitor.close())
+            result = monitor.summary(str(out))
+            now = time.process_time()
+            result["profile"]["monitor"]["cpu_seconds"] = round((cpu_to or now) - (cpu_from or now), 6)
+            recorder.metadata(SUMMARY, result)
+            recorder.close()
+        size = Path(out).stat().st_size
+        result.update(mcap_bytes=size, bytes_per_tick=round(size / max(monitor.tally.ticks_seen, 1)))
+        if summary is not None:
+            Path(summary).parent.mkdir(parents=True, exist_ok=True)
+            Path(summary).write_text(json.dumps(result, indent=2) + "\n")
+        return result

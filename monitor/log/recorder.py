@@ -1,0 +1,63 @@
+"""The MCAP log, written by foxglove-sdk's writer: zstd chunks, flushed every `flush_every`
+seconds, so a killed monitor loses at most about that much of the log (a reader of the cut file
+gets every chunk written before the kill)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import foxglove
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
+
+from tether.monitor.log import records as r
+from tether.monitor.log.channels import Channels
+from tether.monitor.log.scene import Scene
+
+CHUNK_SIZE = 1 << 20
+ZSTD_LEVEL = 1  # zstd's fastest level: the log is written while the run goes on
+
+
+class Recorder:
+    """The log of one run: its channels on a context of its own, and the MCAP file they write to."""
+
+    def __init__(
+        self, path: str | Path, scene: Scene, flush_every: float = 0.5, context: foxglove.Context | None = None
+    ):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.context = context or foxglove.Context()
+        options = MCAPWriteOptions(
+            compression=MCAPCompression.Zstd,
+            compression_level=ZSTD_LEVEL,
+            chunk_size=CHUNK_SIZE,
+            compression_threads=0,
+            profile="",
+        )
+        self.writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.context, writer_options=options)
+        self.channels = Channels(self.context, scene)
+        self.flush_every, self.flushed = flush_every, time.monotonic()
+        self.messages = 0
+        self.closed = False
+
+    def write(self, entries: list[r.Entry]) -> None:
+        for entry in entries:
+            self.channels.write(entry)
+        self.messages += len(entries)
+        if time.monotonic() - self.flushed > self.flush_every:
+            self.flush()
+
+    def metadata(self, name: str, data: dict) -> None:
+        self.writer.write_metadata(name, {k: v if isinstance(v, str) else json.dumps(v) for k, v in data.items()})
+
+    def flush(self) -> None:
+        """Close the chunk in progress and hand it to the OS: it survives a SIGKILL from now on."""
+        self.writer.flush()
+        self.flushed = time.monotonic()
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            self.writer.close()
+            self.channels.close()

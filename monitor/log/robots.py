@@ -1,0 +1,82 @@
+"""The robots' records: /robots/readings and /robots/commands (one message a tick for every
+robot, a robot's data found by its index), /monitor/violations (the audit's verdicts) and
+/agents/stats. Schemas: tether.proto."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tether.monitor.log import records as r
+from tether.monitor.log import tether_pb2 as pb
+from tether.readings import Readings
+from tether.wire import AgentStats
+
+READINGS, COMMANDS, VIOLATIONS, STATS = "/robots/readings", "/robots/commands", "/monitor/violations", "/agents/stats"
+
+
+def readings(t: r.TickReadings) -> pb.Readings:
+    rows = t.readings
+    leaders = np.flatnonzero(rows.leaders)
+    leader = int(t.robots[leaders[0]]) if len(leaders) else -1
+    return pb.Readings(
+        tick=t.tick,
+        dim=rows.dim,
+        robots=t.robots.tolist(),
+        offsets=rows.offsets.tolist(),
+        ranges=rows.ranges.tolist(),
+        bearings=rows.bearings.ravel().tolist(),
+        leader=leader,
+        goal=rows.goals[leaders[0]].tolist() if len(leaders) else [],
+    )
+
+
+def decode_readings(m: pb.Readings) -> r.TickReadings:
+    robots = np.array(m.robots, dtype=np.int64)
+    goals, leaders = np.zeros((len(robots), m.dim)), robots == m.leader
+    goals[leaders] = np.array(m.goal, dtype=float)
+    rows = Readings(
+        m.dim,
+        np.array(m.offsets, dtype=np.int64),
+        np.array(m.ranges, dtype=float),
+        np.array(m.bearings, dtype=float),
+        goals,
+        leaders,
+    )
+    return r.TickReadings(m.tick, robots, rows)
+
+
+def commands(t: r.TickCommands) -> pb.Commands:
+    names = sorted({a for a in t.agents if a})
+    index = {a: k for k, a in enumerate(names)}
+    return pb.Commands(
+        tick=t.tick,
+        dim=t.steps.shape[1],
+        steps=t.steps.ravel().tolist(),
+        answered=t.answered.tolist(),
+        lengths=np.linalg.norm(t.steps, axis=1).tolist(),
+        agent=[index.get(a, 0) for a in t.agents],
+        agents=names,
+    )
+
+
+def decode_commands(m: pb.Commands) -> r.TickCommands:
+    steps = np.array(m.steps, dtype=float).reshape(-1, m.dim)
+    answered = np.array(m.answered, dtype=bool)
+    agents = [m.agents[k] if ok else "" for k, ok in zip(m.agent, answered)]
+    return r.TickCommands(m.tick, answered, steps, agents)
+
+
+def violation(v: r.Offence) -> pb.Violation:
+    return pb.Violation(
+        tick=v.tick, robot=v.robot, rid=v.rid, agent=v.agent, bound=v.bound, length=v.length, step=v.step.tolist()
+    )
+
+
+def stats(s: AgentStats) -> pb.AgentStats:
+    return pb.AgentStats(
+        agent=s.agent,
+        robots=[str(x) for x in s.robots],
+        readings=s.readings,
+        commands=s.commands,
+        rejected=dict(s.rejected),
+    )

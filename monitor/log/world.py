@@ -1,0 +1,64 @@
+"""The world's records: /world/state (true positions), /world/status (phase and totals) and the
+monitor's /monitor/connectivity of each state. Schemas: tether.proto."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tether.monitor.log import records as r
+from tether.monitor.log import tether_pb2 as pb
+from tether.wire import State, Status
+
+STATE, STATUS, CONNECTIVITY = "/world/state", "/world/status", "/monitor/connectivity"
+
+
+def state(s: State) -> pb.WorldState:
+    return pb.WorldState(
+        tick=s.tick,
+        dim=s.positions.shape[1],
+        positions=s.positions.ravel().tolist(),
+        leader=s.leader,
+        held=s.held.tolist(),
+        held_steps=s.held_steps,
+        rejected=s.rejected,
+    )
+
+
+def positions(m: pb.WorldState) -> np.ndarray:
+    """The (N, dim) positions of a decoded /world/state."""
+    return np.array(m.positions, dtype=float).reshape(-1, m.dim)
+
+
+def status(s: Status) -> pb.WorldStatus:
+    return pb.WorldStatus(
+        phase=s.phase,
+        tick=s.tick,
+        ticks=s.ticks,
+        live=s.live,
+        held_steps=s.held_steps,
+        rejected=dict(s.rejected),
+        reason=s.reason,
+        seconds=s.seconds,
+    )
+
+
+def connectivity(link: r.Link) -> pb.Connectivity:
+    c, travel = link.connectivity, link.travel
+    computed = link.lambda2 == link.lambda2  # not NaN: λ2 known as of lambda2_tick
+    return pb.Connectivity(
+        tick=c.tick,
+        links=c.links,
+        components=c.components,
+        lambda2=link.lambda2 if computed else 0.0,
+        lambda2_tick=link.lambda2_tick if computed else -1,
+        breaks=len(c.broken),
+        broken_links=c.broken.ravel().tolist(),
+        held=link.held,
+        held_steps=link.held_steps,
+        rejected=link.rejected,
+        violations=link.violations,
+        unaudited=link.unaudited,
+        leader_path=travel.get("leader_path", 0.0),
+        centroid_path=travel.get("centroid_path", 0.0),
+        leader_lag=travel.get("leader_lag", 0.0),
+    )

@@ -1,0 +1,151 @@
+"""The corner test (Definition 4, eq. 9) per reading: every neighbour direction within a sector
+(2D) or cone (3D) of apex angle < 180° − Δθ. In 2D the apex is 2π minus the largest circular gap
+of the sorted bearings (the exact form of max θ − min θ); in 3D (our generalisation of eq. 9) it
+is 2α with cos α = max_{|c|=1} min_k c·û_k, from a least-distance program, after a screen that
+proves clear non-corners without it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import nnls
+
+from tether.law.kernel import by_segment, dots, flagged, norms
+from tether.params import Params
+from tether.readings import Readings
+
+SLACK = 1e-12
+"""Radians by which a sector must beat 180° − Δθ (eq. 9): rounding never makes a robot a corner."""
+
+SCREEN_MARGIN = 1e-9
+"""How far below cos(90° − Δθ/2) the length of a convex combination of a reading's 3D directions
+must be for the screen to call it no corner without the least-distance program."""
+
+WIDE_ITERATIONS = 24
+"""Frank–Wolfe iterations of that screen (it only ever decides 'no corner', and only when sure)."""
+
+SCREEN_BATCH = 32
+"""Fewest undecided 3D readings for which the screen runs at all; it never changes an answer."""
+
+
+def apex_2d(readings: Readings, rows: np.ndarray) -> np.ndarray:
+    """Per reading, 2π minus the largest circular gap of the sorted angles of its rows (π if a
+    row has length 0; 0 for a reading with no rows). The angle of a row (x, y) is atan2(y, x)."""
+    apex = np.zeros(len(readings))
+    if not len(rows):
+        return apex
+    pointless = flagged(readings, (rows[:, 0] == 0.0) & (rows[:, 1] == 0.0))
+    angles = np.arctan2(rows[:, 1], rows[:, 0])
+    angles = angles[by_segment(readings, angles)]  # equal angles in any order: the gaps are the same
+    gaps = np.empty(len(rows))
+    gaps[:-1] = angles[1:] - angles[:-1]
+    filled = readings.filled
+    first = readings.starts[filled]
+    last = first + readings.counts[filled] - 1
+    gaps[last] = 2.0 * math.pi - (angles[last] - angles[first])
+    apex[filled] = 2.0 * math.pi - np.maximum.reduceat(gaps, first)
+    apex[pointless] = math.pi
+    return apex
+
+
+def _ldp_cone(units: np.ndarray) -> float:
+    """cos α of the narrowest cone holding unit rows: max_{|c|=1} min_k c·u_k, via least-distance
+    programming min ‖w‖ s.t. U w ≥ 1 (Lawson–Hanson, through NNLS); −1 if no open hemisphere holds them."""
+    dim = units.shape[1]
+    system = np.vstack([units.T, np.ones((1, len(units)))])
+    target = np.zeros(dim + 1)
+    target[-1] = 1.0
+    weights, _ = nnls(system, target)
+    residual = system @ weights - target
+    if residual[-1] > -1e-12:
+        return -1.0
+    w = -residual[:dim] / residual[-1]
+    length = float(np.linalg.norm(w))
+    if not math.isfinite(length) or length == 0.0:
+        return -1.0
+    return float(np.min(units @ (w / length)))
+
+
+def cone_apex(rows: np.ndarray) -> float:
+    """The 3D apex angle for one reading's rows (M ≥ 1): 2α with cos α = max_{|c|=1} min_k c·û_k;
+    π when a row has length 0 or no open hemisphere holds them."""
+    lengths = norms(rows)
+    if (lengths == 0).any():
+        return math.pi
+    units = rows / lengths[:, None]
+    cosine = _ldp_cone(units[np.lexsort(units.T[::-1])])
+    if cosine <= 0.0:
+        return math.pi
+    return 2.0 * math.acos(min(cosine, 1.0))
+
+
+def _wide(units: np.ndarray, limit: float, iterations: int) -> np.ndarray:
+    """For each set of unit rows units[s] (S, M, 3), whether a convex combination p of them with
+    |p| < limit was found (Frank–Wolfe with exact line search on min |p|² over their hull)."""
+    wide = np.zeros(len(units), dtype=bool)
+    if limit <= 0.0:
+        return wide
+    live = np.arange(len(units))
+    p = units.mean(axis=1)
+    for _ in range(iterations):
+        square = dots(p, p)
+        found = square < limit * limit
+        wide[live[found]] = True
+        products = (units[:, :, 0] * p[:, None, 0] + units[:, :, 1] * p[:, None, 1]) + units[:, :, 2] * p[:, None, 2]
+        k = np.argmin(products, axis=1)
+        pick = np.arange(len(live))
+        vertex = units[pick, k]
+        gap = square - products[pick, k]  # p·(p − vertex) ≥ 0; 0 at the hull's nearest point
+        going = ~found & (gap > 0.0)
+        if not going.any():
+            break
+        live, units, p, vertex, gap = live[going], units[going], p[going], vertex[going], gap[going]
+        step = p - vertex
+        p = p - np.minimum(1.0, gap / dots(step, step))[:, None] * step
+    return wide
+
+
+def _corners_3d(readings: Readings, rows: np.ndarray, threshold: float) -> np.ndarray:
+    """Eq. 9 in 3D per reading, equal to `cone_apex(rows) < threshold`.
+
+    A single direction is a corner (its cone has apex 0). A reading whose directions have a
+    convex combination p with |p| < cos(threshold/2) − SCREEN_MARGIN is not: for every unit c,
+    min_k c·û_k ≤ c·p ≤ |p|, so every cone holding them has half-angle above threshold/2 (the
+    rounding in p and in the program's cosine is far below the margin). Frank–Wolfe iterations
+    over the reading's hull look for such a p (in batches of SCREEN_BATCH readings or more);
+    every other reading runs the least-distance program."""
+    corner = np.zeros(len(readings), dtype=bool)
+    if not len(rows):
+        return corner
+    lengths = norms(rows)
+    zero = lengths == 0
+    units = np.divide(rows, lengths[:, None], out=np.zeros_like(rows), where=~zero[:, None])
+    live = readings.filled & ~flagged(readings, zero)
+    corner[live & (readings.counts == 1)] = True
+    several = np.flatnonzero(live & (readings.counts >= 2))
+    if not len(several):
+        return corner
+    wide = np.zeros(len(several), dtype=bool)
+    if len(several) >= SCREEN_BATCH:  # below that, the iterations cost more than the programs they save
+        counts = readings.counts[several]
+        columns = np.minimum(np.arange(int(counts.max()))[None, :], counts[:, None] - 1)  # pad with the last row
+        sets = units[readings.starts[several][:, None] + columns]
+        wide = _wide(sets, math.cos(threshold / 2.0) - SCREEN_MARGIN, WIDE_ITERATIONS)
+    for b in several[~wide]:
+        lo = readings.starts[b]
+        corner[b] = cone_apex(rows[lo : lo + readings.counts[b]]) < threshold
+    return corner
+
+
+def threshold(params: Params) -> float:
+    """The apex a corner's neighbours must fit under: 180° − Δθ (eq. 9), less SLACK."""
+    return math.pi - params.angle_error - SLACK
+
+
+def corners(readings: Readings, rows: np.ndarray, params: Params) -> np.ndarray:
+    """Definition 4 / eq. 9 per reading, from its rows' directions `rows` (T, dim): every
+    direction within a sector (2D) / cone (3D) of apex angle < 180° − Δθ; no rows is no corner."""
+    if readings.dim == 2:
+        return readings.filled & (apex_2d(readings, rows) < threshold(params))
+    return _corners_3d(readings, rows, threshold(params))
