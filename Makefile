@@ -7,7 +7,7 @@ RUNS   ?= runs
 DORA   ?= .venv-dora
 ARGS   ?=
 
-.PHONY: help venv run test test-fast bench bench-dora sim clean
+.PHONY: help venv run test test-fast lint proto bench bench-dora sim clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -15,7 +15,7 @@ help: ## list the targets
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test,plots]'
+	$(BIN)/pip install --quiet -e '.[test,lint,plots]'
 	touch $(STAMP)
 
 venv: $(STAMP) ## create .venv and install the project with its test tools
@@ -28,7 +28,16 @@ sim: $(STAMP) ## run the paper scenario in-process (no bus); writes runs/paper-s
 	mkdir -p $(RUNS)
 	$(BIN)/tether sim paper --summary $(RUNS)/paper-sim.json $(ARGS)
 
-test: $(STAMP) ## run the whole test suite (unit tests and real-process tests)
+lint: $(STAMP) ## ruff, mypy on the core, and the import contracts (core -> wire -> processes)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/python tools/lint_imports.py
+	$(BIN)/mypy
+
+proto: $(STAMP) ## regenerate monitor/log/tether_pb2.py from monitor/log/tether.proto
+	$(BIN)/python -m grpc_tools.protoc -I monitor/log --python_out=monitor/log monitor/log/tether.proto
+
+test: lint ## lint, then run the whole test suite (unit tests and real-process tests)
 	$(BIN)/python -m pytest $(ARGS)
 
 test-fast: $(STAMP) ## unit tests only

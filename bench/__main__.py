@@ -114,7 +114,7 @@ def cpu_of(profile: dict) -> dict:
 def floor(robots: int, ticks: int) -> dict:
     code = (
         "import json, sys, time\nfrom tether.scenario import resolve\nfrom tether.sim import simulate\n"
-        "from monitor.check import lambda2_every\n"
+        "from tether.connectivity import lambda2_every\n"
         "from tether.profile import peak_rss_mb\n"
         f"s = resolve({scenario_args(robots)[0]!r}" + (f", robots={robots})" if robots != 32 else ")") + "\n"
         f"r = simulate(s, ticks={ticks}, lambda2=lambda2_every({robots}))\n"

@@ -16,7 +16,8 @@ import time
 import zenoh
 
 from tether import bus
-from tether.launch import blocks, free_port, parse_robots
+from tether.launch import blocks, free_port
+from tether.options import indices
 from tether.profile import peak_rss_mb
 from tether.wire import keys
 
@@ -84,7 +85,7 @@ def world(args) -> dict:
 def agent(args) -> dict:
     run, n = args.run, args.robots
     with bus.open_session(conf(["tcp/127.0.0.1:0"], args.connect)) as session:
-        mine = parse_robots(args.mine)
+        mine = indices(args.mine)
         subs = [bus.subscriber(session, keys.reading(run, keys.rid(i, n)), 1024) for i in mine]
         pubs = [bus.publisher(session, keys.command(run, keys.rid(i, n))) for i in mine]
         done = bus.subscriber(session, control(run, "done"), 4)
@@ -107,9 +108,9 @@ def agent(args) -> dict:
 def monitor(args) -> dict:
     run, n = args.run, args.robots
     with bus.open_session(conf([args.listen], args.connect)) as session:
-        declared = bus.declare_keys(
-            session,
-            (key for i in range(n) for key in (keys.reading(run, keys.rid(i, n)), keys.command(run, keys.rid(i, n)))),
+        rids = [keys.rid(i, n) for i in range(n)]
+        declared = bus.declare_keys(  # noqa: F841 (kept alive)
+            session, (key for rid in rids for key in (keys.reading(run, rid), keys.command(run, rid)))
         )
         traffic = bus.subscriber(session, keys.everything(run))
         done = bus.subscriber(session, control(run, "done"), 4)

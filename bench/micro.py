@@ -8,12 +8,8 @@ bench/results/micro.json. Not a test: timings are noisy, compare within one run.
 - geometry: ms for the links of `large` and for counting their components, union-find
   (geometry.component_count) against scipy (geometry.components); µs for a tick's sensing;
 - openblas: CPU ms per dense eigendecomposition at 256 robots, OpenBLAS on 1 thread against 2;
-- zstd: ms to compress the mirror messages of the paper's first 90 ticks (under a 1 MB chunk), at
-  the log's level against the library's default;
-- mirror: µs per reading mirrored, as JSON by json.dumps of a dict against protobuf by
-  mirror.reading_proto (the log's);
-- audit: µs per robot-tick of the auditor's work (decode, audit, mirror: monitor.robots) over one
-  batch of 3 ticks of `large` at 1,024 robots, in process;
+- monitor: µs per robot-tick of the monitor's handler (decode, audit, check, per-tick records) over
+  3 ticks of `large` at 1,024 robots, in process, and of writing its entries to the log;
 - agent_batch: µs for one agent's batch of 16 `paper` robots at tick 0 (decode, steer, encode).
 
     python -m bench.micro"""
@@ -24,24 +20,22 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-import zstandard
-from monitor.recorder import ZSTD_LEVEL
-from monitor.robots import COMMAND, READING, RobotTraffic
-from monitor.schemas import dumps
 from scipy.sparse.csgraph import laplacian
-from world.model import initial, observation, setup, transition
 
-import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
-from agents.controller import Controllers
-from monitor import mirror
-from tether import bus, geometry
+import tether.blas  # noqa: F401  (first: OpenBLAS on one thread, as in every tether process)
+from tether import bus, geometry, law
+from tether.agents.controller import Controller
+from tether.model import initial, observation, setup, transition
+from tether.monitor.live.handler import Monitor
+from tether.monitor.log.recorder import Recorder
+from tether.monitor.log.scene import Scene
 from tether.scenario import resolve
-from tether.wire import Command, Reading, keys
-from tether.wire.batch import encode_readings
+from tether.wire import RunInfo, State, encode_command, encode_readings, keys
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -96,52 +90,19 @@ def lambda2(sizes=(256, 1024, 10000), dense_up_to: int = 1024) -> dict:
     return out
 
 
-def mirrored(neighbours: int = 27, repeats: int = 5000) -> dict:
-    rng = np.random.default_rng(0)
-    reading = Reading(100, 2, rng.uniform(0, 13, neighbours), rng.uniform(-3, 3, (neighbours, 1)))
-
-    def as_dict():
-        return dumps(
-            {
-                "tick": reading.tick,
-                "dim": reading.dim,
-                "ranges": reading.ranges.tolist(),
-                "bearings": reading.bearings.ravel().tolist(),
-                "goal": [],
-            }
-        )
-
-    out = {}
-    for name, fn in (("json_dumps_us", as_dict), ("protobuf_us", lambda: mirror.reading_proto(reading))):
-        started = time.perf_counter()
-        for _ in range(repeats):
-            fn()
-        out[name] = round(1e6 * (time.perf_counter() - started) / repeats, 2)
-    out["neighbours"] = neighbours
-    return out
-
-
-def traffic(scenario, ticks: int) -> tuple[list[str], list[tuple]]:
-    """The robot ids and the auditor's items (kind, robot, key, payload, ns) of `ticks` ticks,
-    steered by the real controllers."""
+def traffic(scenario, ticks: int, run: str = "micro") -> list[tuple[str, bytes]]:
+    """The bus samples (key, payload) of `ticks` ticks: state, readings and commands of the real law."""
     world, n = setup(scenario), scenario.robots
     state, rids = initial(scenario, world), [keys.rid(i, n) for i in range(n)]
-    controllers = Controllers(scenario.params, "a1", scenario.dim)
-    for rid in rids:
-        controllers.add(rid)
-    items = []
+    out = []
     for _ in range(ticks):
-        sensed = observation(world, state)
-        o = sensed.observation
-        payloads = encode_readings(state.tick, scenario.dim, o.offsets, o.ranges, o.bearings, sensed.goal, world.leader)
-        commands = controllers.handle_many(list(zip(rids, payloads)))
-        for i, (payload, (_, command)) in enumerate(zip(payloads, commands)):
-            items += [
-                (READING, i, keys.reading("micro", rids[i]), payload, 0),
-                (COMMAND, i, keys.command("micro", rids[i]), command.encode(), 0),
-            ]
-        state = transition(world, state, np.array([command.step for _, command in commands]))
-    return rids, items
+        out.append((keys.state(run), State(state.tick, state.positions, world.leader).encode()))
+        readings = observation(world, state).readings
+        steps = law.steer(world.params, readings).steps
+        out += zip((keys.reading(run, rid) for rid in rids), encode_readings(state.tick, readings))
+        out += [(keys.command(run, rid), encode_command(state.tick, step, "a1")) for rid, step in zip(rids, steps)]
+        state = transition(world, state, steps)
+    return out
 
 
 def best_of(fn, repeats: int) -> float:
@@ -154,24 +115,42 @@ def best_of(fn, repeats: int) -> float:
     return min(times)
 
 
-def audit(robots: int = 1024, ticks: int = 3, repeats: int = 5) -> dict:
+def monitoring(robots: int = 1024, ticks: int = 3, repeats: int = 3) -> dict:
     scenario = resolve("large", robots=robots)
-    rids, items = traffic(scenario, ticks)
-    params = scenario.params.to_dict()
-    seconds = best_of(lambda: RobotTraffic(params, rids, scenario.dim, 1).handle(items), repeats)
-    return {"robots": robots, "ticks": ticks, "us_per_robot_tick": round(1e6 * seconds / (robots * ticks), 2)}
+    samples = traffic(scenario, ticks)
+    info = RunInfo("micro", robots, scenario.dim, ticks, 0, scenario.params.to_dict(), scenario.to_dict())
+    handled = best_of(lambda: Monitor(info).on_samples(samples) + Monitor(info).close(), repeats) / 2
+    entries = Monitor(info).on_samples(samples)
+    with tempfile.TemporaryDirectory() as tmp:
+        monitor = Monitor(info)
+
+        def write():
+            recorder = Recorder(Path(tmp) / "m.mcap", Scene(scenario.params.d_max, monitor.rids))
+            recorder.write(entries)
+            recorder.close()
+
+        written = best_of(write, repeats)
+    per = 1e6 / (robots * ticks)
+    return {
+        "robots": robots,
+        "ticks": ticks,
+        "handler_us_per_robot_tick": round(handled * per, 2),
+        "log_us_per_robot_tick": round(written * per, 2),
+    }
 
 
 def agent_batch(robots: int = 16, repeats: int = 200) -> dict:
     scenario = resolve("paper")
-    rids, items = traffic(scenario, 1)
-    readings = [(rids[robot], payload) for kind, robot, _, payload, _ in items if kind == READING][:robots]
+    n = scenario.robots
+    readings = [
+        (keys.rid(i, n), p) for i, (k, p) in enumerate(s for s in traffic(scenario, 1) if s[0].endswith("/reading"))
+    ][:robots]
 
     def batch():
-        controllers = Controllers(scenario.params, "a1", scenario.dim)
+        controller = Controller(scenario.params, "a1", scenario.dim)
         for rid, _ in readings:
-            controllers.add(rid)
-        [command.encode() for _, command in controllers.handle_many(readings)]
+            controller.add(rid)
+        controller.handle(readings)
 
     return {"robots": robots, "us_per_batch": round(1e6 * best_of(batch, repeats), 1)}
 
@@ -181,22 +160,25 @@ def geometric(sizes=(256, 10000), repeats: int = 5) -> dict:
     for n in sizes:
         scenario = resolve("large", robots=n)
         world = setup(scenario)
+        positions = initial(scenario, world).positions
+        pairs = geometry.links(positions, scenario.params.d_max)
         state = initial(scenario, world)
-        pairs = geometry.links(state.positions, scenario.params.d_max)
+
+        def timed(fn, scale: float) -> float:
+            return round(scale * best_of(fn, repeats), 2)
+
         out[n] = {
-            "links_ms": round(
-                1e3 * best_of(lambda: geometry.links(state.positions, scenario.params.d_max), repeats), 2
-            ),
-            "component_count_ms": round(1e3 * best_of(lambda: geometry.component_count(n, pairs), repeats), 2),
-            "scipy_components_ms": round(1e3 * best_of(lambda: geometry.components(n, pairs), repeats), 2),
-            "sensing_us": round(1e6 * best_of(lambda: observation(world, state), repeats), 1),
+            "links_ms": timed(lambda x=positions, d=scenario.params.d_max: geometry.links(x, d), 1e3),
+            "component_count_ms": timed(lambda n=n, p=pairs: geometry.component_count(n, p), 1e3),
+            "scipy_components_ms": timed(lambda n=n, p=pairs: geometry.components(n, p), 1e3),
+            "sensing_us": timed(lambda w=world, s=state: observation(w, s), 1e6),
         }
     return out
 
 
 EIGVALSH = (
     "import os, time, numpy as np; from tether import geometry; from tether.scenario import resolve;"
-    "from world.model import initial, setup; from scipy.sparse.csgraph import laplacian;"
+    "from tether.model import initial, setup; from scipy.sparse.csgraph import laplacian;"
     "s = resolve('large', robots=256); x = initial(s, setup(s)).positions;"
     "lap = laplacian(geometry.adjacency(256, geometry.links(x, s.params.d_max))).toarray();"
     "np.linalg.eigvalsh(lap); c = time.process_time();"
@@ -222,36 +204,16 @@ def openblas(threads=(1, 2)) -> dict:
     return out
 
 
-def compressed(repeats: int = 5) -> dict:
-    """A chunk's worth of mirror messages (the paper's first ticks), compressed both ways."""
-    _, items = traffic(resolve("paper"), 90)
-    chunk = b"".join(
-        mirror.reading_proto(Reading.decode(p)) if kind == READING else mirror.command_proto(Command.decode(p))
-        for kind, _, _, p, _ in items
-    )[: 1 << 20]
-    level1 = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
-    return {
-        "chunk_bytes": len(chunk),
-        "level": ZSTD_LEVEL,
-        "level_ms": round(1e3 * best_of(lambda: level1.compress(chunk), repeats), 2),
-        "default_ms": round(1e3 * best_of(lambda: zstandard.compress(chunk), repeats), 2),
-        "level_bytes": len(level1.compress(chunk)),
-        "default_bytes": len(zstandard.compress(chunk)),
-    }
-
-
 def main() -> None:
     results = {
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
         "declarations_seconds": declarations(),
         "waiting": waiting(),
         "lambda2": lambda2(),
-        "mirror": mirrored(),
-        "audit": audit(),
+        "monitor": monitoring(),
         "agent_batch": agent_batch(),
         "geometry": geometric(),
         "openblas": openblas(),
-        "zstd": compressed(),
     }
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "micro.json").write_text(json.dumps(results, indent=1) + "\n")

@@ -1,6 +1,6 @@
-"""Steering microbenchmark: µs per robot of one reading at a time (`agents.steering.steer`) against
-one batch (`agents.batch.steps_batch`, what an agent process runs each pass, and `steer_batch`,
-full decisions), at about 10 neighbours per reading, 16 and 5000 readings per batch.
+"""Steering microbenchmark: µs per robot of `tether.law.steer` on one reading at a time against one
+batch (what an agent process runs each pass; with the corner flags too, as the simulator may ask),
+at about 10 neighbours per reading, 16 and 5000 readings per batch.
 Prints a table and writes bench/results/steering.json. Not a test: timings are noisy.
 
     python -m bench.steering [--sizes 16,5000] [--neighbours 10] [--repeats 5]"""
@@ -16,11 +16,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from agents.batch import steer_batch, steps_batch
-from agents.steering import steer
 
+from tether import law
 from tether.params import Params
-from tether.wire.messages import Reading
+from tether.readings import Readings
 
 RESULTS = Path(__file__).resolve().parent / "results"
 CASES = {  # name: (dim, params)
@@ -32,7 +31,7 @@ CASES = {  # name: (dim, params)
 }
 
 
-def readings(count: int, neighbours: int, dim: int, seed: int = 0) -> list[Reading]:
+def readings(count: int, neighbours: int, dim: int, seed: int = 0) -> list[Readings]:
     """Readings of about `neighbours` neighbours (±2) within d_max: one in five bunched on one side
     (corners), one leader."""
     rng = np.random.default_rng(seed)
@@ -46,7 +45,7 @@ def readings(count: int, neighbours: int, dim: int, seed: int = 0) -> list[Readi
         if k % 5 == 0:
             bearings = bearings[:1] + 0.25 * (bearings - bearings[:1])
         goal = np.eye(dim)[0] if k == 0 else None
-        out.append(Reading(k, dim, ranges, bearings, goal))
+        out.append(Readings.one(ranges, bearings, goal, dim))
     return out
 
 
@@ -63,11 +62,12 @@ def timed(fn, repeats: int) -> float:
 
 def measure(case: str, size: int, neighbours: int, repeats: int) -> dict:
     dim, params = CASES[case]
-    batch = readings(size, neighbours, dim)
+    alone = readings(size, neighbours, dim)
+    batch = Readings.concat(alone, dim)
     single_repeats = max(1, min(repeats, 20000 // size))
-    single = timed(lambda: [steer(params, r) for r in batch], single_repeats)
-    steps = timed(lambda: steps_batch(params, batch), repeats)
-    decisions = timed(lambda: steer_batch(params, batch), repeats)
+    single = timed(lambda: [law.steer(params, r) for r in alone], single_repeats)
+    steps = timed(lambda: law.steer(params, batch), repeats)
+    decisions = timed(lambda: law.steer(params, batch, corners=True), repeats)
     us = lambda seconds: round(seconds / size * 1e6, 2)  # noqa: E731
     return {
         "case": case,
@@ -75,7 +75,7 @@ def measure(case: str, size: int, neighbours: int, repeats: int) -> dict:
         "bound": params.bound,
         "cost": params.cost,
         "robots": size,
-        "mean_neighbours": round(float(np.mean([len(r.ranges) for r in batch])), 2),
+        "mean_neighbours": round(float(np.mean(batch.counts)), 2),
         "single_us_per_robot": us(single),
         "batch_steps_us_per_robot": us(steps),
         "batch_decisions_us_per_robot": us(decisions),

@@ -24,18 +24,19 @@ import time
 from pathlib import Path
 
 import numpy as np
-from monitor.auditor import Inline, Local
-from monitor.handler import Monitor, Recording
-from world.model import initial, observation, setup, transition
 
-import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
-from agents.controller import Controllers
+import tether.blas  # noqa: F401  (first: OpenBLAS on one thread, as in every tether process)
 from bench import scenario_args
-from tether.launch import blocks, parse_robots
+from tether.agents.controller import Controller
+from tether.launch import blocks
+from tether.model import initial, observation, setup, transition
+from tether.monitor.live.handler import Monitor, Recording
+from tether.monitor.log.recorder import Recorder
+from tether.monitor.log.scene import Scene
+from tether.options import indices
 from tether.scenario import resolve
-from tether.wire import RunInfo, State, keys
-from tether.wire.batch import encode_readings
-from world.referee import Claims, Collector
+from tether.wire import RunInfo, State, encode_readings, keys
+from tether.world.referee import Claims, Collector
 
 RUN = "work"
 
@@ -69,50 +70,46 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
     teams = []
     claims = Claims(RUN, n)
     for name, spec in zip(names, blocks(n, agents)):
-        team = Controllers(scenario.params, name, dim)
-        for i in parse_robots(spec):
+        team = Controller(scenario.params, name, dim)
+        for i in indices(spec):
             team.add(rids[i])
             claims.update(keys.claim(RUN, rids[i], name), True)
         teams.append(team)
     routes = {keys.command(RUN, rid): i for i, rid in enumerate(rids)}
-    reading_keys, command_keys = [keys.reading(RUN, rid) for rid in rids], list(routes)
+    reading_keys = [keys.reading(RUN, rid) for rid in rids]
     info = RunInfo(RUN, n, dim, ticks, world.seed, scenario.params.to_dict(), scenario.to_dict())
     clock = Clock(["world", "judging", "monitor", *names, *(f"{name}-encoding" for name in names)])
     with tempfile.TemporaryDirectory() as tmp:
         path = out or Path(tmp) / "work.mcap"
-        recorder = Local(str(path), 0.5)
-        monitor = Monitor(info, Recording(every=every), audit=Inline(info.params, rids, dim, every, batch=True))
+        monitor = Monitor(info, Recording(every=every))
+        recorder = Recorder(path, Scene(scenario.params.d_max, rids))
         held, held_steps, rejected = np.zeros(0, dtype=np.int64), 0, 0
         for _ in range(ticks):
             clock.to("world")
-            sensed = observation(world, state)
-            obs = sensed.observation
-            payloads = encode_readings(
-                state.tick, dim, obs.offsets, obs.ranges, obs.bearings, sensed.goal, world.leader
-            )
+            payloads = encode_readings(state.tick, observation(world, state).readings)
             state_payload = State(
                 state.tick, state.positions, -1 if world.leader is None else world.leader, held, held_steps
             ).encode()
             commands = []
             for name, team in zip(names, teams):
                 clock.to(name)
-                results = team.handle_many([(rid, p) for rid, p in zip(rids, payloads) if rid in team])
+                mine = [(rid, p) for rid, p in zip(rids, payloads) if rid in team]
+                results = team.handle(mine)
                 clock.to(f"{name}-encoding")
-                commands += [(keys.command(RUN, rid), c.encode()) for rid, c in results]
+                commands += [(keys.command(RUN, rid), c) for (rid, _), c in zip(mine, results)]
             clock.to("judging")
             collector = Collector(RUN, state.tick, dim, claims, routes)
-            rejected += len(collector.offer_many(commands))
+            rejected += len(collector.offer(commands))
             held = collector.held()
             held_steps += len(held)
             clock.to("world")
             state = transition(world, state, collector.steps)
             clock.to("monitor")
-            records = monitor.on_samples([(keys.state(RUN), state_payload), *zip(reading_keys, payloads), *commands])
-            recorder.write(records)
-            recorder.write(monitor.audited())
-            recorder.flush()
-        recorder.write(monitor.close_audit())
-        recorder.finish()
+            recorder.write(
+                monitor.on_samples([(keys.state(RUN), state_payload), *zip(reading_keys, payloads), *commands])
+            )
+        recorder.write(monitor.close())
+        recorder.close()
         clock.to(None)
         size = path.stat().st_size
     per_tick = {role: round(1e3 * s / ticks, 4) for role, s in clock.seconds.items()}
@@ -127,8 +124,8 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
         "agents_ms_per_tick": round(sum(steering) + sum(per_tick[f"{name}-encoding"] for name in names), 4),
         "work_ms_per_tick": round(sum(per_tick.values()), 4),
         "critical_ms_per_tick": round(per_tick["world"] + max(steering), 4),
-        "audited": monitor.robots.counts["audited"],
-        "violations": monitor.violations,
+        "audited": monitor.audit.audited,
+        "violations": monitor.audit.violations,
         "held_steps": held_steps,
         "rejected": rejected,
         "mcap_bytes_per_tick": round(size / ticks),

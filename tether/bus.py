@@ -16,7 +16,7 @@ from pathlib import Path
 
 import zenoh
 
-from tether.errors import ConfigError, RunError
+from tether.errors import ConfigError, RunError, WireError
 from tether.wire import RunInfo, keys
 
 log = logging.getLogger("tether.bus")
@@ -35,6 +35,8 @@ def config(
     override it. Multicast scouting stays off unless asked for, so runs are hermetic."""
     if mode not in MODES:
         raise ConfigError(f"zenoh mode must be one of {', '.join(MODES)}, got {mode!r}")
+    if file and not Path(file).is_file():
+        raise ConfigError(f"zenoh configuration {file}: no such file")
     try:
         conf = zenoh.Config.from_file(str(file)) if file else zenoh.Config()
         conf.insert_json5("mode", json.dumps(mode))
@@ -176,13 +178,15 @@ def settle() -> None:
     gc.set_threshold(50_000, 50, 100)
 
 
-def stop_on_sigterm() -> None:
-    """Turn SIGTERM into KeyboardInterrupt so every process loop shuts down the same clean way."""
+def stop_on_signals() -> None:
+    """Turn SIGTERM and SIGHUP (a closed terminal signals its whole process group) into
+    KeyboardInterrupt, so every process loop shuts down the same clean way as on SIGINT."""
 
     def handler(signum, frame):
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, handler)
+    signal.signal(signal.SIGHUP, handler)
 
 
 def replies(handler, timeout: float) -> list:
@@ -199,6 +203,18 @@ def replies(handler, timeout: float) -> list:
         else:
             out.append(reply)
     return out
+
+
+def infos(session: zenoh.Session, run: str, timeout: float = 1.0) -> list[RunInfo]:
+    """Every answer to the run's info query within `timeout` seconds: one per world serving it."""
+    found = []
+    for reply in replies(session.get(keys.info(run), timeout=timeout), timeout + 0.5):
+        if reply.ok is not None:
+            try:
+                found.append(RunInfo.decode(reply.ok.payload.to_bytes()))
+            except WireError as exc:
+                log.warning("an answer on %s was rejected: %s", keys.info(run), exc)
+    return found
 
 
 def fetch_info(session: zenoh.Session, run: str, timeout: float) -> RunInfo:

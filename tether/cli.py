@@ -1,5 +1,8 @@
-"""The `tether` command: a thin typer layer that parses, calls one function, and turns
-TetherError into a clear message and exit code 1."""
+"""The `tether` command: a thin typer layer. Each command parses, validates everything it was
+given (tether.options) before anything starts, calls one function, and turns errors into a
+clear one-line message and an exit code (README, "Errors and exit codes"):
+0 done; 1 an error; 2 a usage error; 3 incomplete (aborted, recorded late, cut short);
+128 + N interrupted by signal N."""
 
 from __future__ import annotations
 
@@ -13,10 +16,14 @@ from pathlib import Path
 import typer
 
 import tether.blas  # noqa: F401 (first: it sets OpenBLAS's threads before numpy loads)
-from tether.errors import TetherError
+from tether import __version__
+from tether.errors import Incomplete, Interrupted, TetherError
 
 app = typer.Typer(
-    add_completion=False, no_args_is_help=True, help="Connectivity-preserving robot swarms over Eclipse Zenoh."
+    add_completion=False,
+    no_args_is_help=True,
+    rich_markup_mode=None,
+    help="Connectivity-preserving robot swarms over Eclipse Zenoh.",
 )
 
 SCENARIO = typer.Argument("paper", help="A built-in scenario name or a TOML file.")
@@ -26,11 +33,22 @@ CONNECT = typer.Option([], "--connect", help="Zenoh endpoint to connect to (repe
 MODE = typer.Option("peer", "--mode", help="Zenoh mode: peer, client or router.")
 ZCONF = typer.Option(None, "--zenoh-config", help="A zenoh json5 config file; --mode/--listen/--connect override it.")
 TICKS = typer.Option(None, "--ticks", help="Ticks to run (default: the scenario's).")
-SEED = typer.Option(None, "--seed", help="Seed of generators, body frames and noise (default: the scenario's).")
+SEED = typer.Option(
+    None,
+    "--seed",
+    help="The scenario's seed: its generated positions (if it has a [generator]), "
+    "its robots' body frames and the sensing noise (default: the scenario's own).",
+)
+NOISE_SEED = typer.Option(
+    None,
+    "--noise-seed",
+    help="Reseed the body frames and the sensing noise only, keeping the initial positions of the scenario's own seed.",
+)
 ROBOTS_N = typer.Option(None, "--robots", help="Robot count, for generated scenarios such as `large`.")
-BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner, corner-all or safe.")
+BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner, corner-all, safe or rng.")
 COST = typer.Option(None, "--cost", help="Override the cost: gradient, exact or farthest.")
 NOISE = typer.Option(None, "--noise", help="Override the realised sensing errors: uniform, extreme or none.")
+DEADLINE = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands.")
 VERBOSE = typer.Option(False, "--verbose", "-v", help="Log debug detail.")
 MIRROR = typer.Option(
     True, "--mirror/--no-mirror", help="Record every robot's reading and command (/robots/readings, /robots/commands)."
@@ -38,26 +56,44 @@ MIRROR = typer.Option(
 EVERY = typer.Option(
     1,
     "--every",
-    min=1,
     help="Record the robots' readings and commands and /scene on every N-th tick only "
     "(/world/state and /monitor/connectivity: always every tick).",
 )
 RANGES = typer.Option(False, "--ranges/--no-ranges", help="Draw each robot's sensing range on /scene.")
 LAMBDA2_EVERY = typer.Option(
-    0,
-    "--lambda2-every",
-    min=0,
-    help="Compute λ2 on every N-th tick (0: every tick up to 128 robots, every 10th above).",
+    0, "--lambda2-every", help="Compute λ2 on every N-th tick (0: every tick up to 128 robots, every 10th above)."
 )
+INFO_TIMEOUT = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world.")
+ORPHAN_TIMEOUT = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back.")
+
+
+def version(shown: bool) -> None:
+    if shown:
+        typer.echo(f"tether {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(_: bool = typer.Option(False, "--version", callback=version, is_eager=True, help="Print the version.")):
+    """Connectivity-preserving robot swarms over Eclipse Zenoh."""
 
 
 @contextmanager
 def clean_errors():
+    """TetherError -> its message and exit code 1; Incomplete -> 3; Interrupted -> 128 + N."""
     try:
         yield
+    except Interrupted as exc:
+        typer.secho(f"tether: {exc}", fg=typer.colors.YELLOW, err=True)
+        raise typer.Exit(exc.code) from None
+    except Incomplete as exc:
+        typer.secho(f"incomplete: {exc}", fg=typer.colors.YELLOW, err=True)
+        raise typer.Exit(Incomplete.code) from None
     except TetherError as exc:
         typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
         raise typer.Exit(1) from None
+    except KeyboardInterrupt:
+        raise typer.Exit(130) from None
 
 
 def logs(verbose: bool) -> None:
@@ -74,19 +110,25 @@ def zenoh_config(mode: str, listen: list[str], connect: list[str], file: Path | 
     return bus.config(mode, listen, connect, file)
 
 
-def overrides(robots: int | None, bound: str | None, cost: str | None, noise: str | None = None) -> dict:
-    given = {"robots": robots, "bound": bound, "cost": cost, "noise": noise}
-    return {k: v for k, v in given.items() if v is not None}
+def scenario_of(name: str, ticks, seed, robots, bound, cost, noise):
+    """The scenario with every override checked, as the world, `sim` and `check` take it."""
+    from tether import options
+
+    options.seed(seed, "--seed")
+    return options.scenario(name, ticks=ticks, seed=seed, robots=robots, bound=bound, cost=cost, noise=noise)
 
 
-def load(scenario: str, changes: dict):
-    from tether.scenario import resolve
-
-    return resolve(scenario, **changes)
+def as_flags(**given) -> tuple[str, ...]:
+    return tuple(part for k, v in given.items() if v is not None for part in (f"--{k.replace('_', '-')}", str(v)))
 
 
-def as_flags(changes: dict) -> tuple[str, ...]:
-    return tuple(part for k, v in changes.items() for part in (f"--{k}", str(v)))
+def recording(mirror: bool, every: int, ranges: bool, lambda2_every: int):
+    from tether import options
+    from tether.monitor.live.handler import Recording
+
+    return Recording(
+        mirror, options.count(every, "--every", 1), ranges, options.count(lambda2_every, "--lambda2-every", 0)
+    )
 
 
 def progress_bar(tick: int, ticks: int, rate: float) -> None:
@@ -96,68 +138,22 @@ def progress_bar(tick: int, ticks: int, rate: float) -> None:
     sys.stderr.flush()
 
 
-@app.command()
-def run(
-    scenario: str = SCENARIO,
-    agents: int = typer.Option(2, "--agents", "-k", min=1, help="Agent processes."),
-    ticks: int | None = TICKS,
-    seed: int | None = SEED,
-    robots: int | None = ROBOTS_N,
-    bound: str | None = BOUND,
-    cost: str | None = COST,
-    noise: str | None = NOISE,
-    out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
-    summary: Path | None = typer.Option(None, "--summary", help="Summary JSON (default: beside --out)."),
-    endpoint: str | None = typer.Option(None, "--endpoint", help="Where the world listens, e.g. tcp/127.0.0.1:7447."),
-    deadline: float = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands."),
-    run_name: str | None = typer.Option(None, "--run", help="Run name (default: scenario-pid)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line."),
-    mirror: bool = MIRROR,
-    every: int = EVERY,
-    ranges: bool = RANGES,
-    lambda2_every: int = LAMBDA2_EVERY,
-):
-    """Run world, agents and monitor as separate processes on loopback, end to end."""
-    from tether import launch
-
-    with clean_errors():
-        changes = overrides(robots, bound, cost, noise)
-        loaded = load(scenario, changes)
-        plan = launch.Plan(
-            scenario,
-            agents,
-            ticks,
-            seed,
-            out,
-            summary,
-            endpoint,
-            deadline,
-            run=run_name,
-            scenario_args=as_flags(changes),
-            mirror=mirror,
-            every=every,
-            ranges=ranges,
-            lambda2_every=lambda2_every,
-        )
-        typer.echo(f"tether run: {loaded.name}, {loaded.robots} robots, {agents} agent processes -> {out}", err=True)
-        result = launch.run(plan, loaded.robots, None if quiet else progress_bar)
-        if not quiet:
-            sys.stderr.write("\n")
-        typer.echo(summary_text(result, AUDIT))
-
-
 AUDIT = ("violations", "unaudited")
+TRAVEL = ("leader_path", "centroid_path", "max_leader_lag")
 
 
 def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
     recorded = ("recorded_ticks_per_second",) if "recorded_ticks_per_second" in result else ()  # the monitor's
+    first = ("first_tick",) if result.get("first_tick") else ()  # only when it recorded late
     keys = (
         "robots",
+        *first,
         "ticks",
         "links_initial",
         "links_final",
         "link_breaks",
         "disconnected_ticks",
+        *TRAVEL,
         "held_steps",
         "rejected_messages",
         *extra,
@@ -166,7 +162,101 @@ def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
         *recorded,
         "mcap",
     )
-    return "\n".join(f"  {k:<25} {result.get(k)}" for k in keys)
+    return "\n".join(f"  {k:<25} {result.get(k)}" for k in keys if k in result)
+
+
+@app.command()
+def run(
+    scenario: str = SCENARIO,
+    agents: int = typer.Option(2, "--agents", "-k", help="Agent processes."),
+    ticks: int | None = TICKS,
+    seed: int | None = SEED,
+    noise_seed: int | None = NOISE_SEED,
+    robots: int | None = ROBOTS_N,
+    bound: str | None = BOUND,
+    cost: str | None = COST,
+    noise: str | None = NOISE,
+    out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
+    summary: Path | None = typer.Option(None, "--summary", help="Summary JSON (default: beside --out)."),
+    endpoint: str | None = typer.Option(None, "--endpoint", help="Where the world listens, e.g. tcp/127.0.0.1:7447."),
+    deadline: float = DEADLINE,
+    run_name: str | None = typer.Option(None, "--run", help="Run name (default: scenario-pid)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line."),
+    mirror: bool = MIRROR,
+    every: int = EVERY,
+    ranges: bool = RANGES,
+    lambda2_every: int = LAMBDA2_EVERY,
+):
+    """Run world, agents and monitor as separate processes on loopback, end to end."""
+    from tether import launch, options
+
+    with clean_errors():
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        options.seed(noise_seed, "--noise-seed")
+        options.count(agents, "--agents", 1, loaded.robots)
+        options.seconds(deadline, "--deadline")
+        if run_name is not None:
+            options.name(run_name)
+        summary = summary or out.with_suffix(".json")
+        options.outputs(out=out, summary=summary)
+        record = recording(mirror, every, ranges, lambda2_every)
+        plan = launch.Plan(
+            scenario,
+            agents,
+            out,
+            summary,
+            endpoint,
+            deadline,
+            run=run_name,
+            scenario_args=as_flags(
+                ticks=ticks, seed=seed, noise_seed=noise_seed, robots=robots, bound=bound, cost=cost, noise=noise
+            ),
+            monitor_args=(
+                "--mirror" if record.mirror else "--no-mirror",
+                "--every",
+                str(record.every),
+                "--ranges" if record.ranges else "--no-ranges",
+                "--lambda2-every",
+                str(record.lambda2_every),
+            ),
+        )
+        typer.echo(
+            f"tether run: {loaded.name}, {loaded.robots} robots, {loaded.ticks} ticks, {agents} agent "
+            f"processes -> {out}",
+            err=True,
+        )
+        try:
+            result = launch.run(plan, loaded.robots, None if quiet else progress_bar)
+        except Incomplete as exc:
+            if not quiet:
+                sys.stderr.write("\n")
+            if exc.result:
+                typer.echo(summary_text(exc.result, AUDIT))
+            raise
+        if not quiet:
+            sys.stderr.write("\n")
+        typer.echo(summary_text(result, AUDIT))
+
+
+@app.command()
+def check(
+    scenario: str = SCENARIO,
+    ticks: int | None = TICKS,
+    seed: int | None = SEED,
+    robots: int | None = ROBOTS_N,
+    bound: str | None = BOUND,
+    cost: str | None = COST,
+    noise: str | None = NOISE,
+):
+    """Validate a scenario and its overrides without running it."""
+    with clean_errors():
+        s = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        leader = "no leader" if s.leader is None else f"leader {s.leader}, {len(s.turns)} turns"
+        typer.echo(
+            f"ok: {s.name}: {s.dim}D, {s.robots} robots, {s.initial_links} links at tick 0 (connected), "
+            f"{s.ticks} ticks, seed {s.seed}, bound {s.params.bound}, cost {s.params.cost}, noise {s.noise}, "
+            f"{leader}"
+        )
 
 
 @app.command()
@@ -175,6 +265,7 @@ def world(
     run_name: str = RUN,
     ticks: int | None = TICKS,
     seed: int | None = SEED,
+    noise_seed: int | None = NOISE_SEED,
     robots: int | None = ROBOTS_N,
     bound: str | None = BOUND,
     cost: str | None = COST,
@@ -183,7 +274,7 @@ def world(
     connect: list[str] = CONNECT,
     mode: str = MODE,
     zenoh_config_file: Path | None = ZCONF,
-    deadline: float = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands."),
+    deadline: float = DEADLINE,
     start_timeout: float = typer.Option(30.0, "--start-timeout", help="Seconds to wait for every robot's controller."),
     monitors: int = typer.Option(0, "--monitors", help="Monitors to wait for before tick 0."),
     progress: bool = typer.Option(False, "--progress", help="Print machine-readable progress lines."),
@@ -195,38 +286,41 @@ def world(
     verbose: bool = VERBOSE,
 ):
     """The world alone: true positions, sensing, tick semantics."""
-    from tether import bus
+    from tether import bus, options
     from tether.world import node
 
     logs(verbose)
-    bus.stop_on_sigterm()
+    bus.stop_on_signals()
     with clean_errors():
-        loaded = load(scenario, overrides(robots, bound, cost, noise))
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        options.seed(noise_seed, "--noise-seed")
+        options.name(run_name)
+        timing = node.Timing(
+            options.seconds(deadline, "--deadline"),
+            options.seconds(start_timeout, "--start-timeout"),
+            options.count(monitors, "--monitors", 0),
+        )
+        options.outputs(summary=summary)
         conf = zenoh_config(mode, listen, connect, zenoh_config_file)
 
         def show(tick: int, total: int, rate: float) -> None:
             print(f"progress {tick} {total} {rate:.2f}", flush=True)
 
-        final = node.main(
-            conf,
-            loaded,
-            run_name,
-            ticks,
-            seed,
-            node.Timing(deadline, start_timeout, monitors),
-            show if progress else None,
-        )
-        logging.getLogger("tether.world").info(
-            "run %s %s at tick %d (%s)", run_name, final.phase, final.tick, final.reason or "ok"
-        )
-        if summary is not None:
-            summary.parent.mkdir(parents=True, exist_ok=True)
-            rate = round(final.tick / final.seconds, 2) if final.seconds else None
-            summary.write_text(
-                json.dumps({"run": run_name, **asdict(final), "ticks_per_second": rate}, indent=2) + "\n"
-            )
-        if final.phase != "done":
-            raise typer.Exit(2)
+        def write(status) -> None:
+            if summary is not None:
+                summary.parent.mkdir(parents=True, exist_ok=True)
+                rate = round(status.tick / status.seconds, 2) if status.seconds else None
+                summary.write_text(
+                    json.dumps({"run": run_name, **asdict(status), "ticks_per_second": rate}, indent=2) + "\n"
+                )
+
+        try:
+            final = node.main(conf, loaded, run_name, None, noise_seed, timing, show if progress else None)
+        except Incomplete as exc:
+            write(exc.result["status"])
+            raise
+        write(final)
+        logging.getLogger("tether.world").info("run %s done at tick %d", run_name, final.tick)
 
 
 @app.command()
@@ -238,27 +332,29 @@ def agent(
     mode: str = MODE,
     zenoh_config_file: Path | None = ZCONF,
     agent_id: str | None = typer.Option(None, "--id", help="Agent id (default: from the zenoh session id)."),
-    info_timeout: float = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world."),
-    orphan_timeout: float = typer.Option(
-        10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back."
-    ),
+    info_timeout: float = INFO_TIMEOUT,
+    orphan_timeout: float = ORPHAN_TIMEOUT,
     verbose: bool = VERBOSE,
 ):
     """An agent alone: claims robots and steers them, each on its own readings."""
-    from tether import bus, launch
+    from tether import bus, options
     from tether.agents import node
 
     logs(verbose)
-    bus.stop_on_sigterm()
+    bus.stop_on_signals()
     with clean_errors():
-        wanted = launch.parse_robots(robots) if robots else None
+        options.name(run_name)
+        if agent_id is not None:
+            options.name(agent_id, "--id")
+        wanted = options.indices(robots) if robots else None
+        conf = zenoh_config(mode, listen, connect, zenoh_config_file)
         stats = node.main(
-            zenoh_config(mode, listen, connect, zenoh_config_file),
+            conf,
             run_name,
             wanted,
             agent_id,
-            info_timeout,
-            orphan_timeout,
+            options.seconds(info_timeout, "--info-timeout"),
+            options.seconds(orphan_timeout, "--orphan-timeout"),
         )
         logging.getLogger("tether.agent").info(
             "agent %s done: %d readings, %d commands, rejected %s",
@@ -278,33 +374,42 @@ def monitor(
     connect: list[str] = CONNECT,
     mode: str = MODE,
     zenoh_config_file: Path | None = ZCONF,
-    info_timeout: float = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world."),
+    info_timeout: float = INFO_TIMEOUT,
     mirror: bool = MIRROR,
     every: int = EVERY,
     ranges: bool = RANGES,
     lambda2_every: int = LAMBDA2_EVERY,
-    orphan_timeout: float = typer.Option(
-        10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back."
-    ),
+    orphan_timeout: float = ORPHAN_TIMEOUT,
     verbose: bool = VERBOSE,
 ):
-    """The monitor alone: checks connectivity of every tick, audits every step, writes the MCAP log."""
-    from tether import bus
+    """The monitor alone: checks connectivity of every tick, audits every step, writes the MCAP log.
+    Exits 3 if what it recorded is not the whole run (it started late, or the run did not end)."""
+    from tether import bus, options
     from tether.monitor.live import node
 
     logs(verbose)
-    bus.stop_on_sigterm()
+    bus.stop_on_signals()
     with clean_errors():
+        options.name(run_name)
+        options.outputs(out=out, summary=summary)
+        record = recording(mirror, every, ranges, lambda2_every)
+        conf = zenoh_config(mode, listen, connect, zenoh_config_file)
         result = node.main(
-            zenoh_config(mode, listen, connect, zenoh_config_file),
+            conf,
             run_name,
             out,
             summary,
-            info_timeout,
-            recording=node.Recording(mirror, every, ranges, lambda2_every),
-            orphan_timeout=orphan_timeout,
+            options.seconds(info_timeout, "--info-timeout"),
+            recording=record,
+            orphan_timeout=options.seconds(orphan_timeout, "--orphan-timeout"),
         )
         typer.echo(summary_text(result, AUDIT))
+        if result["phase"] != "done" or result["first_tick"]:
+            raise Incomplete(
+                f"the log {out} holds {result['reason']}"
+                if result["phase"] != "done"
+                else f"the log {out} starts at tick {result['first_tick']}: the ticks before were not seen"
+            )
 
 
 @app.command()
@@ -319,7 +424,7 @@ def router(
     from tether import router as node
 
     logs(verbose)
-    bus.stop_on_sigterm()
+    bus.stop_on_signals()
     with clean_errors():
         node.main(zenoh_config("router", listen or ["tcp/0.0.0.0:7447"], connect, zenoh_config_file))
 
@@ -329,6 +434,7 @@ def sim(
     scenario: str = SCENARIO,
     ticks: int | None = TICKS,
     seed: int | None = SEED,
+    noise_seed: int | None = NOISE_SEED,
     robots: int | None = ROBOTS_N,
     bound: str | None = BOUND,
     cost: str | None = COST,
@@ -336,10 +442,14 @@ def sim(
     summary: Path | None = typer.Option(None, "--summary", help="Write the summary and link curve as JSON."),
 ):
     """The same scenario in one process, without the bus (the library's reference run)."""
+    from tether import options
     from tether.sim import simulate
 
     with clean_errors():
-        result = simulate(load(scenario, overrides(robots, bound, cost, noise)), ticks, seed)
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        options.seed(noise_seed, "--noise-seed")
+        options.outputs(summary=summary)
+        result = simulate(loaded, seed=noise_seed)
         data = {**result.summary(), "links": result.links}
         if summary is not None:
             summary.parent.mkdir(parents=True, exist_ok=True)
@@ -353,13 +463,18 @@ def inspect(
     plots: Path | None = typer.Option(None, "--plots", help="Write the paper's figures (PNG) into this folder."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
     compare: list[Path] = typer.Option(
-        [], "--compare", help="Other logs to draw beside this one in fig6-compare.png (with --plots)."
+        [], "--compare", help="Other logs to draw beside this one in fig6-compare.png (needs --plots)."
     ),
 ):
-    """Summarise a recorded run (also one cut short) and optionally plot Figs. 4-6 of the paper."""
+    """Summarise a recorded run and verify its file; optionally plot Figs. 4-6 of the paper. Exits
+    1 for a corrupt file, 3 for a log cut short or of a run that did not finish."""
+    from tether import options
     from tether.monitor.analysis import inspect as reader
 
     with clean_errors():
+        if compare and plots is None:
+            raise TetherError("--compare draws into the --plots folder: give --plots too")
+        options.outputs(plots=plots)
         summary, series = reader.read(file)
         if plots is not None:
             from tether.monitor.analysis import plots as figures
@@ -374,10 +489,13 @@ def inspect(
         typer.echo(json.dumps(summary, indent=2) if as_json else reader.text(summary))
         if plots is not None and not as_json:
             typer.echo("  plots: " + ", ".join(summary["plots"]))
+        if summary["cut_short"] or summary["phase"] != "done":
+            raise Incomplete(f"{file} is {'cut short' if summary['cut_short'] else 'of a run that did not finish'}")
 
 
 def label_of(summary: dict) -> str:
-    return f"{summary.get('bound') or summary.get('run')}: {summary.get('links_first')} → {summary.get('links_last')} links, {summary.get('link_breaks')} breaks"
+    links = f"{summary.get('links_first')} → {summary.get('links_last')} links"
+    return f"{summary.get('bound') or summary.get('run')}: {links}, {summary.get('link_breaks')} breaks"
 
 
 @app.command()

@@ -25,6 +25,7 @@ ORDER_TOLERANCE = 1e-9
 """How far a step may move when the neighbours are listed in another order, or rotated (2D)."""
 
 ROTATIONS = (0.7, math.pi / 2, -2.5)
+SHUFFLES = 3  # other orders of every reading's rows
 
 
 def _fail(what: str, readings: Readings, b: int, detail: str) -> None:
@@ -56,8 +57,8 @@ def _rotated(readings: Readings, angle: float) -> Readings:
 
 def check_steering_contract(steer: Steer, params: Params, readings: Readings, seed: int = 0) -> None:
     """For every reading of the batch, the step of `steer` is finite, of the reading's dim, admissible
-    (`tether.law.admissible`: eq. 3, eq. 10 or the `safe` rule), within v_max, zero for a follower
-    with nothing in range, deterministic to the byte, the same alone as in the batch (in any
+    (`tether.law.admissible`: eq. 3, eq. 10 or the `safe` rule; a follower with nothing in range
+    must stay still), within v_max, deterministic to the byte, the same alone as in the batch (in any
     order and any split of it), independent of the order of the reading's rows (to
     ORDER_TOLERANCE), and, for cost 'gradient' in 2D away from the corner threshold,
     rotation-equivariant (eq. 14)."""
@@ -71,8 +72,6 @@ def check_steering_contract(steer: Steer, params: Params, readings: Readings, se
             _fail("finite step", readings, b, f"step {steps[b]}")
         if not ok[b]:
             _fail("admissible step", readings, b, f"step {steps[b]!r} (|step| {lengths[b]!r}, mode {params.bound})")
-        if not readings.leaders[b] and readings.counts[b] == 0 and lengths[b] != 0.0:
-            _fail("lone follower stays still", readings, b, f"step {steps[b]}")
         if params.v_max is not None and lengths[b] > params.v_max + STEP_SLACK:
             _fail("|step| <= v_max", readings, b, f"|step| = {lengths[b]!r} > v_max {params.v_max!r}")
     again = np.asarray(steer(params, readings).steps)
@@ -97,9 +96,10 @@ def check_steering_contract(steer: Steer, params: Params, readings: Readings, se
         )
         if halves.tobytes() != steps.tobytes():
             raise AssertionError(f"steering contract: splitting the batch at {cut} changed the steps")
-    shuffled = np.asarray(steer(params, _shuffled(readings, rng)).steps)
-    for b in np.flatnonzero(np.abs(shuffled - steps).max(axis=1, initial=0.0) > ORDER_TOLERANCE):
-        _fail("independent of the order of the rows", readings, int(b), f"{shuffled[b]!r}, not {steps[b]!r}")
+    for _ in range(SHUFFLES):
+        shuffled = np.asarray(steer(params, _shuffled(readings, rng)).steps)
+        for moved in np.flatnonzero(np.abs(shuffled - steps).max(axis=1, initial=0.0) > ORDER_TOLERANCE).tolist():
+            _fail("independent of the order of the rows", readings, moved, f"{shuffled[moved]!r}, not {steps[moved]!r}")
     if readings.dim != 2 or params.cost != "gradient":
         return
     corners = law.steer(params, readings, corners=True).corners
@@ -109,12 +109,12 @@ def check_steering_contract(steer: Steer, params: Params, readings: Readings, se
         same = law.steer(params, turned_readings, corners=True).corners == corners
         expected = steps @ np.array([[math.cos(angle), math.sin(angle)], [-math.sin(angle), math.cos(angle)]])
         tolerance = ORDER_TOLERANCE * np.maximum(1.0, lengths)
-        for b in np.flatnonzero(same & (np.abs(turned - expected).max(axis=1, initial=0.0) > tolerance)):
+        for wrong in np.flatnonzero(same & (np.abs(turned - expected).max(axis=1, initial=0.0) > tolerance)).tolist():
             _fail(
                 "rotation-equivariant (gradient, 2D)",
                 readings,
-                int(b),
-                f"rotating by {angle} gives {turned[b]!r}, expected {expected[b]!r}",
+                wrong,
+                f"rotating by {angle} gives {turned[wrong]!r}, expected {expected[wrong]!r}",
             )
 
 

@@ -22,6 +22,14 @@ class ParamsError(ScenarioError):
     """A steering or sensing parameter is out of range."""
 
 
+class OptionError(TetherError):
+    """A command-line option is out of range or names an unusable file; names the option."""
+
+    def __init__(self, option: str, problem: str):
+        self.option, self.problem = option, problem
+        super().__init__(f"option {option}: {problem}")
+
+
 class WireError(TetherError):
     """A bus message was rejected; `reason` is one of tether.wire.Rejection."""
 
@@ -39,3 +47,25 @@ class ConfigError(TetherError):
 
 class RunError(TetherError):
     """A distributed run could not start or finish (a process died, a start timed out)."""
+
+
+class Incomplete(RunError):
+    """A run or log that ended before it was whole: aborted, recorded from a late tick, or cut
+    short. Carries what was measured anyway (`result`)."""
+
+    code = 3
+
+    def __init__(self, message: str, result: dict | None = None):
+        self.result = result or {}
+        super().__init__(message)
+
+
+class Interrupted(RunError):
+    """The run was stopped by a signal (SIGTERM, SIGINT, SIGHUP)."""
+
+    def __init__(self, signum: int):
+        import signal
+
+        self.signum = signum
+        self.code = 128 + signum
+        super().__init__(f"interrupted by {signal.Signals(signum).name}")

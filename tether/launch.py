@@ -1,8 +1,12 @@
-"""`tether run`: the world, K agents and the monitor as separate OS processes on loopback
-(zenoh peer mode, multicast scouting off, explicit endpoints), stopped cleanly at the end."""
+"""`tether run`: the world, K agents and the monitor as separate OS processes on loopback (zenoh
+peer mode, multicast scouting off, explicit endpoints). The launcher owns its children: a child
+that fails is named at once with the end of its own log; SIGTERM, SIGINT and SIGHUP end all of
+them (the monitor closes its log) and the launcher; a child outlives a killed launcher by a
+moment only (the kernel signals it)."""
 
 from __future__ import annotations
 
+import ctypes
 import json
 import os
 import re
@@ -12,30 +16,31 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tether.errors import RunError
+from tether.errors import Incomplete, Interrupted, RunError
+
+POLL = 0.2  # seconds between looks at the children
+TAIL = 12  # lines of a failed child's log in the error
+STALL = 30.0  # seconds a finishing monitor may go without writing to its log
+SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
 
 
 @dataclass(frozen=True)
 class Plan:
     scenario: str = "paper"
     agents: int = 2
-    ticks: int | None = None
-    seed: int | None = None
     out: Path = Path("runs/paper.mcap")
     summary: Path | None = None
     endpoint: str | None = None
     deadline: float = 1.0
     start_timeout: float | None = None  # None: 60 s plus 50 ms a robot (zenoh declarations cost more with N)
     run: str | None = None
-    scenario_args: tuple[str, ...] = field(default_factory=tuple)
-    mirror: bool = True  # record options of the monitor (see `tether monitor --help`)
-    every: int = 1
-    ranges: bool = False
-    lambda2_every: int = 0
+    scenario_args: tuple[str, ...] = field(default_factory=tuple)  # --ticks, --seed, ... as given to `tether run`
+    monitor_args: tuple[str, ...] = field(default_factory=tuple)  # record options (see `tether monitor --help`)
 
 
 def free_port() -> int:
@@ -50,23 +55,31 @@ def blocks(robots: int, parts: int) -> list[str]:
     return [f"{a}-{b - 1}" for a, b in zip(edges, edges[1:]) if b > a]
 
 
-def parse_robots(spec: str) -> list[int]:
-    """'0-15,20,22-23' -> [0, ..., 15, 20, 22, 23]."""
-    robots: list[int] = []
-    for part in filter(None, (p.strip() for p in spec.split(","))):
-        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
-        if not m:
-            raise RunError(f"bad robot range {part!r}: use forms like 0-15,20")
-        lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
-        if hi < lo:
-            raise RunError(f"bad robot range {part!r}: end before start")
-        robots.extend(range(lo, hi + 1))
-    return robots
-
-
 def run_name(scenario: str) -> str:
     stem = re.sub(r"[^A-Za-z0-9_-]", "-", Path(scenario).stem)[:40] or "run"
     return f"{stem}-{os.getpid()}"
+
+
+LAUNCHER = "TETHER_LAUNCHER"  # the launcher's pid, in its children's environment
+
+
+def die_with_launcher() -> None:
+    """In a child of `tether run`: have the kernel send SIGTERM when the launcher dies, however it
+    dies (Linux's PR_SET_PDEATHSIG), and leave now if it already has."""
+    launcher = os.environ.pop(LAUNCHER, None)
+    if launcher is None or not sys.platform.startswith("linux"):
+        return
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)
+    if os.getppid() != int(launcher):
+        sys.exit(Interrupted(signal.SIGTERM).code)
+
+
+def tail(path: Path, lines: int = TAIL) -> str:
+    try:
+        text = path.read_text(errors="replace").rstrip().splitlines()
+    except OSError:
+        return "(no log)"
+    return "\n".join(f"    {line}" for line in text[-lines:]) or "    (its log is empty)"
 
 
 class Processes:
@@ -78,136 +91,172 @@ class Processes:
         self.children: dict[str, subprocess.Popen] = {}
 
     def start(self, name: str, args: list[str], stdout=None) -> subprocess.Popen:
-        log = open(self.logs / f"{name}.log", "wb")
-        child = subprocess.Popen(
-            [sys.executable, "-m", "tether", *args], stdout=stdout or log, stderr=log, stdin=subprocess.DEVNULL
-        )
-        log.close()
+        with open(self.logs / f"{name}.log", "wb") as log:
+            child = subprocess.Popen(
+                [sys.executable, "-m", "tether", *args],
+                stdout=stdout or log,
+                stderr=log,
+                stdin=subprocess.DEVNULL,
+                env={**os.environ, LAUNCHER: str(os.getpid())},
+            )
         self.children[name] = child
         return child
 
-    def wait(self, name: str, timeout: float) -> int | None:
-        try:
-            return self.children[name].wait(timeout)
-        except subprocess.TimeoutExpired:
-            return None
+    def failure(self, name: str) -> RunError:
+        code = self.children[name].returncode
+        how = f"was killed by signal {-code}" if code is not None and code < 0 else f"exited with code {code}"
+        return RunError(f"the {name} {how}; the end of {self.logs / name}.log:\n{tail(self.logs / f'{name}.log')}")
 
-    def stop(self, grace: float = 5.0) -> dict[str, int]:
-        """Interrupt whatever still runs, then kill what ignores it; every child is reaped."""
+    def check(self) -> None:
+        """Raise the failure of the first child that has failed (exited with an error or a signal;
+        Incomplete's code is the world's and the monitor's to give, and is judged by the caller)."""
+        for name, child in self.children.items():
+            code = child.poll()
+            if code is not None and code not in (0, Incomplete.code):
+                raise self.failure(name)
+
+    def stop(self, graces: dict[str, float]) -> dict[str, int | None]:
+        """Interrupt whatever still runs, then kill what ignores it after its grace (seconds, by
+        name; 1 s for any other); every child is reaped. (A child still opening its zenoh session
+        cannot act on a signal until the open returns: nothing is lost by killing it.)"""
         for child in self.children.values():
             if child.poll() is None:
                 child.send_signal(signal.SIGINT)
-        until = time.monotonic() + grace
-        for child in self.children.values():
+        started = time.monotonic()
+        for name, child in self.children.items():
             try:
-                child.wait(max(0.1, until - time.monotonic()))
+                child.wait(max(0.05, started + graces.get(name, 1.0) - time.monotonic()))
             except subprocess.TimeoutExpired:
                 child.kill()
                 child.wait()
         return {name: child.returncode for name, child in self.children.items()}
 
 
-def wait_while_growing(procs: Processes, name: str, log: Path, stall: float) -> bool:
-    """Wait for a child that is still working through a backlog: as long as its log file keeps
-    growing; False if it neither grew nor exited for `stall` seconds."""
-    size, since = -1, time.monotonic()
-    while procs.wait(name, 1.0) is None:
-        now = log.stat().st_size if log.exists() else 0
-        if now != size:
-            size, since = now, time.monotonic()
-        elif time.monotonic() - since > stall:
-            return False
-    return True
+@contextmanager
+def signals_raise() -> Iterator[None]:
+    """SIGTERM, SIGINT and SIGHUP raise Interrupted in the launcher while it runs its children."""
+
+    def handler(signum, frame):
+        raise Interrupted(signum)
+
+    previous = {s: signal.signal(s, handler) for s in SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
 
 
-def follow_progress(stream, on_progress: Callable[[int, int, float], None]) -> threading.Thread:
+def follow(stream, on_progress: Callable[[int, int, float], None] | None) -> threading.Thread:
+    """Read the world's progress lines as they come (always: a pipe nobody reads fills and stalls it)."""
+
     def pump():
         for line in stream:
             parts = line.split()
-            if len(parts) == 4 and parts[0] == b"progress":
+            if on_progress is not None and len(parts) == 4 and parts[0] == b"progress":
                 on_progress(int(parts[1]), int(parts[2]), float(parts[3]))
 
-    thread = threading.Thread(target=pump, daemon=True)
+    thread = threading.Thread(target=pump, daemon=True, name="tether-progress")
     thread.start()
     return thread
 
 
+def finish(procs: Processes, log: Path) -> None:
+    """Wait for the monitor to take in the whole run: as long as its log keeps growing."""
+    size, since = -1, time.monotonic()
+    monitor = procs.children["monitor"]
+    while monitor.poll() is None:
+        procs.check()
+        now = log.stat().st_size if log.exists() else 0
+        if now != size:
+            size, since = now, time.monotonic()
+        elif time.monotonic() - since > STALL:
+            raise RunError(
+                f"the monitor stopped recording and did not finish; the end of its log:\n"
+                f"{tail(procs.logs / 'monitor.log')}"
+            )
+        time.sleep(POLL)
+
+
 def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] | None = None) -> dict:
-    """Run the scenario end to end; returns the summary (also written to plan.summary)."""
-    started = time.perf_counter()
+    """Run the scenario end to end; the monitor's summary (also written to plan.summary). Raises
+    RunError naming a failed child, Interrupted on a signal, Incomplete for a run that ended early."""
+    started, launched = time.perf_counter(), time.time()
     name = plan.run or run_name(plan.scenario)
     world_at = plan.endpoint or f"tcp/127.0.0.1:{free_port()}"
     monitor_at = f"tcp/127.0.0.1:{free_port()}"
     summary = plan.summary or plan.out.with_suffix(".json")
     logs = plan.out.parent / f"{plan.out.stem}.logs"
     procs = Processes(logs)
-    common = ["--run", name]
     start_timeout = plan.start_timeout if plan.start_timeout is not None else 60.0 + 0.05 * robots
-    timing = ["--deadline", str(plan.deadline), "--start-timeout", str(start_timeout)]
-    scenario = [plan.scenario, *plan.scenario_args]
-    if plan.ticks is not None:
-        scenario += ["--ticks", str(plan.ticks)]
-    if plan.seed is not None:
-        scenario += ["--seed", str(plan.seed)]
-    try:
-        world = procs.start(
-            "world",
-            ["world", *scenario, *common, *timing, "--listen", world_at, "--monitors", "1", "--progress"],
-            stdout=subprocess.PIPE,
-        )
-        if on_progress is not None:
-            follow_progress(world.stdout, on_progress)
-        recording = [
-            "--mirror" if plan.mirror else "--no-mirror",
-            "--every",
-            str(plan.every),
-            "--ranges" if plan.ranges else "--no-ranges",
-            "--lambda2-every",
-            str(plan.lambda2_every),
-        ]
-        procs.start(
-            "monitor",
-            [
-                "monitor",
-                *common,
-                "--listen",
-                monitor_at,
-                "--connect",
-                world_at,
-                "--out",
-                str(plan.out),
-                "--summary",
-                str(summary),
-                *recording,
-            ],
-        )
-        for k, spec in enumerate(blocks(robots, plan.agents)):
-            procs.start(
-                f"agent{k}",
+    common = ["--run", name]
+    with signals_raise():
+        try:
+            world = procs.start(
+                "world",
                 [
-                    "agent",
+                    "world",
+                    plan.scenario,
+                    *plan.scenario_args,
                     *common,
-                    "--robots",
-                    spec,
+                    "--deadline",
+                    str(plan.deadline),
+                    "--start-timeout",
+                    str(start_timeout),
                     "--listen",
-                    "tcp/127.0.0.1:0",
+                    world_at,
+                    "--monitors",
+                    "1",
+                    "--progress",
+                ],
+                stdout=subprocess.PIPE,
+            )
+            follow(world.stdout, on_progress)
+            procs.start(
+                "monitor",
+                [
+                    "monitor",
+                    *common,
+                    "--listen",
+                    monitor_at,
                     "--connect",
                     world_at,
-                    "--connect",
-                    monitor_at,
+                    "--out",
+                    str(plan.out),
+                    "--summary",
+                    str(summary),
+                    *plan.monitor_args,
                 ],
             )
-        while procs.wait("world", 0.5) is None:
-            if procs.children["monitor"].poll() not in (None, 0):
-                raise RunError(f"the monitor failed; see {logs}/monitor.log")
-        if not wait_while_growing(procs, "monitor", plan.out, stall=30.0):
-            raise RunError(f"the monitor stopped recording and did not finish; see {logs}/monitor.log")
-    finally:
-        codes = procs.stop()
-    if codes.get("world") != 0:
-        raise RunError(f"the world exited with code {codes.get('world')}; see {logs}/world.log")
+            for k, spec in enumerate(blocks(robots, plan.agents)):
+                procs.start(
+                    f"agent{k}",
+                    [
+                        "agent",
+                        *common,
+                        "--robots",
+                        spec,
+                        "--listen",
+                        "tcp/127.0.0.1:0",
+                        "--connect",
+                        world_at,
+                        "--connect",
+                        monitor_at,
+                    ],
+                )
+            while world.poll() is None:
+                procs.check()
+                time.sleep(POLL)
+            if world.returncode not in (0, Incomplete.code):
+                raise procs.failure("world")
+            finish(procs, plan.out)
+            if procs.children["monitor"].returncode not in (0, Incomplete.code):
+                raise procs.failure("monitor")
+        finally:  # the monitor gets time to close its log, if it has begun one; the world to say it aborted
+            begun = plan.out.exists() and plan.out.stat().st_mtime >= launched
+            codes = procs.stop({"world": 2.0, "monitor": 10.0 if begun else 1.0})
     if not summary.exists():
-        raise RunError(f"the monitor wrote no summary; see {logs}/monitor.log")
+        raise RunError(f"the monitor wrote no summary; the end of its log:\n{tail(logs / 'monitor.log')}")
     result = json.loads(summary.read_text())
     result.update(
         wall_seconds=round(time.perf_counter() - started, 3),
@@ -216,6 +265,6 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
         logs=str(logs),
     )
     summary.write_text(json.dumps(result, indent=2) + "\n")
-    if result.get("phase") != "done":
-        raise RunError(f"the monitor's log of the run is incomplete ({result.get('reason')}); see {logs}")
+    if result.get("phase") != "done" or result.get("first_tick"):
+        raise Incomplete(f"the run is incomplete ({result.get('reason')}); its log: {plan.out}", result)
     return result

@@ -25,7 +25,8 @@ def main() -> None:
     centroid = result.positions.mean(axis=1)
     print(
         f"bound {args.bound}, seed {args.seed}, {args.ticks} ticks: leader path {path:.1f}, "
-        f"net {np.linalg.norm(leader[-1] - leader[0]):.1f}; centroid moved {np.linalg.norm(centroid[-1] - centroid[0]):.1f}; "
+        f"net {np.linalg.norm(leader[-1] - leader[0]):.1f}; "
+        f"centroid moved {np.linalg.norm(centroid[-1] - centroid[0]):.1f}; "
         f"disconnected ticks {result.tally.disconnected_ticks}"
     )
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from tether import geometry
-from tether.launch import parse_robots
+from tether.options import indices
 from tether.scenario import builtin
 from tether.sim import simulate
 
@@ -163,7 +163,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
     parser.add_argument("--out", type=Path, default=Path("docs/results/bounds.json"))
     args = parser.parse_args()
-    seeds = parse_robots(args.seeds)
+    seeds = indices(args.seeds, "--seeds")
     paper_jobs = [(seed, bound, noise) for noise in PAPER_NOISES for bound in MODES for seed in seeds]
     deadlock_jobs = [(bound, noise) for noise in DEADLOCK_NOISES for bound in MODES]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tether.launch import parse_robots
+from tether.options import indices
 from tether.scenario import builtin
 from tether.sim import simulate
 
@@ -44,7 +44,7 @@ def main() -> None:
     parser.add_argument("--bound", default="corner")
     parser.add_argument("--out", type=Path, default=Path("docs/results/paper-curve.json"))
     args = parser.parse_args()
-    rows = [measure(seed, args.bound) for seed in parse_robots(args.seeds)]
+    rows = [measure(seed, args.bound) for seed in indices(args.seeds, "--seeds")]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(rows, indent=1) + "\n")
     print("| seed | " + " | ".join(f"t={t}" for t in MARKS) + " | first > 400 | breaks | disconnected |")

@@ -12,13 +12,14 @@ import numpy as np
 import zenoh
 
 from tether import bus
-from tether.errors import RunError
+from tether.errors import Incomplete, RunError, WireError
 from tether.model import WorldState, initial, observation, setup, transition
 from tether.profile import Stages
 from tether.wire import Rejections, RunInfo, State, Status, encode_readings, keys
 from tether.world.referee import Claims, Collector
 
 log = logging.getLogger("tether.world")
+OWNER_WAIT = 1.0  # seconds a world waits for another world of its run to answer before it serves it
 SERVICE_EVERY = 5e-3  # seconds between looks at queries and claims while a tick waits for its commands
 
 
@@ -39,7 +40,16 @@ class World:
         self.setup = setup(scenario, seed)
         n = scenario.robots
         self.rids = [keys.rid(i, n) for i in range(n)]
-        self.info = RunInfo(run, n, scenario.dim, ticks, self.setup.seed, scenario.params.to_dict(), scenario.to_dict())
+        self.info = RunInfo(
+            run,
+            n,
+            scenario.dim,
+            ticks,
+            self.setup.seed,
+            scenario.params.to_dict(),
+            scenario.to_dict(),
+            str(session.zid()),
+        )
         self.claims = Claims(run, n)
         self.rejections = Rejections(log)
         self.monitors: set[str] = set()
@@ -59,6 +69,35 @@ class World:
         )
         self.queries = session.declare_queryable(keys.info(run), zenoh.handlers.FifoChannel(1024))
         self.token = session.liveliness().declare_token(keys.world_alive(run))
+
+    def check_owner(self, timeout: float = OWNER_WAIT) -> None:
+        """Raise RunError if another world serves this run. Asked once this world answers the info
+        query too (it answers while it asks): two worlds that started together both see both, and
+        the one with the smaller id keeps the run. Only worlds this session can reach are seen:
+        across a partition two worlds can both start (docs/protocol.md)."""
+        replies, until, others = (
+            self.session.get(keys.info(self.run), timeout=timeout),
+            time.monotonic() + timeout,
+            set(),
+        )
+        while time.monotonic() < until + 0.5:
+            self.service()
+            try:
+                reply = replies.try_recv()
+            except zenoh.ZError:  # every reply is in
+                break
+            if reply is None:
+                time.sleep(2e-3)
+            elif reply.ok is not None:
+                try:
+                    others.add(RunInfo.decode(reply.ok.payload.to_bytes()).world)
+                except WireError:
+                    continue
+        others.discard(self.info.world)
+        if others and min(others) < self.info.world:
+            raise RunError(
+                f"run {self.run!r} is also served by world {min(others)}, which keeps it: choose another --run name"
+            )
 
     def service(self, collector: Collector | None = None) -> bool:
         """Answer info queries and track claims; True if anything happened."""
@@ -168,6 +207,11 @@ class World:
             return transition(self.setup, state, collector.steps), held
 
 
+def served_by(session: zenoh.Session, run: str, timeout: float = OWNER_WAIT) -> set[str]:
+    """The worlds (zenoh ids) that answer the run's info query within `timeout` seconds."""
+    return {info.world for info in bus.infos(session, run, timeout)}
+
+
 def main(
     conf: zenoh.Config,
     scenario,
@@ -177,11 +221,20 @@ def main(
     timing: Timing = Timing(),
     on_progress: Callable[[int, int, float], None] | None = None,
 ) -> Status:
-    """Serve one run to its end; returns the final status (phase 'done' or 'aborted')."""
+    """Serve one run to its end; returns the final status (phase 'done'). Raises Incomplete for a
+    run that was aborted, RunError if another world serves `run`."""
     keys.check_name(run)
     ticks = scenario.ticks if ticks is None else ticks
     with bus.open_session(conf) as session:
+        others = served_by(session, run)
+        if others:
+            raise RunError(f"run {run!r} is already served by world {min(others)}: choose another --run name")
         world = World(session, scenario, run, ticks, seed if seed is not None else scenario.seed, timing)
+        try:
+            world.check_owner()
+        except RunError:
+            world.commands.close()
+            raise
         state = initial(scenario, world.setup)
         held = np.zeros(0, dtype=np.int64)
         bus.settle()
@@ -212,4 +265,8 @@ def main(
             world.commands.close()
         if on_progress is not None:
             on_progress(state.tick, ticks, final.tick / max(final.seconds, 1e-9))
+        if final.phase != "done":
+            raise Incomplete(
+                f"run {run} {final.phase} at tick {final.tick} of {ticks}: {final.reason}", {"status": final}
+            )
         return final

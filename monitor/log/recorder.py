@@ -1,6 +1,7 @@
 """The MCAP log, written by foxglove-sdk's writer: zstd chunks, flushed every `flush_every`
-seconds, so a killed monitor loses at most about that much of the log (a reader of the cut file
-gets every chunk written before the kill)."""
+seconds, so a killed monitor loses at most about that much of the log: a reader of the cut file
+gets every chunk written before the kill, and the file ends cleanly after the last of them (the
+chunk in progress is kept in memory, `disable_seeking`, never written with a placeholder length)."""
 
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ class Recorder:
             chunk_size=CHUNK_SIZE,
             compression_threads=0,
             profile="",
+            disable_seeking=True,
         )
         self.writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.context, writer_options=options)
         self.channels = Channels(self.context, scene)

@@ -79,7 +79,7 @@ def _text(point: list[float], text: str, size: float) -> TextPrimitive:
 
 
 def _entity(ns: int, id_: str, lifetime: float = 0.0, metadata: dict | None = None, **primitives) -> SceneEntity:
-    life = Duration(sec=int(lifetime), nsec=int(round((lifetime % 1) * 1e9)))
+    life = Duration(sec=int(lifetime), nsec=round((lifetime % 1) * 1e9))
     meta = [KeyValuePair(key=k, value=str(v)) for k, v in (metadata or {}).items()]
     return SceneEntity(
         timestamp=_stamp(ns), frame_id=FRAME, id=id_, lifetime=life, frame_locked=False, metadata=meta, **primitives

@@ -41,7 +41,7 @@ def test_clients_reach_the_router_and_share_one_run():
 
 
 def test_agents_cover_every_robot_of_the_paper_once():
-    from tether.launch import parse_robots
+    from tether.options import indices
     from tether.scenario import builtin
 
     services = compose()["services"]
@@ -49,7 +49,7 @@ def test_agents_cover_every_robot_of_the_paper_once():
         r
         for name, s in services.items()
         if name.startswith("agent")
-        for r in parse_robots(s["command"][s["command"].index("--robots") + 1])
+        for r in indices(s["command"][s["command"].index("--robots") + 1])
     ]
     assert sorted(robots) == list(range(builtin("paper").robots))
 

@@ -1,11 +1,11 @@
-"""Bus traffic for the monitor's unit tests, built with the real world model, steering and wire
+"""Bus traffic for the monitor's unit tests, built with the real world model, law and wire
 encoders (no zenoh): what the monitor would receive, in the order it would receive it."""
 
 import numpy as np
-from agents.steering import steer
-from world.model import initial, observation, setup, transition
 
-from tether.wire import AgentStats, Command, RunInfo, State, Status, keys
+from tether import law
+from tether.model import initial, observation, setup, transition
+from tether.wire import AgentStats, RunInfo, State, Status, encode_command, encode_readings, keys
 
 RUN = "unit"
 
@@ -23,9 +23,11 @@ def traffic(
     scale: dict[int, float] | None = None,
     agent: str = "a1",
     silent: frozenset = frozenset(),
+    interleave: bool = True,
 ):
-    """(key, payload) of a whole run: per tick the state, every reading, every command. Robots in
-    `scale` command their step times that factor; robots in `silent` send no command (held)."""
+    """(key, payload) of a whole run: per tick the state, every reading and every command (each
+    robot's command right after its reading if `interleave`, else after all the readings). Robots
+    in `scale` command their step times that factor; robots in `silent` send no command (held)."""
     world = setup(scenario)
     state = initial(scenario, world)
     n = scenario.robots
@@ -37,15 +39,23 @@ def traffic(
         yield keys.state(run), State(state.tick, state.positions, world.leader, held, held_steps, 0).encode()
         if state.tick >= ticks:
             break
-        sensed = observation(world, state)
-        steps = np.zeros((n, scenario.dim))
+        readings = observation(world, state).readings
+        steps = law.steer(world.params, readings).steps
+        for robot, factor in (scale or {}).items():
+            steps[robot] = steps[robot] * factor
+        steps[sorted(silent)] = 0.0
+        payloads = encode_readings(state.tick, readings)
+        commands = {
+            robot: (keys.command(run, rids[robot]), encode_command(state.tick, steps[robot], agent))
+            for robot in range(n)
+            if robot not in silent
+        }
         for robot in range(n):
-            reading = sensed.reading(robot, state.tick, world.leader)
-            yield keys.reading(run, rids[robot]), reading.encode()
-            if robot in silent:
-                continue
-            steps[robot] = steer(world.params, reading).step * (scale or {}).get(robot, 1.0)
-            yield keys.command(run, rids[robot]), Command(state.tick, steps[robot], agent).encode()
+            yield keys.reading(run, rids[robot]), payloads[robot]
+            if interleave and robot in commands:
+                yield commands[robot]
+        if not interleave:
+            yield from commands.values()
         held = np.array(sorted(silent), dtype=np.int64)
         held_steps += len(held)
         state = transition(world, state, steps)

@@ -1,4 +1,3 @@
-import json
 import os
 import subprocess
 import sys
@@ -6,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -22,14 +22,24 @@ def tether(*args, timeout=300, check=True):
     return proc
 
 
+def decoder(schema):
+    """A message class built from a protobuf schema record alone, as Foxglove builds one."""
+    pool = descriptor_pool.DescriptorPool()
+    for file in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+        pool.Add(file)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+
+
 def messages(path, topic):
+    """Every message of `topic`, decoded from the log's own schema record."""
     with open(path, "rb") as f:
-        return [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=[topic])]
+        found = list(make_reader(f, validate_crcs=True).iter_messages(topics=[topic]))
+    return [decoder(schema).FromString(m.data) for schema, _, m in found]
 
 
 def positions(path):
     states = messages(path, "/world/state")
-    return np.array([s["positions"] for s in states]), [s["tick"] for s in states]
+    return np.array([np.reshape(s.positions, (-1, s.dim)) for s in states]), [s.tick for s in states]
 
 
 def processes_of(run):

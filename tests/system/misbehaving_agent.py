@@ -1,29 +1,22 @@
 """A deliberately misbehaving agent, for the audit's tests only: the real agent process (its
-claims, the wire contract, zenoh) whose controllers command every step times SCALE.
+claims, the wire contract, zenoh) whose law commands every step times SCALE.
 
     python misbehaving_agent.py RUN ROBOTS SCALE AGENT_ID ENDPOINT...
 """
 
 import sys
 
-from agents import controller, node
-from tether import bus, launch
-from tether.wire import Command
-
-
-class Misbehaving(controller.Controller):
-    scale = 1.0
-
-    def handle(self, payload: bytes) -> Command:
-        command = super().handle(payload)
-        return Command(command.tick, command.step * self.scale, command.agent)
+from tether import bus, law, options
 
 
 def main(run: str, robots: str, scale: str, agent: str, *connect: str) -> None:
-    Misbehaving.scale = float(scale)
-    node.Controller = Misbehaving
-    bus.stop_on_sigterm()
-    node.main(bus.config("peer", ["tcp/127.0.0.1:0"], connect), run, launch.parse_robots(robots), agent)
+    from tether.agents import node
+
+    def scaled(params, readings):
+        return law.steer(params, readings).steps * float(scale)
+
+    bus.stop_on_signals()
+    node.main(bus.config("peer", ["tcp/127.0.0.1:0"], connect), run, options.indices(robots), agent, steer=scaled)
 
 
 if __name__ == "__main__":

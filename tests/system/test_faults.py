@@ -160,7 +160,7 @@ def test_agent_and_monitor_leave_when_their_world_dies(tmp_path):
         world.send_signal(signal.SIGKILL)
         world.wait(10)
         assert agent.wait(30) == 0
-        assert monitor.wait(30) == 0
+        assert monitor.wait(30) == 3  # it recorded an incomplete run, and says so
     finally:
         for p in (world, agent, monitor):
             if p.poll() is None:

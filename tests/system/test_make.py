@@ -24,5 +24,5 @@ def test_make_run_runs_the_paper_scenario_end_to_end(tmp_path):
     assert summary["robots"] == 32 and summary["ticks"] == 4633 and summary["states_recorded"] == 4634
     assert summary["disconnected_ticks"] == 0 and summary["held_steps"] == 0
     assert summary["links_initial"] == 167 and summary["links_final"] >= 400
-    links = [m["links"] for m in messages(tmp_path / "paper.mcap", "/monitor/connectivity")]
+    links = [m.links for m in messages(tmp_path / "paper.mcap", "/monitor/connectivity")]
     assert len(links) == 4634 and links[-1] == summary["links_final"]

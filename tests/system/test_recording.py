@@ -7,34 +7,13 @@ import subprocess
 import sys
 import time
 
-import jsonschema
 import pytest
-from conftest import ROOT, processes_of, tether
+from conftest import ROOT, decoder, processes_of, tether
 from mcap.reader import NonSeekingReader, make_reader
 
 from tether.launch import free_port
 
-sys.path.insert(0, str(ROOT / "tests" / "monitor"))
-from foxglove_rules import problems
-from protobuf_mirror import decode
-
 pytestmark = pytest.mark.process
-ENTITY = {
-    "timestamp",
-    "frame_id",
-    "id",
-    "lifetime",
-    "frame_locked",
-    "metadata",
-    "arrows",
-    "cubes",
-    "spheres",
-    "cylinders",
-    "lines",
-    "triangles",
-    "texts",
-    "models",
-}
 
 
 def start(*args, **kwargs):
@@ -54,7 +33,7 @@ def reap(*procs):
             p.wait()
 
 
-def test_a_recorded_run_opens_in_foxglove_and_validates(tmp_path):
+def test_a_recorded_run_opens_in_foxglove_and_decodes(tmp_path):
     out, summary = tmp_path / "run.mcap", tmp_path / "run.json"
     proc = tether(
         "run", "paper", "--ticks", 40, "--run", "rec1", "--out", out, "--summary", summary, "--quiet", "--ranges"
@@ -63,45 +42,35 @@ def test_a_recorded_run_opens_in_foxglove_and_validates(tmp_path):
     assert "violations" in proc.stdout and "unaudited" in proc.stdout
     assert result["violations"] == 0 and result["unaudited"] == 0 and result["audited"] == 32 * 40
     with open(out, "rb") as f:
-        reader = make_reader(f)
+        reader = make_reader(f, validate_crcs=True)
         stats = reader.get_summary()
-        validators, scenes, mirrored = {}, 0, set()
+        classes, by_topic = {}, {}
         for schema, channel, message in reader.iter_messages():
-            if channel.message_encoding == "protobuf":  # the per-robot mirror, decoded from its schema record
-                assert schema.encoding == "protobuf" and schema.name in ("tether.Reading", "tether.Command")
-                mirrored.add((channel.topic, int(decode(schema.name, schema.data, message.data)["tick"])))
-                continue
-            assert channel.message_encoding == "json" and schema.encoding == "jsonschema"
-            if schema.id not in validators:
-                assert problems(json.loads(schema.data)) == [], channel.topic
-                validators[schema.id] = jsonschema.Draft202012Validator(json.loads(schema.data))
-            data = json.loads(message.data)
-            validators[schema.id].validate(data)
-            if channel.topic == "/scene":
-                assert schema.name == "foxglove.SceneUpdate"
-                assert all(set(e) >= ENTITY for e in data["entities"])
-                scenes += 1
-            if channel.topic == "/monitor/events":
-                assert schema.name == "foxglove.Log"
+            assert channel.message_encoding == schema.encoding == "protobuf"  # every channel: Foxglove decodes it
+            cls = classes.setdefault(schema.id, decoder(schema))
+            by_topic.setdefault(channel.topic, []).append(cls.FromString(message.data))
         metadata = {m.name: m.metadata for m in reader.iter_metadata()}
-    topics = {c.topic for c in stats.channels.values()}
+    names = {c.topic: stats.schemas[c.schema_id].name for c in stats.channels.values()}
+    assert names["/scene"] == "foxglove.SceneUpdate" and names["/monitor/events"] == "foxglove.Log"
     assert {
         "/world/state",
         "/monitor/connectivity",
-        "/scene",
-        "/monitor/events",
         "/world/status",
-        "/robot/r000/reading",
-        "/robot/r031/command",
-    } <= topics
-    assert scenes >= 41
-    assert mirrored == {
-        (f"/robot/r{i:03d}/{kind}", t) for i in range(32) for kind in ("reading", "command") for t in range(40)
-    }
+        "/robots/readings",
+        "/robots/commands",
+        "/agents/stats",
+    } <= set(names)
+    assert sum(any(e.id == "robots" for e in u.entities) for u in by_topic["/scene"]) == 41
+    assert (
+        [m.tick for m in by_topic["/robots/readings"]]
+        == [m.tick for m in by_topic["/robots/commands"]]
+        == list(range(40))
+    )
+    assert all(len(m.robots) == 32 for m in by_topic["/robots/readings"])
+    assert all(len(m.answered) == 32 and all(m.answered) for m in by_topic["/robots/commands"])
     assert {"run", "scenario", "params", "versions", "recording", "summary"} <= set(metadata)
     assert json.loads(metadata["run"]["seed"]) == 0 and "eclipse-zenoh" in metadata["versions"]
-    shown = tether("inspect", out, "--json")
-    inspected = json.loads(shown.stdout)
+    inspected = json.loads(tether("inspect", out, "--json").stdout)
     assert not inspected["cut_short"] and inspected["violations"] == 0 and inspected["ticks"] == 40
     assert inspected["links_first"] == result["links_initial"] and inspected["links_last"] == result["links_final"]
 
@@ -185,13 +154,8 @@ def test_the_audit_catches_a_misbehaving_agent_and_names_its_robots(tmp_path):
     assert processes_of(run) == []
 
 
-@pytest.mark.parametrize("audit_processes", [0, 1])  # the loop writes the log itself, or a log writer does
-def test_a_log_survives_its_monitor_being_killed(tmp_path, audit_processes):
-    run, world_at, monitor_at = (
-        f"kill9x{audit_processes}",
-        f"tcp/127.0.0.1:{free_port()}",
-        f"tcp/127.0.0.1:{free_port()}",
-    )
+def test_a_log_survives_its_monitor_being_killed(tmp_path):
+    run, world_at, monitor_at = "kill9", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     out = tmp_path / "killed.mcap"
     world = start(
         "world",
@@ -211,18 +175,7 @@ def test_a_log_survives_its_monitor_being_killed(tmp_path, audit_processes):
         text=True,
     )
     monitor = start(
-        "monitor",
-        "--run",
-        run,
-        "--listen",
-        monitor_at,
-        "--connect",
-        world_at,
-        "--out",
-        out,
-        "--audit-processes",
-        audit_processes,
-        stdout=subprocess.DEVNULL,
+        "monitor", "--run", run, "--listen", monitor_at, "--connect", world_at, "--out", out, stdout=subprocess.DEVNULL
     )
     agents = [
         start(
@@ -258,8 +211,8 @@ def test_a_log_survives_its_monitor_being_killed(tmp_path, audit_processes):
     states = []
     with open(out, "rb") as f:
         try:
-            for _, _, message in NonSeekingReader(f).iter_messages(topics=["/world/state"], log_time_order=False):
-                states.append((message.log_time, json.loads(message.data)["tick"]))
+            for schema, _, message in NonSeekingReader(f).iter_messages(topics=["/world/state"], log_time_order=False):
+                states.append((message.log_time, decoder(schema).FromString(message.data).tick))
         except Exception:
             pass  # the last chunk was cut mid-write
     last_ns, last_tick = states[-1]
@@ -272,7 +225,8 @@ def test_a_log_survives_its_monitor_being_killed(tmp_path, audit_processes):
     assert kill_ns - last_ns < 1.2e9, f"last recorded state {(kill_ns - last_ns) / 1e9:.2f} s before the kill"
     # ... and the world was not much further on (its progress line is at most 0.5 s old)
     assert world_tick - last_tick < rate * 1.5 + 5, (world_tick, last_tick, rate)
-    assert "CUT SHORT" in tether("inspect", out).stdout
-    inspected = json.loads(tether("inspect", out, "--json").stdout)
+    shown = tether("inspect", out, check=False)
+    assert shown.returncode == 3 and "CUT SHORT" in shown.stdout
+    inspected = json.loads(tether("inspect", out, "--json", check=False).stdout)
     assert inspected["cut_short"] and inspected["ticks"] == last_tick and inspected["phase"] == "incomplete"
     assert processes_of(run) == []

@@ -38,10 +38,10 @@ def test_three_agents_end_to_end_summary_agrees_with_the_log(tmp_path):
     assert 0 < result["recorded_ticks_per_second"] <= result["ticks_per_second"] and result["monitor_seconds"] > 0
     assert "recorded_ticks_per_second" in proc.stdout
     assert result["held_steps"] == 0 and result["rejected_messages"] == 0 and result["agents"] == 3
-    links = [m["links"] for m in messages(out, "/monitor/connectivity")]
-    assert [m["tick"] for m in messages(out, "/monitor/connectivity")] == list(range(41))
-    assert links[0] == result["links_initial"] and links[-1] == result["links_final"]
-    assert sum(len(m["broken_links"]) for m in messages(out, "/monitor/connectivity")) == result["link_breaks"]
+    rows = messages(out, "/monitor/connectivity")
+    assert [m.tick for m in rows] == list(range(41))
+    assert rows[0].links == result["links_initial"] and rows[-1].links == result["links_final"]
+    assert sum(m.breaks for m in rows) == result["link_breaks"] == sum(len(m.broken_links) // 2 for m in rows)
     assert set(result["exit_codes"].values()) == {0}
     assert processes_of("e2e3") == []
 
@@ -67,9 +67,18 @@ def test_distributed_run_equals_the_in_process_library_run(tmp_path, exact):
     np.testing.assert_allclose(logged, reference, rtol=0, atol=1e-9)
 
 
-def test_noisy_distributed_run_reproduces_the_library_run_exactly(tmp_path):
-    out = tmp_path / "paper.mcap"
-    tether("run", "paper", "--agents", 2, "--ticks", 30, "--seed", 5, "--run", "noisy", "--out", out, "--quiet")
-    logged, _ = positions(out)
-    reference = simulate(resolve("paper"), ticks=30, seed=5, keep_positions=True).positions
-    np.testing.assert_array_equal(logged, reference)
+def test_noisy_distributed_runs_reproduce_the_library_run_exactly(tmp_path):
+    """--seed is the scenario's seed (the scatter, frames and noise); --noise-seed reseeds the frames
+    and noise alone: both reproduce the library bit for bit."""
+    for flag, reference in (
+        ("--seed", simulate(resolve("paper", seed=5), ticks=30, keep_positions=True)),
+        ("--noise-seed", simulate(resolve("paper"), ticks=30, seed=5, keep_positions=True)),
+    ):
+        out = tmp_path / f"{flag[2:]}.mcap"
+        tether(
+            "run", "paper", "--agents", 2, "--ticks", 30, flag, 5, "--run", f"noisy{flag[2]}", "--out", out, "--quiet"
+        )
+        logged, _ = positions(out)
+        np.testing.assert_array_equal(logged, reference.positions)
+    scatter = resolve("paper").positions
+    assert not np.array_equal(resolve("paper", seed=5).positions, scatter)

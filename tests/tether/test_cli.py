@@ -63,3 +63,49 @@ def test_the_command_runs_openblas_on_one_thread_unless_told_otherwise():
 
     assert threads() == "1 1"
     assert threads(OPENBLAS_NUM_THREADS="2") == "2 2"
+
+
+def test_every_override_is_checked_before_anything_starts(tmp_path):
+    cases = [
+        (["run", "paper", "--ticks", "-5"], "ticks"),
+        (["sim", "paper", "--ticks", "-5"], "ticks"),
+        (["sim", "paper", "--seed", "-1"], "--seed"),
+        (["run", "paper", "--deadline", "0"], "--deadline"),
+        (["run", "paper", "--deadline", "-1"], "--deadline"),
+        (["run", "paper", "--agents", "1000"], "--agents"),
+        (["run", "paper", "--out", str(tmp_path / "x" / "x.json")], "--out"),
+        (["run", "paper", "--out", str(tmp_path / "a.mcap"), "--summary", str(tmp_path / "a.mcap")], "--summary"),
+        (["world", "paper", "--run", "bad/name"], "--run"),
+        (["agent", "--run", "ok", "--id", "a b"], "--id"),
+        (["monitor", "--every", "0"], "--every"),
+        (["agent", "--zenoh-config", str(tmp_path / "missing.json5")], "missing.json5"),
+        (["inspect", str(tmp_path / "x.mcap"), "--compare", str(tmp_path / "y.mcap")], "--plots"),
+        (["check", "paper", "--ticks", "99999999999999999999999"], "ticks"),
+    ]
+    for args, named in cases:
+        result = runner.invoke(app, args)
+        assert result.exit_code == 1, (args, result.output)
+        lines = result.output.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and named in lines[0], (args, result.output)
+    assert not (tmp_path / "x").exists()
+
+
+def test_check_validates_without_running():
+    result = runner.invoke(app, ["check", "paper", "--bound", "safe"])
+    assert result.exit_code == 0 and result.output.startswith("ok: paper: 2D, 32 robots, 167 links")
+    assert "bound safe" in result.output
+
+
+def test_version_and_help():
+    from tether import __version__
+
+    assert runner.invoke(app, ["--version"]).output.strip() == f"tether {__version__}"
+    shown = runner.invoke(app, ["run", "--help"]).output
+    assert "--noise-seed" in shown and "<bool>" not in shown
+
+
+def test_inspect_of_a_file_that_is_no_log_is_an_error(tmp_path):
+    bad = tmp_path / "x.mcap"
+    bad.write_bytes(bytes(100))
+    result = runner.invoke(app, ["inspect", str(bad)])
+    assert result.exit_code == 1 and "not an MCAP file" in result.output

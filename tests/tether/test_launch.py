@@ -1,33 +1,44 @@
+"""The launcher's pieces, and the zenoh configuration every process starts from."""
+
+import io
 import json
 
 import pytest
 
 from tether import bus
-from tether.errors import ConfigError, RunError
-from tether.launch import blocks, parse_robots, run_name
+from tether.errors import ConfigError
+from tether.launch import blocks, follow, run_name
+from tether.options import indices
 
 
 def test_blocks_cover_every_robot_once():
     for robots in (1, 5, 32, 1000):
         for parts in (1, 2, 3, 7):
-            covered = [r for spec in blocks(robots, parts) for r in parse_robots(spec)]
+            covered = [r for spec in blocks(robots, parts) for r in indices(spec)]
             assert covered == list(range(robots))
-
-
-def test_parse_robots_forms_and_errors():
-    assert parse_robots("0-2,5,7-8") == [0, 1, 2, 5, 7, 8]
-    for bad in ("a", "3-1", "1-", "-1"):
-        with pytest.raises(RunError):
-            parse_robots(bad)
 
 
 def test_run_names_are_key_chunks():
     assert "/" not in run_name("examples/scenarios/x y.toml")
 
 
+def test_the_progress_pipe_is_read_to_its_end_even_when_nothing_shows_it():
+    """With -q nothing shows progress, but a pipe nobody reads fills (64 kB) and stalls the world."""
+    lines = b"".join(b"progress %d 100000 250.0\n" % t for t in range(50_000))  # 1.2 MB of lines
+    stream = io.BytesIO(lines)
+    follow(stream, None).join(10)
+    assert stream.tell() == len(lines)
+    seen = []
+    follow(io.BytesIO(b"progress 7 10 3.5\nnoise\n"), lambda *args: seen.append(args)).join(10)
+    assert seen == [(7, 10, 3.5)]
+
+
 def test_config_is_hermetic_by_default():
     conf = bus.config("peer", ["tcp/127.0.0.1:0"], ["tcp/127.0.0.1:7447"])
-    read = lambda key: json.loads(conf.get_json(key))  # noqa: E731
+
+    def read(key):
+        return json.loads(conf.get_json(key))
+
     assert read("scouting/multicast/enabled") is False
     assert read("listen/endpoints") == ["tcp/127.0.0.1:0"]
     assert read("connect/endpoints") == ["tcp/127.0.0.1:7447"]
@@ -35,9 +46,11 @@ def test_config_is_hermetic_by_default():
 
 
 def test_bad_mode_and_config_file_are_config_errors(tmp_path):
-    with pytest.raises(ConfigError):
+    with pytest.raises(ConfigError, match="mode"):
         bus.config("satellite")
     bad = tmp_path / "z.json5"
     bad.write_text("{ mode: ")
-    with pytest.raises(ConfigError):
+    with pytest.raises(ConfigError, match="bad zenoh configuration"):
         bus.config("peer", file=bad)
+    with pytest.raises(ConfigError, match="no such file"):
+        bus.config("peer", file=tmp_path / "missing.json5")

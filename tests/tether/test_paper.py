@@ -19,7 +19,7 @@ def test_deadlock_lattice_does_not_move_under_eq3():
 
 def test_deadlock_lattice_corner_robots_move_under_eq10():
     scenario = builtin("deadlock", bound="corner")
-    result = simulate(scenario, ticks=100, keep_positions=True)
+    result = simulate(scenario, ticks=100, keep_positions=True, corners=True)
     moved_first = np.flatnonzero(displacement(result)[1] > 0)
     # the corner robots of Fig. 3 are the lattice's convex-hull vertices and edge robots whose
     # neighbours all lie in a sector narrower than 180° − Δθ

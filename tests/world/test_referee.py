@@ -1,9 +1,10 @@
+"""The world's referee: which commands count for a tick, and who owns each robot."""
+
 import numpy as np
 import pytest
 
-from tether.errors import WireError
-from tether.wire import Command, Rejection, keys
-from world.referee import Claims, Collector
+from tether.wire import Rejection, encode_command, keys
+from tether.world.referee import Claims, Collector
 
 RUN = "t"
 
@@ -16,15 +17,19 @@ def claims(robots=3, owners=("a1", "a1", "a2")):
     return c
 
 
-def offer(col, robot, tick=0, agent="a1", step=(0.1, 0.2)):
-    return col.offer(keys.command(RUN, keys.rid(robot, 3)), Command(tick, np.array(step), agent).encode())
+def sample(robot, tick=0, agent="a1", step=(0.1, 0.2)):
+    return keys.command(RUN, keys.rid(robot, 3)), encode_command(tick, np.array(step), agent)
+
+
+def reasons(col, *samples):
+    return [e.reason for e in col.offer(list(samples))]
 
 
 def test_accepts_current_tick_from_the_claimant_and_holds_the_rest():
     col = Collector(RUN, 0, 2, claims())
-    assert offer(col, 0) == 0
+    assert reasons(col, sample(0)) == []
     assert not col.complete
-    offer(col, 2, agent="a2")
+    assert reasons(col, sample(2, agent="a2")) == []
     assert col.held().tolist() == [1]
     np.testing.assert_array_equal(col.steps[1], [0, 0])
     np.testing.assert_array_equal(col.steps[0], [0.1, 0.2])
@@ -40,33 +45,34 @@ def test_accepts_current_tick_from_the_claimant_and_holds_the_rest():
 )
 def test_rejects_with_a_reason(kwargs, reason):
     col = Collector(RUN, 0, 2, claims())
-    with pytest.raises(WireError) as err:
-        offer(col, 0, **kwargs)
-    assert err.value.reason == reason
+    [error] = col.offer([sample(0, **kwargs)])
+    assert error.reason == reason and error.key == keys.command(RUN, "r000")
     assert col.held().tolist() == [0, 1, 2]
 
 
-def test_rejects_unknown_robots_and_garbage():
+def test_rejects_unknown_robots_keys_and_garbage():
     col = Collector(RUN, 0, 2, claims())
-    with pytest.raises(WireError) as err:
-        col.offer(keys.command(RUN, "r099"), Command(0, np.zeros(2), "a1").encode())
-    assert err.value.reason == Rejection.UNKNOWN_ROBOT
-    with pytest.raises(WireError) as err:
-        col.offer(keys.command(RUN, "r000"), b"\x00\x01")
-    assert err.value.reason == Rejection.UNDECODABLE
+    payload = encode_command(0, np.zeros(2), "a1")
+    assert reasons(
+        col,
+        (keys.command(RUN, "r099"), payload),
+        (keys.command(RUN, "r000"), b"\x00\x01"),
+        ("tether/other/robot/r001/command", payload),
+        (keys.state(RUN), payload),
+    ) == [Rejection.UNKNOWN_ROBOT, Rejection.UNDECODABLE, Rejection.UNKNOWN_KEY, Rejection.UNKNOWN_KEY]
+    assert col.held().tolist() == [0, 1, 2]
 
 
 def test_second_command_for_a_tick_is_rejected_and_the_first_kept():
     col = Collector(RUN, 0, 2, claims())
-    offer(col, 0)
-    with pytest.raises(WireError):
-        offer(col, 0, step=(5.0, 5.0))
+    assert reasons(col, sample(0), sample(0, step=(5.0, 5.0))) == [Rejection.WRONG_TICK]
+    assert reasons(col, sample(0, step=(6.0, 6.0))) == [Rejection.WRONG_TICK]
     np.testing.assert_array_equal(col.steps[0], [0.1, 0.2])
 
 
 def test_robots_without_a_controller_are_not_waited_for():
     col = Collector(RUN, 0, 2, claims(owners=("a1", None, None)))
-    offer(col, 0)
+    col.offer([sample(0)])
     assert col.complete and col.held().tolist() == [1, 2]
 
 
@@ -79,36 +85,32 @@ def test_smaller_agent_id_owns_a_contested_robot_and_leaving_releases_it():
     c.update(keys.claim(RUN, "r002", "a2"), False)
     col.forget(2)
     assert c.owner(2) is None and c.live() == 2
-    offer(col, 0)
-    offer(col, 1)
+    col.offer([sample(0), sample(1)])
     assert col.complete
 
 
+def test_claims_of_another_run_or_robot_change_nothing():
+    c = claims()
+    assert c.update(keys.claim("other", "r000", "a0"), True) is None
+    assert c.update(keys.claim(RUN, "r007", "a0"), True) is None
+    assert c.update(keys.state(RUN), True) is None
+    assert c.owner(0) == "a1"
+
+
 def test_a_batch_is_judged_as_each_command_alone():
-    good = lambda robot, agent="a1", tick=0, step=(0.1, 0.2): (  # noqa: E731
-        keys.command(RUN, keys.rid(robot, 3)),
-        Command(tick, np.array(step), agent).encode(),
-    )
     samples = [
-        good(0),
-        (keys.command(RUN, "r099"), good(0)[1]),
-        good(1, tick=3),
+        sample(0),
+        (keys.command(RUN, "r099"), sample(0)[1]),
+        sample(1, tick=3),
         (keys.command(RUN, "r001"), b"\x00"),
-        good(0, step=(5.0, 5.0)),
-        good(2, agent="a1"),
-        good(2, agent="a2", step=(1.0, 2.0, 3.0)),
-        (keys.command(RUN, "r001"), Command(0, np.array([np.nan, 0.0]), "a1").encode()),
-        ("tether/other/command/r001", good(1)[1]),
-        good(2, agent="a2"),
+        sample(0, step=(5.0, 5.0)),
+        sample(2, agent="a1"),
+        sample(2, agent="a2", step=(1.0, 2.0, 3.0)),
+        (keys.command(RUN, "r001"), encode_command(0, np.array([np.nan, 0.0]), "a1")),
+        sample(2, agent="a2"),
     ]
     alone, batch = Collector(RUN, 0, 2, claims()), Collector(RUN, 0, 2, claims())
-    expected = []
-    for key, payload in samples:
-        try:
-            alone.offer(key, payload)
-        except WireError as exc:
-            expected.append((exc.reason, exc.detail, exc.key))
-    got = [(exc.reason, exc.detail, exc.key) for exc in batch.offer_many(samples)]
-    assert got == expected and len(got) == 8
+    expected = [(e.reason, e.detail, e.key) for s in samples for e in alone.offer([s])]
+    assert [(e.reason, e.detail, e.key) for e in batch.offer(samples)] == expected
     np.testing.assert_array_equal(batch.steps, alone.steps)
-    assert batch.held().tolist() == alone.held().tolist() == [1] and batch.complete == alone.complete
+    assert batch.held().tolist() == alone.held().tolist() == [1]

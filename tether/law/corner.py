@@ -28,6 +28,11 @@ WIDE_ITERATIONS = 24
 SCREEN_BATCH = 32
 """Fewest undecided 3D readings for which the screen runs at all; it never changes an answer."""
 
+RESOLUTION = 2.5e-6
+"""Radians within which of π the 3D apex reads as π (no open hemisphere, so no corner): the
+least-distance program stops at a residual of 1e-12, a hull about 1e-6 from the origin. Only a
+sensor with Δθ below this sees the difference, and it errs on the safe side (eq. 3 applies)."""
+
 
 def apex_2d(readings: Readings, rows: np.ndarray) -> np.ndarray:
     """Per reading, 2π minus the largest circular gap of the sorted angles of its rows (π if a

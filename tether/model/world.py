@@ -57,7 +57,7 @@ def observation(world: Setup, state: WorldState) -> Observation:
     """Every robot's reading of this tick; the leader's alone carries its goal in body frame."""
     robots, dim = state.positions.shape
     goals, leaders = np.zeros((robots, dim)), np.zeros(robots, dtype=bool)
-    if world.leader is not None:
+    if world.leader is not None and state.heading is not None:
         goals[world.leader] = to_body(world.frames[world.leader][None], state.heading[None])[0]
         leaders[world.leader] = True
     return observe(

@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import math
 from pathlib import Path
+from typing import Any
 
 from tether.errors import ScenarioError
 from tether.params import Params
@@ -15,7 +16,7 @@ from tether.scenario.parse import GENERATORS, LEADER, PARAM_FIELDS, TOP, from_di
 PAPER_TURNS = [[700, 50.0], [1500, 170.0], [2300, 280.0], [3000, 30.0], [3700, 210.0], [4200, 120.0]]
 PAPER_ARENA = [[-60.0, 180.0], [-60.0, 120.0]]
 
-PAPER = {
+PAPER: dict[str, Any] = {
     "name": "paper",
     "dim": 2,
     "ticks": 4633,
@@ -26,7 +27,7 @@ PAPER = {
     "leader": {"index": -1, "heading": 0.0, "turns": PAPER_TURNS, "arena": PAPER_ARENA},
 }
 
-DEADLOCK = {
+DEADLOCK: dict[str, Any] = {
     "name": "deadlock",
     "dim": 2,
     "ticks": 200,
@@ -37,7 +38,7 @@ DEADLOCK = {
     "generator": {"kind": "lattice", "rows": 4, "cols": 4},
 }
 
-PAPER_3D = {
+PAPER_3D: dict[str, Any] = {
     "name": "paper-3d",
     "dim": 3,
     "ticks": 4633,
@@ -128,7 +129,7 @@ def apply(data: dict, overrides: dict) -> dict:
             data.pop({"positions": "generator", "generator": "positions"}.get(key, ""), None)
         elif key in PARAM_FIELDS:
             data.setdefault("params", {})[key] = value
-        elif kind in GENERATORS and key in GENERATORS[kind] and key != "kind":
+        elif generator is not None and kind in GENERATORS and key in GENERATORS[kind] and key != "kind":
             generator[key] = value
         elif key in LEADER:
             data.setdefault("leader", {})[key] = value

@@ -11,18 +11,22 @@ import numpy as np
 from tether.errors import ScenarioError
 
 UNIT_TOLERANCE = 1e-9
+WIRE_INT = 2**63 - 1
+"""The largest integer every message and log record carries (a signed 64-bit integer)."""
 
 
 def kind(value) -> str:
     return type(value).__name__
 
 
-def integer(value, field: str, low: int | None = None) -> int:
+def integer(value, field: str, low: int | None = None, high: int = WIRE_INT) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, Integral):
         raise ScenarioError(field, f"must be an integer, got {kind(value)} {value!r}")
     value = int(value)
     if low is not None and value < low:
         raise ScenarioError(field, f"must be >= {low}, got {value}")
+    if value > high:
+        raise ScenarioError(field, f"must be <= {high}, got {value}")
     return value
 
 

@@ -86,15 +86,16 @@ def scatter(robots: int, links: int, dim: int, d_max: float, seed: int, box=None
     center = np.zeros(dim) if center is None else np.asarray(center, dtype=float)
     if robots == 1:
         return center[None].copy()
-    best, best_error = None, None
+    best: tuple[np.ndarray, int] | None = None
     for attempt in range(ATTEMPTS):
         unit = streams.stream(seed, streams.GENERATOR, attempt).random((robots, dim)) * shape - shape / 2
         positions, error = _fit(unit, links, d_max, center)
-        if best is None or abs(error) < abs(best_error):
-            best, best_error = positions, error
+        if best is None or abs(error) < abs(best[1]):
+            best = positions, error
         if abs(error) <= TOLERANCE:
             break
-    return best
+    assert best is not None  # ATTEMPTS > 0
+    return best[0]
 
 
 def _fit(unit: np.ndarray, links: int, d_max: float, center: np.ndarray) -> tuple[np.ndarray, int]:
@@ -103,7 +104,8 @@ def _fit(unit: np.ndarray, links: int, d_max: float, center: np.ndarray) -> tupl
     distances = _pair_distances(unit, min(len(unit) * (len(unit) - 1) // 2, 2 * links + 16))
     parent = spanning_tree(unit)
     low, high = 1, len(distances)
-    best, best_error, k, tried = None, None, links, set()
+    best: tuple[np.ndarray, int] | None = None
+    k, tried = links, set()
     for _ in range(REFINES):
         k = int(np.clip(k, low, high))
         if k in tried:
@@ -114,8 +116,8 @@ def _fit(unit: np.ndarray, links: int, d_max: float, center: np.ndarray) -> tupl
         radius = distances[k - 1] * (1 + 1e-6) if k == len(distances) else (distances[k - 1] + distances[k]) / 2
         positions = contract(unit, parent, radius) * (d_max / radius) + center
         error = len(geometry.links(positions, d_max)) - links
-        if best is None or abs(error) < abs(best_error):
-            best, best_error = positions, error
+        if best is None or abs(error) < abs(best[1]):
+            best = positions, error
         if error == 0:
             break
         if error > 0:
@@ -125,7 +127,8 @@ def _fit(unit: np.ndarray, links: int, d_max: float, center: np.ndarray) -> tupl
         if low > high:
             break
         k -= error
-    return best, best_error
+    assert best is not None  # REFINES > 0
+    return best
 
 
 def _pair_distances(unit: np.ndarray, wanted: int) -> np.ndarray:

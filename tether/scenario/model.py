@@ -113,7 +113,7 @@ class Scenario:
             "positions": self.positions.tolist(),
             "leader": {
                 "index": self.leader,
-                "heading": self.heading.tolist(),
+                "heading": np.asarray(self.heading).tolist(),
                 "turns": [[tick, h.tolist()] for tick, h in self.turns],
                 "arena": None if self.arena is None else self.arena.tolist(),
             },

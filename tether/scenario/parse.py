@@ -19,6 +19,7 @@ GENERATORS = {
     "lattice": ("kind", "rows", "cols", "spacing", "layers"),
 }
 PARAM_TEXT = ("bound", "cost")
+MAX_ROBOTS = 1_000_000
 PARAM_FIELDS = tuple(f.name for f in fields(Params))
 
 
@@ -108,7 +109,7 @@ def generate(data, dim: int, params: Params, seed: int):
         for key in ("robots", "links"):
             if key not in gen:
                 raise ScenarioError(f"generator.{key}", 'missing (required by kind = "scatter")')
-        robots = checks.integer(gen["robots"], "generator.robots", low=1)
+        robots = checks.integer(gen["robots"], "generator.robots", low=1, high=MAX_ROBOTS)
         links = checks.integer(gen["links"], "generator.links", low=0)
         box = None
         if "box" in gen:

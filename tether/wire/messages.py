@@ -134,7 +134,8 @@ class Status:
 
 @dataclass(frozen=True)
 class RunInfo:
-    """The world's answer on `world/info`: what agents and monitor need to join the run."""
+    """The world's answer on `world/info`: what agents and monitor need to join the run, and which
+    world serves it (`world`: its zenoh session id)."""
 
     run: str
     robots: int
@@ -143,6 +144,7 @@ class RunInfo:
     seed: int
     params: dict
     scenario: dict
+    world: str = ""
 
     def encode(self) -> bytes:
         return pack(
@@ -155,6 +157,7 @@ class RunInfo:
                 "seed": self.seed,
                 "params": self.params,
                 "scenario": self.scenario,
+                "world": self.world,
             },
         )
 
@@ -169,6 +172,7 @@ class RunInfo:
             field(data, "seed", int),
             field(data, "params", dict),
             field(data, "scenario", dict),
+            field(data, "world", str) if "world" in data else "",
         )
 
 

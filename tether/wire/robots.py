@@ -119,19 +119,20 @@ def decode_readings(payloads: list[bytes], dim: int) -> ReadingsIn:
     bearings = np.frombuffer(b"".join(pieces_b), dtype="<f8").astype(float).reshape(len(ranges), dim - 1)
     leaders = np.array([g is not None for g in goals], dtype=bool)
     goal_rows = np.zeros((len(goals), dim))
-    for b in np.flatnonzero(leaders).tolist():
-        goal_rows[b] = np.frombuffer(goals[b], dtype="<f8")
+    for row, goal in enumerate(goals):
+        if goal is not None:
+            goal_rows[row] = np.frombuffer(goal, dtype="<f8")
     found = values.problems(offsets, ranges, bearings, goal_rows)
     keep = np.array([problem is None for problem in found], dtype=bool)
-    for b in np.flatnonzero(~keep).tolist():
-        errors[index[b]] = WireError(_REASON[found[b]], f"reading {found[b]}")
-    rows = Readings(dim, offsets, ranges, bearings, goal_rows, leaders)
-    if keep.all():
-        return ReadingsIn(index, ticks, rows, errors)
-    chosen = keep.tolist()
-    return ReadingsIn(
-        [i for i, k in zip(index, chosen) if k], [t for t, k in zip(ticks, chosen) if k], rows.select(keep), errors
-    )
+    for row, problem in enumerate(found):
+        if problem is not None:
+            errors[index[row]] = WireError(_REASON[problem], f"reading {problem}")
+    if not keep.all():
+        chosen, rows = keep.tolist(), np.repeat(keep, np.diff(offsets))
+        index, ticks = [i for i, k in zip(index, chosen) if k], [t for t, k in zip(ticks, chosen) if k]
+        offsets = np.concatenate([[0], np.cumsum(np.diff(offsets)[keep])])
+        ranges, bearings, goal_rows, leaders = ranges[rows], bearings[rows], goal_rows[keep], leaders[keep]
+    return ReadingsIn(index, ticks, Readings(dim, offsets, ranges, bearings, goal_rows, leaders), errors)
 
 
 def encode_command(tick: int, step: np.ndarray, agent: str) -> bytes:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from world.course import Course, next_heading, path, reflect, scheduled
 
+from tether.model.course import Course, next_heading, path, reflect, scheduled
 from tether.scenario import builtin
 
 BOX2 = np.array([[0.0, 10.0], [0.0, 10.0]])

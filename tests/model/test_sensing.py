@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
-from world.sensing import body_frames, observe, to_body, to_world
 
 from tether import geometry, rng
+from tether.model.sensing import body_frames, observe, to_body, to_world
 from tether.params import Params
 
 
@@ -22,15 +22,18 @@ def test_exact_sensing_recovers_body_frame_relative_positions(dim):
     pairs = geometry.links(x, params.d_max)
     degree = np.bincount(pairs.ravel(), minlength=40)
     for i in range(40):
-        r = obs.reading(i, 0)
+        r = obs.readings.reading(i)
         assert len(r.ranges) == degree[i]
         seen = to_world(np.repeat(frames[i][None], len(r.ranges), 0), cartesian(r.ranges, r.bearings))
         neighbours = pairs[(pairs == i).any(1)]
         others = np.where(neighbours[:, 0] == i, neighbours[:, 1], neighbours[:, 0])
         truth = x[others] - x[i]
+
         # unordered comparison: readings carry no identities
-        key = lambda v: np.lexsort(np.round(v, 6).T[::-1])
-        np.testing.assert_allclose(seen[key(seen)], truth[key(truth)], atol=1e-9)
+        def order(v):
+            return np.lexsort(np.round(v, 6).T[::-1])
+
+        np.testing.assert_allclose(seen[order(seen)], truth[order(truth)], atol=1e-9)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -42,7 +45,7 @@ def test_errors_are_uniform_within_their_bounds(dim):
     truth = [np.arctan2(8, 6)] + ([np.pi / 2] if dim == 3 else [])
     range_err, angle_err = [], []
     for tick in range(400):
-        r = observe(x, aligned, params, rng.sensing(1, tick)).reading(0, tick)
+        r = observe(x, aligned, params, rng.sensing(1, tick)).readings.reading(0)
         range_err.append(r.ranges[0] - 10.0)
         angle_err.append(r.bearings[0] - truth)
     range_err, angle_err = np.array(range_err), np.array(angle_err)
@@ -57,7 +60,9 @@ def test_readings_are_shuffled():
     params = Params(range_error=0, angle_error_deg=0)
     x = np.array([[0.0, 0.0]] + [[float(k), 1.0] for k in range(1, 9)])
     aligned = body_frames(9, 2, "aligned", None)
-    orders = {tuple(np.argsort(observe(x, aligned, params, rng.sensing(0, t)).reading(0, t).ranges)) for t in range(20)}
+    orders = {
+        tuple(np.argsort(observe(x, aligned, params, rng.sensing(0, t)).readings.reading(0).ranges)) for t in range(20)
+    }
     assert len(orders) > 10
 
 
@@ -68,8 +73,8 @@ def test_noise_is_per_tick_and_resumable():
     a = observe(x, f, params, rng.sensing(9, 5))
     b = observe(x, f, params, rng.sensing(9, 5))
     c = observe(x, f, params, rng.sensing(9, 6))
-    np.testing.assert_array_equal(a.ranges, b.ranges)
-    assert not np.array_equal(a.ranges, c.ranges)
+    np.testing.assert_array_equal(a.readings.ranges, b.readings.ranges)
+    assert not np.array_equal(a.readings.ranges, c.readings.ranges)
 
 
 def test_body_frames_are_rotations():

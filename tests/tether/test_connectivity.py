@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from monitor import check as checking
+from tether import connectivity as checking
 from tether import geometry
 
 

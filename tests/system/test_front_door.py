@@ -1,0 +1,190 @@
+"""The front door with real processes: a failed child is named fast, signals end the whole run
+and leave its log readable, a run name is one world's, a late monitor says so, and a damaged log
+is never called complete."""
+
+import json
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from conftest import ROOT, processes_of, tether
+
+from tether.launch import free_port
+
+pytestmark = pytest.mark.process
+
+
+def start(*args, **kwargs):
+    return subprocess.Popen(
+        [sys.executable, "-m", "tether", *map(str, args)], cwd=ROOT, stdin=subprocess.DEVNULL, **kwargs
+    )
+
+
+def test_a_child_that_fails_is_named_at_once_with_its_own_log(tmp_path):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()  # the port is in use, by something that is not zenoh
+        port = taken.getsockname()[1]
+        started = time.monotonic()
+        proc = tether(
+            "run",
+            "paper",
+            "--ticks",
+            50,
+            "--out",
+            tmp_path / "x.mcap",
+            "--run",
+            "taken",
+            "--quiet",
+            "--endpoint",
+            f"tcp/127.0.0.1:{port}",
+            check=False,
+        )
+        took = time.monotonic() - started
+    assert proc.returncode == 1
+    assert "the world exited with code 1" in proc.stderr and "Address already in use" in proc.stderr
+    died = (tmp_path / "x.logs" / "world.log").stat().st_mtime
+    assert time.time() - died < took and took < 30, took  # (start-up of four interpreters on two cores included)
+    assert processes_of("taken") == []
+
+
+@pytest.mark.parametrize(
+    "signum, after", [(signal.SIGTERM, 1.5), (signal.SIGTERM, 8.0), (signal.SIGINT, 8.0), (signal.SIGHUP, 8.0)]
+)
+def test_a_signal_ends_the_whole_run_and_its_log_stays_readable(tmp_path, signum, after):
+    run = f"sig{int(signum)}x{int(after)}"
+    out = tmp_path / "x.mcap"
+    launcher = start(
+        "run",
+        "paper",
+        "--ticks",
+        4000,
+        "--out",
+        out,
+        "--run",
+        run,
+        "--quiet",
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(after)
+    launcher.send_signal(signum)
+    _, err = launcher.communicate(timeout=60)
+    assert launcher.returncode == 128 + signum, err[-2000:]
+    assert f"interrupted by {signal.Signals(signum).name}" in err
+    deadline = time.monotonic() + 5
+    while processes_of(run) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert processes_of(run) == []
+    if after > 5:  # the monitor had begun its log: it is whole up to where the run was stopped
+        shown = tether("inspect", out, "--json", check=False)
+        assert shown.returncode == 3, shown.stderr
+        summary = json.loads(shown.stdout)
+        assert summary["phase"] == "incomplete" and summary["states"] > 0 and not summary["cut_short"]
+
+
+def test_a_run_name_belongs_to_one_world(tmp_path):
+    at = f"tcp/127.0.0.1:{free_port()}"
+    first = start(
+        "world",
+        "paper",
+        "--run",
+        "owned",
+        "--listen",
+        at,
+        "--start-timeout",
+        30,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        time.sleep(3)
+        second = tether(
+            "world", "paper", "--run", "owned", "--listen", "tcp/127.0.0.1:0", "--connect", at, check=False, timeout=60
+        )
+        assert second.returncode == 1 and "run 'owned' is already served by world" in second.stderr
+        assert first.poll() is None  # the first world goes on
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.wait(30)
+
+
+def test_a_late_monitor_says_from_which_tick_it_recorded(tmp_path):
+    run, at, ticks = "late", f"tcp/127.0.0.1:{free_port()}", 4000
+    world = start(
+        "world",
+        "paper",
+        "--bound",
+        "strict",
+        "--run",
+        run,
+        "--ticks",
+        ticks,
+        "--listen",
+        at,
+        "--progress",
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    agent = start(
+        "agent",
+        "--run",
+        run,
+        "--listen",
+        "tcp/127.0.0.1:0",
+        "--connect",
+        at,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        for line in world.stdout:
+            if int(line.split()[1]) >= 100:
+                break
+        threading.Thread(target=world.stdout.read, daemon=True).start()  # the pipe must not fill
+        monitor = tether(
+            "monitor",
+            "--run",
+            run,
+            "--connect",
+            at,
+            "--listen",
+            "tcp/127.0.0.1:0",
+            "--out",
+            tmp_path / "late.mcap",
+            "--summary",
+            tmp_path / "late.json",
+            check=False,
+            timeout=120,
+        )
+        assert world.wait(60) == 0
+    finally:
+        for p in (world, agent):
+            if p.poll() is None:
+                p.kill()
+            p.wait()
+    assert monitor.returncode == 3 and "starts at tick" in monitor.stderr, monitor.stderr
+    summary = json.loads((tmp_path / "late.json").read_text())
+    assert 100 <= summary["first_tick"] < ticks and summary["states_recorded"] == ticks - summary["first_tick"] + 1
+    assert "first_tick" in monitor.stdout
+
+
+def test_inspect_refuses_a_corrupt_log_and_flags_a_cut_one(tmp_path):
+    out = tmp_path / "x.mcap"
+    tether("run", "paper", "--ticks", 200, "--out", out, "--run", "damage", "--quiet")
+    assert tether("inspect", out).returncode == 0
+    data = bytearray(out.read_bytes())
+    corrupt = tmp_path / "corrupt.mcap"
+    corrupt.write_bytes(bytes(data[: len(data) // 2]) + bytes(5000) + bytes(data[len(data) // 2 + 5000 :]))
+    shown = tether("inspect", corrupt, check=False)
+    assert shown.returncode == 1 and "corrupt" in shown.stderr and "phase" not in shown.stdout
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(bytes(data[: len(data) // 2]))
+    shown = tether("inspect", cut, check=False)
+    assert shown.returncode == 3 and "CUT SHORT" in shown.stdout
