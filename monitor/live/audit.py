@@ -1,9 +1,10 @@
 """The audit: for every robot and tick, the commanded step against the bound that the robot's own
 reading allows (eq. 3, eq. 10 or the `safe` rule), decided by `tether.law.admissible`, a tick at
-a time. Readings and first commands are gathered per tick; a tick is settled once the world's
-state is SETTLE_AFTER ticks further on (commands reach the monitor on other links than the
-world's, so they may trail its state a little). A reading without a command, or a command
-without a reading, is unaudited, never a violation: a robot held still sends nothing."""
+a time. Readings and first commands are gathered per tick. The world's next state says which
+robots it held still, so which commands it took: a tick is settled as soon as those have all come
+(commands reach the monitor on the agents' links, not the world's, so they may trail its state),
+or LAG ticks later at the latest. A reading without a command, or a command without a reading,
+is unaudited, never a violation: a robot held still sends nothing."""
 
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ from tether.params import Params
 from tether.readings import Readings
 from tether.wire import CommandsIn, ReadingsIn
 
-SETTLE_AFTER = 4
+LAG = 256
+"""Ticks after its own that a tick waits at most for a command the world took (then it is unaudited)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,6 +46,7 @@ class _Open:
     parts: list[tuple[np.ndarray, Readings]] = field(default_factory=list)
     read: np.ndarray = field(init=False)
     answered: np.ndarray = field(init=False)
+    taken: np.ndarray | None = None  # the robots whose commands the world took (from its next state)
     steps: np.ndarray = field(init=False)
     agents: list[str] = field(init=False)
 
@@ -73,12 +76,14 @@ class Audit:
     def __init__(self, params: Params, robots: int, dim: int):
         self.params, self.robots, self.dim = params, robots, dim
         self.open: dict[int, _Open] = {}
+        self.settled: set[int] = set()  # settled ticks at or above floor
         self.floor = 0  # ticks below it are settled
+        self.latest = -1  # the latest state's tick
         self.audited = self.violations = self.unaudited = 0
         self.by_robot: Counter = Counter()
 
     def _tick(self, tick: int) -> _Open | None:
-        if tick < self.floor:
+        if tick < self.floor or tick in self.settled:
             self.unaudited += 1  # it came after its tick was settled
             return None
         found = self.open.get(tick)
@@ -121,18 +126,32 @@ class Audit:
             book.steps[robot] = decoded.steps[b]
             book.agents[robot] = decoded.agents[b]
 
-    def advance(self, tick: int) -> list[Settled]:
-        """The world's state of `tick` arrived: settle every tick SETTLE_AFTER or more before it."""
-        return self._settle(tick - SETTLE_AFTER)
+    def advance(self, tick: int, held: np.ndarray) -> list[Settled]:
+        """The world's state of `tick` arrived, with the robots it `held` still in the step of tick
+        − 1: that tick is settled once every other robot's command is in; any tick LAG before is
+        settled now."""
+        self.latest = max(self.latest, tick)
+        book = self.open.get(tick - 1)
+        if book is not None:
+            book.taken = np.ones(self.robots, dtype=bool)
+            book.taken[np.asarray(held, dtype=np.int64)] = False
+        return self.settle()
+
+    def settle(self, every: bool = False) -> list[Settled]:
+        """Settle every tick whose commands are all in, or that waited LAG ticks (all, if `every`)."""
+        done = [t for t, book in self.open.items() if every or t <= self.latest - LAG
+                or (book.taken is not None and not (book.taken & ~book.answered).any())]
+        if not done:
+            return []
+        out = [self._audit(tick, self.open.pop(tick)) for tick in sorted(done)]
+        self.settled.update(done)
+        self.floor = min(self.open, default=max(self.settled) + 1)
+        self.settled = {t for t in self.settled if t >= self.floor}
+        return out
 
     def close(self) -> list[Settled]:
         """The end of the run: settle every tick still open."""
-        return self._settle(max(self.open, default=self.floor - 1))
-
-    def _settle(self, last: int) -> list[Settled]:
-        done = sorted(t for t in self.open if t <= last)
-        self.floor = max(self.floor, last + 1)
-        return [self._audit(tick, self.open.pop(tick)) for tick in done]
+        return self.settle(every=True)
 
     def _audit(self, tick: int, book: _Open) -> Settled:
         if book.parts:

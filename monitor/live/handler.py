@@ -114,6 +114,7 @@ class Monitor:
                 self.audit.take_readings(robots, decoded)  # type: ignore[arg-type]
             else:
                 self.audit.take_commands(robots, decoded)  # type: ignore[arg-type]
+                out += self._settled(self.audit.settle())  # a tick whose last command came
         return out
 
     def _other(self, key: str, payload: bytes) -> list[r.Entry]:
@@ -163,7 +164,7 @@ class Monitor:
             if state.tick > 0:
                 log.warning("recording from tick %d: the ticks before were not seen", state.tick)
         self.last_tick, self.positions, self.leader = state.tick, state.positions, state.leader
-        out = self._settled(self.audit.advance(state.tick))
+        out = self._settled(self.audit.advance(state.tick, state.held))
         c = check(
             state.tick,
             state.positions,

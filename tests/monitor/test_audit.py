@@ -5,7 +5,7 @@ import pytest
 from traffic import info_of, traffic
 
 from tether import law
-from tether.monitor.live.audit import SETTLE_AFTER, Audit
+from tether.monitor.live.audit import LAG, Audit
 from tether.readings import Readings
 from tether.scenario import resolve
 from tether.wire import CommandsIn, ReadingsIn, decode_readings
@@ -24,13 +24,17 @@ def commands_in(ticks: list[int], steps: list[tuple[float, float]], agent: str =
     )
 
 
+NONE = np.zeros(0, dtype=np.int64)
+
+
 def test_a_tick_is_audited_whatever_the_order_of_its_messages():
     audit = Audit(P, 2, 2)
-    audit.take_commands([0, 1], commands_in([4, 4], [(0.5, 0.0), (0.4, 0.0)]))  # bound (12.87 - 12) / 2 = 0.435
+    audit.take_commands([0], commands_in([4], [(0.5, 0.0)]))  # bound (12.87 - 12) / 2 = 0.435
     audit.take_readings([1, 0], readings_in([4, 4], [12.0, 12.0]))
     audit.take_commands([0], commands_in([4], [(9.0, 0.0)]))  # a second command of robot 0: ignored
-    assert audit.advance(4 + SETTLE_AFTER - 1) == []  # not settled yet: commands may trail the state
-    [settled] = audit.advance(4 + SETTLE_AFTER)
+    assert audit.advance(5, NONE) == []  # the world took both commands; robot 1's has not come yet
+    audit.take_commands([1], commands_in([4], [(0.4, 0.0)]))
+    [settled] = audit.settle()  # now it has: the tick is settled at once
     assert settled.tick == 4 and settled.robots.tolist() == [0, 1]
     [violation] = settled.violations
     assert (violation.robot, violation.tick, violation.agent, violation.length) == (0, 4, "a", 0.5)
@@ -38,14 +42,30 @@ def test_a_tick_is_audited_whatever_the_order_of_its_messages():
     assert (audit.audited, audit.violations, audit.unaudited) == (2, 1, 0)
 
 
+def test_a_command_may_trail_the_world_s_state_by_many_ticks():
+    audit = Audit(P, 2, 2)
+    audit.take_readings([0, 1], readings_in([3, 3], [12.0, 12.0]))
+    audit.take_commands([0], commands_in([3], [(0.1, 0.0)]))
+    for tick in range(4, 4 + LAG - 1):
+        assert audit.advance(tick, NONE) == []  # robot 1's command, which the world took, is on its way
+    audit.take_commands([1], commands_in([3], [(0.1, 0.0)]))
+    [settled] = audit.settle()
+    assert settled.unaudited == 0 and audit.audited == 2
+
+
 def test_what_is_never_paired_is_unaudited_never_a_violation():
     audit = Audit(P, 2, 2)
     audit.take_readings([0], readings_in([5], [12.0]))  # robot 0 held: no command
     audit.take_commands([1], commands_in([5], [(5.0, 0.0)]))  # robot 1: a command without its reading
-    [settled] = audit.advance(5 + SETTLE_AFTER)
+    [settled] = audit.advance(6, np.array([0]))  # the world held robot 0: nothing more to wait for
     assert settled.violations == [] and settled.unaudited == 2
     audit.take_commands([0], commands_in([5], [(0.0, 0.0)]))  # after its tick was settled
-    assert audit.close() == [] and (audit.audited, audit.violations, audit.unaudited) == (0, 0, 3)
+    audit.take_readings([0], readings_in([7], [12.0]))
+    audit.take_commands([1], commands_in([7], [(0.0, 0.0)]))
+    assert audit.advance(8, NONE) == []  # robot 1's command came, robot 0's was lost ...
+    [late] = audit.advance(7 + LAG, NONE)  # ... so the tick waits LAG ticks for it
+    assert late.tick == 7 and late.unaudited == 2
+    assert audit.close() == [] and (audit.audited, audit.violations, audit.unaudited) == (0, 0, 5)
 
 
 @pytest.mark.parametrize("mode", ["strict", "corner", "corner-all", "safe"])
