@@ -1,4 +1,5 @@
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -60,3 +61,15 @@ def processes_of(run):
 @pytest.fixture
 def exact():
     return EXAMPLES / "exact.toml"
+
+
+@pytest.fixture
+def hosts():
+    """Three hosts (network namespaces on a bridge), taken down after the test."""
+    from hosts import Hosts
+
+    if os.geteuid() != 0 or shutil.which("ip") is None:
+        pytest.fail("network namespaces need root and iproute2")
+    made = Hosts(3)
+    yield made
+    made.close()

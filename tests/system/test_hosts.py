@@ -2,83 +2,15 @@
 all of them zenoh clients of a `tether router` (a Python session, no zenohd). Needs root."""
 
 import json
-import os
-import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, positions
+from conftest import positions
 
 from tether.scenario import resolve
 from tether.sim import simulate
 
 pytestmark = [pytest.mark.network, pytest.mark.process]
-
-
-class Hosts:
-    """`count` namespaces, host i at 10.77.<net>.(i+1)/24 on a bridge of their own."""
-
-    def __init__(self, count: int):
-        tag = os.getpid() % 10000
-        self.names = [f"tt{tag}h{i}" for i in range(count)]
-        self.bridge, self.net = f"tt{tag}br", tag % 250
-        self.procs: list[subprocess.Popen] = []
-        try:
-            self._build(tag)
-        except subprocess.CalledProcessError as exc:
-            self.close()
-            raise AssertionError(f"could not build the hosts: {exc.cmd}: {exc.stderr!r}") from None
-
-    def _build(self, tag: int) -> None:
-        self.ip("link", "add", self.bridge, "type", "bridge")
-        self.ip("link", "set", self.bridge, "up")
-        for i, name in enumerate(self.names):
-            outside, inside = f"tt{tag}v{i}", f"tt{tag}e{i}"
-            self.ip("netns", "add", name)
-            self.ip("link", "add", outside, "type", "veth", "peer", "name", inside)
-            self.ip("link", "set", outside, "master", self.bridge)
-            self.ip("link", "set", outside, "up")
-            self.ip("link", "set", inside, "netns", name)
-            self.ip("-n", name, "addr", "add", f"{self.address(i)}/24", "dev", inside)
-            self.ip("-n", name, "link", "set", inside, "up")
-            self.ip("-n", name, "link", "set", "lo", "up")
-
-    def address(self, i: int) -> str:
-        return f"10.77.{self.net}.{i + 1}"
-
-    @staticmethod
-    def ip(*args: str) -> None:
-        subprocess.run(["ip", *args], check=True, capture_output=True)
-
-    def start(self, i: int, log, *args) -> subprocess.Popen:
-        proc = subprocess.Popen(
-            ["ip", "netns", "exec", self.names[i], sys.executable, "-m", "tether", *map(str, args)],
-            cwd=ROOT,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-        )
-        self.procs.append(proc)
-        return proc
-
-    def close(self) -> None:
-        for proc in self.procs:
-            if proc.poll() is None:
-                proc.kill()
-            proc.wait()
-        for name in self.names:
-            subprocess.run(["ip", "netns", "del", name], capture_output=True)
-        subprocess.run(["ip", "link", "del", self.bridge], capture_output=True)
-
-
-@pytest.fixture
-def hosts():
-    if os.geteuid() != 0 or shutil.which("ip") is None:
-        pytest.skip("network namespaces need root and iproute2")
-    made = Hosts(3)
-    yield made
-    made.close()
 
 
 def test_world_monitor_and_agents_on_other_hosts_through_a_router(hosts, tmp_path):
