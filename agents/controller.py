@@ -29,7 +29,7 @@ class Controller:
 
     def __init__(self, params: Params, agent: str, dim: int, steer: Steer = steps):
         self.params, self.agent, self.dim, self.steer = params, agent, dim, steer
-        self.last: dict[str, int] = {}  # robot id -> the last tick it answered
+        self.last: dict[str, int] = {}  # robot id -> the last tick it answered (-1: none yet)
 
     def add(self, rid: str) -> None:
         self.last[rid] = -1
@@ -45,8 +45,10 @@ class Controller:
 
     def handle(self, items: list[tuple[str, bytes]]) -> list[Result]:
         """Each (robot id, reading payload) in order: its command's payload, or the WireError
-        that rejects the reading (a robot not steered here, a malformed reading, a tick not after
-        the robot's last one)."""
+        that rejects the reading (a robot not steered here, a malformed reading, a tick other than
+        the one after the robot's last: the world publishes every tick's reading, in order, so any
+        other is stale, repeated or forged, and answering a far one would mute the robot until
+        then)."""
         results: list[Result | None] = [None] * len(items)
         places, payloads = [], []
         for k, (rid, payload) in enumerate(items):
@@ -61,7 +63,7 @@ class Controller:
         keep = np.ones(len(decoded.index), dtype=bool)
         for b, (j, tick) in enumerate(zip(decoded.index, decoded.ticks)):
             rid = items[places[j]][0]
-            if tick <= self.last[rid]:
+            if self.last[rid] >= 0 and tick != self.last[rid] + 1:
                 results[places[j]] = WireError(Rejection.WRONG_TICK, f"tick {tick} after tick {self.last[rid]}")
                 keep[b] = False
             else:

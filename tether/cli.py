@@ -63,6 +63,20 @@ RANGES = typer.Option(False, "--ranges/--no-ranges", help="Draw each robot's sen
 LAMBDA2_EVERY = typer.Option(
     0, "--lambda2-every", help="Compute λ2 on every N-th tick (0: every tick up to 128 robots, every 10th above)."
 )
+LIVE = typer.Option(
+    None,
+    "--live",
+    help="Serve the run live to Foxglove over its WebSocket protocol on [HOST:]PORT "
+    "(Foxglove's default: 8765; the host is 127.0.0.1 unless given). Viewers may set the leader's "
+    "target on /leader/target.",
+)
+REPLAY = typer.Option(
+    None,
+    "--replay-targets",
+    help="Apply again, at the same ticks, the targets that the world "
+    "of this MCAP log applied (a live run's, say): with the same scenario and options, the same "
+    "trajectory, bit for bit.",
+)
 INFO_TIMEOUT = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world.")
 ORPHAN_TIMEOUT = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back.")
 
@@ -110,12 +124,20 @@ def zenoh_config(mode: str, listen: list[str], connect: list[str], file: Path | 
     return bus.config(mode, listen, connect, file)
 
 
-def scenario_of(name: str, ticks, seed, robots, bound, cost, noise):
-    """The scenario with every override checked, as the world, `sim` and `check` take it."""
+def scenario_of(name: str, ticks, seed, robots, bound, cost, noise, replay: Path | None = None):
+    """The scenario with every override checked, as the world, `sim` and `check` take it; with
+    `replay`, the targets the world of that log applied, at the same ticks."""
     from tether import options
 
     options.seed(seed, "--seed")
-    return options.scenario(name, ticks=ticks, seed=seed, robots=robots, bound=bound, cost=cost, noise=noise)
+    targets = None
+    if replay is not None:
+        from tether.monitor.analysis.inspect import targets as applied
+
+        targets = applied(replay)
+    return options.scenario(
+        name, ticks=ticks, seed=seed, robots=robots, bound=bound, cost=cost, noise=noise, targets=targets
+    )
 
 
 def as_flags(**given) -> tuple[str, ...]:
@@ -176,6 +198,7 @@ def run(
     bound: str | None = BOUND,
     cost: str | None = COST,
     noise: str | None = NOISE,
+    replay_targets: Path | None = REPLAY,
     out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
     summary: Path | None = typer.Option(None, "--summary", help="Summary JSON (default: beside --out)."),
     endpoint: str | None = typer.Option(None, "--endpoint", help="Where the world listens, e.g. tcp/127.0.0.1:7447."),
@@ -186,12 +209,13 @@ def run(
     every: int = EVERY,
     ranges: bool = RANGES,
     lambda2_every: int = LAMBDA2_EVERY,
+    live: str | None = LIVE,
 ):
     """Run world, agents and monitor as separate processes on loopback, end to end."""
     from tether import launch, options
 
     with clean_errors():
-        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets)
         options.seed(noise_seed, "--noise-seed")
         options.count(agents, "--agents", 1, loaded.robots)
         options.seconds(deadline, "--deadline")
@@ -200,6 +224,8 @@ def run(
         summary = summary or out.with_suffix(".json")
         options.outputs(out=out, summary=summary)
         record = recording(mirror, every, ranges, lambda2_every)
+        if live is not None:
+            options.live(live)
         plan = launch.Plan(
             scenario,
             agents,
@@ -209,7 +235,14 @@ def run(
             deadline,
             run=run_name,
             scenario_args=as_flags(
-                ticks=ticks, seed=seed, noise_seed=noise_seed, robots=robots, bound=bound, cost=cost, noise=noise
+                ticks=ticks,
+                seed=seed,
+                noise_seed=noise_seed,
+                robots=robots,
+                bound=bound,
+                cost=cost,
+                noise=noise,
+                replay_targets=replay_targets,
             ),
             monitor_args=(
                 "--mirror" if record.mirror else "--no-mirror",
@@ -218,6 +251,7 @@ def run(
                 "--ranges" if record.ranges else "--no-ranges",
                 "--lambda2-every",
                 str(record.lambda2_every),
+                *(("--live", live) if live is not None else ()),
             ),
         )
         typer.echo(
@@ -270,6 +304,7 @@ def world(
     bound: str | None = BOUND,
     cost: str | None = COST,
     noise: str | None = NOISE,
+    replay_targets: Path | None = REPLAY,
     listen: list[str] = LISTEN,
     connect: list[str] = CONNECT,
     mode: str = MODE,
@@ -292,7 +327,7 @@ def world(
     logs(verbose)
     bus.stop_on_signals()
     with clean_errors():
-        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets)
         options.seed(noise_seed, "--noise-seed")
         options.name(run_name)
         timing = node.Timing(
@@ -379,6 +414,7 @@ def monitor(
     every: int = EVERY,
     ranges: bool = RANGES,
     lambda2_every: int = LAMBDA2_EVERY,
+    live: str | None = LIVE,
     orphan_timeout: float = ORPHAN_TIMEOUT,
     verbose: bool = VERBOSE,
 ):
@@ -402,6 +438,7 @@ def monitor(
             options.seconds(info_timeout, "--info-timeout"),
             recording=record,
             orphan_timeout=options.seconds(orphan_timeout, "--orphan-timeout"),
+            live=None if live is None else options.live(live),
         )
         typer.echo(summary_text(result, AUDIT))
         if result["phase"] != "done" or result["first_tick"]:
@@ -439,6 +476,7 @@ def sim(
     bound: str | None = BOUND,
     cost: str | None = COST,
     noise: str | None = NOISE,
+    replay_targets: Path | None = REPLAY,
     summary: Path | None = typer.Option(None, "--summary", help="Write the summary and link curve as JSON."),
 ):
     """The same scenario in one process, without the bus (the library's reference run)."""
@@ -446,7 +484,7 @@ def sim(
     from tether.sim import simulate
 
     with clean_errors():
-        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets)
         options.seed(noise_seed, "--noise-seed")
         options.outputs(summary=summary)
         result = simulate(loaded, seed=noise_seed)

@@ -97,3 +97,12 @@ def indices(spec: str, option: str = "--robots", total: int | None = None) -> li
     if not found:
         raise OptionError(option, f"nothing in {spec!r}")
     return found
+
+
+def live(text: str) -> tuple[str, int]:
+    """--live '[HOST:]PORT' -> (host, port): the host is loopback unless given, so nothing listens
+    on another address unless asked; port 0 lets the system choose."""
+    host, _, port = text.rpartition(":")
+    if not port.isdigit() or not 0 <= int(port) < 65536:
+        raise OptionError("--live", f"give [HOST:]PORT, e.g. 8765 or 0.0.0.0:8765, not {text!r}")
+    return host or "127.0.0.1", int(port)

@@ -12,6 +12,8 @@ import numpy as np
 from tether import law
 from tether.connectivity import Connectivity, Tally, check
 from tether.model import initial, observation, setup, transition
+from tether.model.course import arrived
+from tether.travel import Travel
 
 
 @dataclass
@@ -23,8 +25,11 @@ class Result:
     components: list = field(default_factory=list)
     breaks: list = field(default_factory=list)
     corners: list = field(default_factory=list)
+    lags: list = field(default_factory=list)  # the leader's distance from the centroid, per tick
+    reached: list = field(default_factory=list)  # (tick, target) when the leader first came within reach
     positions: np.ndarray | None = None
     tally: Tally = field(default_factory=Tally)
+    travel: Travel | None = None
     wall_seconds: float = 0.0
 
     def summary(self) -> dict:
@@ -33,8 +38,10 @@ class Result:
             "ticks": self.ticks,
             "seed": self.seed,
             **self.tally.to_json(),
+            **(self.travel.to_json() if self.travel is not None else {}),
             "held_steps": 0,
             "rejected_messages": 0,
+            "reached": [{"tick": tick, "target": target.tolist()} for tick, target in self.reached],
             "wall_seconds": round(self.wall_seconds, 3),
             "ticks_per_second": round(self.ticks / self.wall_seconds, 2) if self.wall_seconds else None,
         }
@@ -56,9 +63,10 @@ def simulate(
     ticks = scenario.ticks if ticks is None else ticks
     world = setup(scenario, seed, noise)
     state = initial(scenario, world)
-    result = Result(scenario.robots, ticks, world.seed)
+    result = Result(scenario.robots, ticks, world.seed, travel=Travel(scenario.robots))
     trail = [state.positions.copy()] if keep_positions else None
-    previous = None
+    previous, leader = None, -1 if world.leader is None else world.leader
+    reach = None if world.course is None else world.course.reach
     started = time.perf_counter()
     for _ in range(ticks + 1):
         c = check(
@@ -73,6 +81,15 @@ def simulate(
         result.links.append(c.links)
         result.components.append(c.components)
         result.breaks.append(len(c.broken))
+        result.travel.add(state.positions, leader)
+        result.lags.append(result.travel.lag)
+        if (
+            reach is not None
+            and state.target is not None
+            and arrived(state.positions[leader], state.target, reach)
+            and not (result.reached and np.array_equal(result.reached[-1][1], state.target))
+        ):
+            result.reached.append((state.tick, state.target.copy()))
         if on_tick is not None:
             on_tick(c)
         if state.tick == ticks:

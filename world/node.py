@@ -13,9 +13,10 @@ import zenoh
 
 from tether import bus
 from tether.errors import Incomplete, RunError, WireError
-from tether.model import WorldState, initial, observation, setup, transition
+from tether.model import WorldState, initial, observation, retarget, setup, transition
+from tether.model.course import check_target
 from tether.profile import Stages
-from tether.wire import Rejections, RunInfo, State, Status, encode_readings, keys
+from tether.wire import Rejections, RunInfo, State, Status, Target, TargetChange, encode_readings, keys
 from tether.world.referee import Claims, Collector
 
 log = logging.getLogger("tether.world")
@@ -68,6 +69,8 @@ class World:
             keys.monitors(run), zenoh.handlers.FifoChannel(1024), history=True
         )
         self.queries = session.declare_queryable(keys.info(run), zenoh.handlers.FifoChannel(1024))
+        self.targets = bus.subscriber(session, keys.targets(run), capacity=1024)
+        self.target_pub = bus.publisher(session, keys.retargeted(run))
         self.token = session.liveliness().declare_token(keys.world_alive(run))
 
     def check_owner(self, timeout: float = OWNER_WAIT) -> None:
@@ -179,6 +182,31 @@ class World:
                 self.service(collector)
         return collector
 
+    def retarget(self, state: WorldState) -> WorldState:
+        """Apply the targets that came since the last tick, in order, from this tick on; publish
+        the decision on each (applied, or refused and why)."""
+        for sample in bus.drain(self.targets):
+            try:
+                wanted = Target.decode(sample.payload.to_bytes())
+            except WireError as exc:
+                self.rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
+                continue
+            course = self.setup.course
+            try:
+                if course is None:
+                    raise ValueError("this run has no leader to steer")
+                point = check_target(wanted.target, self.scenario.dim, course.arena)
+            except ValueError as exc:
+                log.warning(
+                    "target %s from %s refused at tick %d: %s", wanted.target.tolist(), wanted.source, state.tick, exc
+                )
+                self.target_pub.put(TargetChange(state.tick, wanted.target, False, str(exc), wanted.source).encode())
+                continue
+            state = retarget(self.setup, state, point)
+            log.info("target %s from %s applied at tick %d", point.tolist(), wanted.source, state.tick)
+            self.target_pub.put(TargetChange(state.tick, point, True, "", wanted.source).encode())
+        return state
+
     def publish(self, state: WorldState, held: np.ndarray) -> None:
         self.state_pub.put(
             State(
@@ -188,6 +216,7 @@ class World:
                 held,
                 self.held_steps,
                 self.rejections.total,
+                state.target,
             ).encode()
         )
 
@@ -245,6 +274,7 @@ def main(
             world.stages.begin()
             started, shown = time.perf_counter(), 0.0
             while True:
+                state = world.retarget(state)
                 with world.stages.stage("publishing"):
                     world.publish(state, held)
                 if state.tick >= ticks:

@@ -27,8 +27,8 @@ class Claims:
         if parsed is None or parsed.kind != keys.CLAIM or parsed.run != self.run:
             return None
         robot = parsed.robot
-        if robot is None or robot >= self.robots:
-            return None
+        if robot is None or robot >= self.robots or parsed.rid != keys.rid(robot, self.robots):
+            return None  # not a robot of this run (or not its own key: 'r7' for 'r007')
         holders = self.claimants.setdefault(robot, set())
         (holders.add if alive else holders.discard)(parsed.name)
         if holders:
@@ -87,8 +87,9 @@ class Collector:
             parsed = keys.parse(key)
             if parsed is None or parsed.kind != keys.COMMAND or parsed.run != self.run:
                 raise WireError(Rejection.UNKNOWN_KEY, "not a command key", key)
-            if parsed.robot is None or parsed.robot >= self.claims.robots:
-                raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid!r} in this run", key)
+            robots = self.claims.robots
+            if parsed.robot is None or parsed.robot >= robots or parsed.rid != keys.rid(parsed.robot, robots):
+                raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid[:32]!r} in this run", key)
             robot = parsed.robot
         return robot
 

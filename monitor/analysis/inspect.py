@@ -171,3 +171,15 @@ def text(summary: dict) -> str:
     rows.append("  channels:")
     rows += [f"    {t:<24} {c['messages']:>8}  {c['encoding']}  {c['schema']}" for t, c in summary["channels"].items()]
     return "\n".join([head, *rows])
+
+
+def targets(path: str | Path) -> list[list]:
+    """The targets a run's world applied, as a scenario's `leader.targets` ([tick, [x, y(, z)]], ...):
+    what `tether run --replay-targets` sets again at the same ticks (of several at one tick, the
+    world applied them in order, so the last is the one in force)."""
+    applied: dict[int, list[float]] = {}
+    for _, message in records(path, {world.TARGET}):
+        change = pb.TargetChange.FromString(message.data)
+        if change.accepted:
+            applied[change.tick] = list(change.target)
+    return [[tick, target] for tick, target in sorted(applied.items())]

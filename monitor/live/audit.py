@@ -139,8 +139,11 @@ class Audit:
 
     def settle(self, every: bool = False) -> list[Settled]:
         """Settle every tick whose commands are all in, or that waited LAG ticks (all, if `every`)."""
-        done = [t for t, book in self.open.items() if every or t <= self.latest - LAG
-                or (book.taken is not None and not (book.taken & ~book.answered).any())]
+        done = [
+            t
+            for t, book in self.open.items()
+            if every or t <= self.latest - LAG or (book.taken is not None and not (book.taken & ~book.answered).any())
+        ]
         if not done:
             return []
         out = [self._audit(tick, self.open.pop(tick)) for tick in sorted(done)]

@@ -129,3 +129,31 @@ class Events:
         if not self._thin(f"monitor-rejected/{error.reason}"):
             return []
         return [Event(WARNING, f"monitor dropped a message: {error}", "monitor/rejected")]
+
+    def target(self, change) -> list[Event]:
+        where = [round(x, 3) for x in change.target.tolist()]
+        if change.accepted:
+            return [
+                Event(
+                    INFO, f"tick {change.tick}: the leader heads for {where} (set by {change.source})", "world/target"
+                )
+            ]
+        return [
+            Event(
+                WARNING,
+                f"tick {change.tick}: target {where} from {change.source} refused: {change.reason}",
+                "world/target",
+            )
+        ]
+
+    def arrived(self, tick: int, target) -> list[Event]:
+        return [
+            Event(
+                INFO,
+                f"tick {tick}: the leader reached its target {[round(x, 3) for x in target.tolist()]}",
+                "world/target",
+            )
+        ]
+
+    def viewer(self, source: str, text: str, refused: bool = False) -> list[Event]:
+        return [Event(WARNING if refused else INFO, f"{source} {text}", "live")]

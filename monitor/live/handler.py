@@ -14,7 +14,8 @@ import numpy as np
 
 from tether.connectivity import Tally, check, lambda2_every
 from tether.errors import WireError
-from tether.monitor.live.audit import Audit, Settled
+from tether.model.course import REACH, arrived
+from tether.monitor.live.audit import LAG, Audit, Settled
 from tether.monitor.live.events import Events
 from tether.monitor.log import records as r
 from tether.params import Params
@@ -22,11 +23,14 @@ from tether.profile import peak_rss_mb
 from tether.travel import Travel
 from tether.wire import (
     AgentStats,
+    CommandsIn,
+    ReadingsIn,
     Rejection,
     Rejections,
     RunInfo,
     State,
     Status,
+    TargetChange,
     decode_commands,
     decode_readings,
     keys,
@@ -75,6 +79,11 @@ class Monitor:
         self.first_tick: int | None = None
         self.last_tick = -1
         self.claimants: set[str] = set()
+        self.holders: dict[int, set[str]] = {}  # robot -> its live claimants
+        self.owners: dict[int, str] = {}  # robot -> the smallest of them, which owns it
+        self.targets: list[TargetChange] = []
+        self.reached: list[tuple[int, np.ndarray]] = []
+        self.reach = float((info.scenario.get("leader") or {}).get("reach") or REACH)
         self.span: list[int | None] = [None, None]  # clock (ns) at the first state and at the final status
 
     def sampled(self, tick: int) -> bool:
@@ -110,6 +119,13 @@ class Monitor:
             for j, exc in decoded.errors.items():
                 out += self.reject(WireError(exc.reason, exc.detail, mine[j][2]))
             robots = [mine[j][1] for j in decoded.index]
+            verdicts = self._verdicts(kind, robots, decoded)
+            if verdicts:
+                for b, exc in sorted(verdicts.items()):
+                    out += self.reject(WireError(exc.reason, exc.detail, mine[decoded.index[b]][2]))
+                keep = np.ones(len(robots), dtype=bool)
+                keep[list(verdicts)] = False
+                decoded, robots = self._keep(decoded, keep), [robot for robot, k in zip(robots, keep) if k]
             if kind == keys.READING:
                 self.audit.take_readings(robots, decoded)  # type: ignore[arg-type]
             else:
@@ -117,47 +133,106 @@ class Monitor:
                 out += self._settled(self.audit.settle())  # a tick whose last command came
         return out
 
+    def _verdicts(self, kind: str, robots: list[int], decoded: ReadingsIn | CommandsIn) -> dict[int, WireError]:
+        """What the world's own rules reject of the decoded messages, by position: a reading with
+        more rows than there are other robots, or not of the tick of the world's latest state; a
+        command for no tick of the run or far ahead of the world, or from an agent that does not
+        own the robot (a robot whose claims are not in yet takes any)."""
+        out: dict[int, WireError] = {}
+        ticks, last = np.array(decoded.ticks, dtype=np.int64), self.last_tick
+        wrong = ticks >= self.info.ticks
+        if isinstance(decoded, ReadingsIn):
+            for b in np.flatnonzero(decoded.readings.counts >= self.info.robots).tolist():
+                out[b] = WireError(Rejection.SCHEMA, f"a reading of {decoded.readings.counts[b]} rows")
+            if last >= 0:
+                wrong |= ticks != last
+        elif last >= 0:
+            wrong |= ticks > last + LAG
+        for b in np.flatnonzero(wrong).tolist():
+            out.setdefault(b, WireError(Rejection.WRONG_TICK, f"tick {ticks[b]}, the world's is {last}"))
+        if isinstance(decoded, CommandsIn):
+            owners = [self.owners.get(robot) for robot in robots]
+            for b, (owner, agent) in enumerate(zip(owners, decoded.agents)):
+                if owner is not None and agent != owner:
+                    out.setdefault(
+                        b, WireError(Rejection.NOT_CLAIMANT, f"agent {agent!r} does not own it ({owner!r} does)")
+                    )
+        return out
+
+    @staticmethod
+    def _keep(decoded: ReadingsIn | CommandsIn, keep: np.ndarray) -> ReadingsIn | CommandsIn:
+        """The decoded messages where `keep` is set."""
+        index = [i for i, k in zip(decoded.index, keep) if k]
+        ticks = [t for t, k in zip(decoded.ticks, keep) if k]
+        if isinstance(decoded, ReadingsIn):
+            return ReadingsIn(index, ticks, decoded.readings.select(keep), {})
+        return CommandsIn(index, ticks, decoded.steps[keep], [a for a, k in zip(decoded.agents, keep) if k], {})
+
     def _other(self, key: str, payload: bytes) -> list[r.Entry]:
         parsed = keys.parse(key)
         if parsed is None or parsed.run != self.info.run:
             return self.reject(WireError(Rejection.UNKNOWN_KEY, "not a key of this run", key))
         try:
             if parsed.kind in (keys.READING, keys.COMMAND):
-                raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid!r} in this run")
+                raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid[:32]!r} in this run")
+            if parsed.kind in (keys.INFO, keys.CLAIM, keys.MONITOR, "world"):  # queried, or liveliness tokens
+                raise WireError(Rejection.UNKNOWN_KEY, f"nothing is put on a {parsed.kind} key")
             if parsed.kind == keys.STATE:
                 return self.on_state(State.decode(payload))
             if parsed.kind == keys.STATUS:
                 return self.on_status(Status.decode(payload))
             if parsed.kind == keys.STATS:
                 stats = AgentStats.decode(payload)
+                if stats.agent != parsed.name:
+                    raise WireError(Rejection.SCHEMA, f"stats of agent {stats.agent!r} on the key of {parsed.name!r}")
                 self.agents[stats.agent] = stats
                 return [self._entry(stats), *self._events(self.events.stats(stats))]
+            if parsed.kind == keys.RETARGET:
+                change = TargetChange.decode(payload)
+                self.targets.append(change)
+                return [self._entry(change), *self._events(self.events.target(change))]
         except WireError as exc:
             return self.reject(WireError(exc.reason, exc.detail, key))
         return []
 
     def on_claims(self, samples: list[tuple[str, bool]]) -> list[r.Entry]:
         """A batch of liveliness samples (key, alive): remember every claimant (each owes its stats
-        at the end) and log who joined and left."""
+        at the end) and who owns each robot, and log who joined and left. A claim on no robot of
+        the run is ignored, as the world ignores it."""
         changes: dict[str, tuple[list[int], list[int]]] = {}
         for key, alive in samples:
             parsed = keys.parse(key)
-            if parsed is None or parsed.kind != keys.CLAIM or parsed.robot is None:
+            if parsed is None or parsed.kind != keys.CLAIM or parsed.run != self.info.run:
+                continue
+            if parsed.robot is None or parsed.robot >= self.info.robots or parsed.rid != self.rids[parsed.robot]:
                 continue
             self.claimants.add(parsed.name)
+            holders = self.holders.setdefault(parsed.robot, set())
+            (holders.add if alive else holders.discard)(parsed.name)
+            if holders:
+                self.owners[parsed.robot] = min(holders)
+            else:
+                self.owners.pop(parsed.robot, None)
             changes.setdefault(parsed.name, ([], []))[0 if alive else 1].append(parsed.robot)
         return self._events(self.events.claims(changes))
 
     def on_status(self, status: Status) -> list[r.Entry]:
+        if status.ticks != self.info.ticks or status.live > self.info.robots:
+            raise WireError(Rejection.SCHEMA, f"a status of {status.ticks} ticks, {status.live} live robots")
+        if status.tick > self.info.ticks:
+            raise WireError(Rejection.WRONG_TICK, f"a status at tick {status.tick} of {self.info.ticks}")
         out = [self._entry(status)]
         if status.phase in ("done", "aborted"):
             self.final, self.span[1] = status, self.clock()
         return out + self._events(self.events.status(status))
 
     def on_state(self, state: State) -> list[r.Entry]:
-        if state.positions.shape != (self.info.robots, self.info.dim):
+        n = self.info.robots
+        if state.positions.shape != (n, self.info.dim):
             raise WireError(Rejection.SCHEMA, f"positions of shape {state.positions.shape}")
-        if state.tick <= self.last_tick:
+        if not -1 <= state.leader < n or (len(state.held) and not 0 <= state.held.min() <= state.held.max() < n):
+            raise WireError(Rejection.SCHEMA, f"a leader or held robot out of [0, {n})")
+        if state.tick > self.info.ticks or (self.last_tick >= 0 and state.tick != self.last_tick + 1):
             raise WireError(Rejection.WRONG_TICK, f"state of tick {state.tick} after {self.last_tick}")
         if self.first_tick is None:
             self.first_tick, self.span[0] = state.tick, self.clock()
@@ -177,6 +252,7 @@ class Monitor:
         self.previous = c.pairs
         self.tally.add(c)
         self.travel.add(state.positions, state.leader)
+        out += self._arrival(state)
         if len(c.broken):
             log.warning("tick %d: %d links broke: %s", c.tick, len(c.broken), c.broken[:5].tolist())
         rejected = state.rejected + self.rejections.total
@@ -197,6 +273,23 @@ class Monitor:
         if len(c.broken):
             out.append(self._entry(r.Broken(state.tick, state.positions, c.broken)))
         return out + self._events(self.events.state(state.tick, c.broken, c.components, state.held, rejected))
+
+    def _arrival(self, state: State) -> list[r.Entry]:
+        """The first tick the leader is within reach of its target (once per target)."""
+        target = state.target
+        if target is None or state.leader < 0 or (self.reached and np.array_equal(self.reached[-1][1], target)):
+            return []
+        if not arrived(state.positions[state.leader], target, self.reach):
+            return []
+        self.reached.append((state.tick, target.copy()))
+        return self._events(self.events.arrived(state.tick, target))
+
+    def on_viewer(self, source: str, point: list[float], name: str) -> list[r.Entry]:
+        """A live viewer asked for a new target: the monitor forwards it to the world as `name`."""
+        return self._events(self.events.viewer(source, f"asked for target {point}; forwarded to the world by {name}"))
+
+    def on_refused(self, source: str, why: str) -> list[r.Entry]:
+        return self._events(self.events.viewer(source, why, refused=True))
 
     def _settled(self, ticks: list[Settled]) -> list[r.Entry]:
         out: list[r.Entry] = []
@@ -259,6 +352,17 @@ class Monitor:
             **self.audit.to_json(),
             "violators": self.audit.violators(self.rids),
             "agents": len(self.agents),
+            "targets": [
+                {
+                    "tick": t.tick,
+                    "target": t.target.tolist(),
+                    "accepted": t.accepted,
+                    "reason": t.reason,
+                    "source": t.source,
+                }
+                for t in self.targets
+            ],
+            "reached": [{"tick": tick, "target": target.tolist()} for tick, target in self.reached],
             "phase": final.phase if final else "incomplete",
             "reason": final.reason if final else "no final status from the world",
             "world_seconds": round(seconds, 3),

@@ -1,6 +1,6 @@
 """The monitor process: subscribes to all of a run's traffic, hands it to the handler (the audit
-of every step, the connectivity of every state) and writes what it answers to the log. It steers
-nothing and publishes nothing but its presence."""
+of every step, the connectivity of every state) and writes what it answers to the log, and to
+live viewers if it serves them (whose new targets it forwards to the world). It steers nothing."""
 
 from __future__ import annotations
 
@@ -10,14 +10,16 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
 import zenoh
 
 from tether import bus
 from tether.monitor.live.handler import Monitor, Recording
+from tether.monitor.log.live import LiveView
 from tether.monitor.log.recorder import Recorder
 from tether.monitor.log.runinfo import SUMMARY, metadata
 from tether.monitor.log.scene import Scene
-from tether.wire import keys
+from tether.wire import Target, keys
 
 log = logging.getLogger("tether.monitor")
 BACKLOG_TICKS = 1024
@@ -41,14 +43,18 @@ def main(
     name: str | None = None,
     recording: Recording = Recording(),
     orphan_timeout: float = 10.0,
+    live: tuple[str, int] | None = None,
 ) -> dict:
     """Record one run until the world's final status (plus `grace` s for agents' stats), or until
-    the world has been gone for `orphan_timeout` seconds (the log then says it is incomplete)."""
+    the world has been gone for `orphan_timeout` seconds (the log then says it is incomplete).
+    With `live` (host, port), serve it to Foxglove viewers too, and forward their new targets."""
     keys.check_name(run)
     with bus.open_session(conf) as session:
         info = bus.fetch_info(session, run, info_timeout)
         monitor = Monitor(info, recording)
-        recorder = Recorder(out, Scene(monitor.params.d_max, monitor.rids, recording.ranges), FLUSH_EVERY)
+        me = name or f"m{session.zid()}"
+        view = None if live is None else LiveView(info.dim, *live, name=f"tether {run}")
+        recorder = Recorder(out, Scene(monitor.params.d_max, monitor.rids, recording.ranges), FLUSH_EVERY, view)
         for record, data in metadata(info, asdict(recording)).items():
             recorder.metadata(record, data)
         declared = bus.declare_keys(session, monitor.routes)  # noqa: F841 (kept alive)
@@ -56,10 +62,10 @@ def main(
         traffic = bus.Pump(
             bus.subscriber(session, keys.everything(run), capacity=depth), capacity=depth, name="tether-traffic"
         )
-        claims = session.liveliness().declare_subscriber(
-            keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True
-        )
-        token = session.liveliness().declare_token(keys.monitor(run, name or f"m{session.zid()}"))
+        fifo = zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY)
+        claims = session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True)
+        forward = bus.publisher(session, keys.target(run, me)) if view is not None else None
+        token = session.liveliness().declare_token(keys.monitor(run, me))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         bus.settle()
         until, cpu_from, cpu_to = None, None, None
@@ -72,10 +78,17 @@ def main(
                 changes = [(str(s.key_expr), s.kind == zenoh.SampleKind.PUT) for s in bus.drain(claims)]
                 if changes:
                     entries += monitor.on_claims(changes)
+                if view is not None and forward is not None:
+                    for source, point in view.wanted():
+                        forward.put(Target(np.array(point), f"{me} {source}").encode())
+                        entries += monitor.on_viewer(source, point, me)
+                    for source, why in view.refusals():
+                        entries += monitor.on_refused(source, why)
                 recorder.write(entries)
                 if monitor.final is not None and until is None:
                     until = time.monotonic() + grace
-                    cpu_to = time.process_time()  # the run's cost ends with its final status
+                    cpu_to = time.process_time()  # the run's cost ends with its final status, not with the
+                    # end of the run's claims (at 10,000 robots, as many liveliness deletions)
                 if until is not None and monitor.claimants <= set(monitor.agents):
                     until = min(until, time.monotonic() + 0.05)
                 if until is None and not samples and world.lost():  # a backlog still holds the world's words
@@ -92,6 +105,8 @@ def main(
             result["profile"]["monitor"]["cpu_seconds"] = round((cpu_to or now) - (cpu_from or now), 6)
             recorder.metadata(SUMMARY, result)
             recorder.close()
+            if view is not None:
+                view.stop()
         size = Path(out).stat().st_size
         result.update(mcap_bytes=size, bytes_per_tick=round(size / max(monitor.tally.ticks_seen, 1)))
         if summary is not None:

@@ -1,7 +1,8 @@
 """The MCAP log, written by foxglove-sdk's writer: zstd chunks, flushed every `flush_every`
 seconds, so a killed monitor loses at most about that much of the log: a reader of the cut file
 gets every chunk written before the kill, and the file ends cleanly after the last of them (the
-chunk in progress is kept in memory, `disable_seeking`, never written with a placeholder length)."""
+chunk in progress is kept in memory, `disable_seeking`, never written with a placeholder length).
+With a live view, the same records go to its viewers too (`tether.monitor.log.live`)."""
 
 from __future__ import annotations
 
@@ -13,40 +14,44 @@ import foxglove
 from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 
 from tether.monitor.log import records as r
-from tether.monitor.log.channels import Channels
+from tether.monitor.log.channels import TOPICS, Channels, Sink
+from tether.monitor.log.live import LiveView
 from tether.monitor.log.scene import Scene
 
 CHUNK_SIZE = 1 << 20
 ZSTD_LEVEL = 1  # zstd's fastest level: the log is written while the run goes on
+OPTIONS = dict(
+    compression=MCAPCompression.Zstd,
+    compression_level=ZSTD_LEVEL,
+    chunk_size=CHUNK_SIZE,
+    compression_threads=0,
+    profile="",
+    disable_seeking=True,
+)
 
 
 class Recorder:
-    """The log of one run: its channels on a context of its own, and the MCAP file they write to."""
+    """The log of one run: the MCAP file (every topic, on a context of its own) and, if one is
+    served, the live view, both fed by one set of channels."""
 
-    def __init__(
-        self, path: str | Path, scene: Scene, flush_every: float = 0.5, context: foxglove.Context | None = None
-    ):
+    def __init__(self, path: str | Path, scene: Scene, flush_every: float = 0.5, live: LiveView | None = None):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.context = context or foxglove.Context()
-        options = MCAPWriteOptions(
-            compression=MCAPCompression.Zstd,
-            compression_level=ZSTD_LEVEL,
-            chunk_size=CHUNK_SIZE,
-            compression_threads=0,
-            profile="",
-            disable_seeking=True,
+        self.context = context = foxglove.Context()  # kept: a context that is dropped closes its channels
+        self.writer = foxglove.open_mcap(
+            self.path, allow_overwrite=True, context=context, writer_options=MCAPWriteOptions(**OPTIONS)
         )
-        self.writer = foxglove.open_mcap(self.path, allow_overwrite=True, context=self.context, writer_options=options)
-        self.channels = Channels(self.context, scene)
+        sinks = [Sink(context, frozenset(TOPICS))] + ([] if live is None else [live.sink])
+        self.channels, self.live = Channels(scene, sinks), live
         self.flush_every, self.flushed = flush_every, time.monotonic()
         self.messages = 0
         self.closed = False
 
     def write(self, entries: list[r.Entry]) -> None:
-        for entry in entries:
-            self.channels.write(entry)
+        self.channels.write(entries)
         self.messages += len(entries)
+        if self.live is not None and self.live.joined():
+            self.channels.resend_frame(1)  # a viewer that subscribed sees the scene at once
         if time.monotonic() - self.flushed > self.flush_every:
             self.flush()
 

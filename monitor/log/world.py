@@ -7,9 +7,9 @@ import numpy as np
 
 from tether.monitor.log import records as r
 from tether.monitor.log import tether_pb2 as pb
-from tether.wire import State, Status
+from tether.wire import State, Status, TargetChange
 
-STATE, STATUS, CONNECTIVITY = "/world/state", "/world/status", "/monitor/connectivity"
+STATE, STATUS, CONNECTIVITY, TARGET = "/world/state", "/world/status", "/monitor/connectivity", "/world/target"
 
 
 def state(s: State) -> pb.WorldState:
@@ -21,7 +21,12 @@ def state(s: State) -> pb.WorldState:
         held=s.held.tolist(),
         held_steps=s.held_steps,
         rejected=s.rejected,
+        target=[] if s.target is None else s.target.tolist(),
     )
+
+
+def target(t: TargetChange) -> pb.TargetChange:
+    return pb.TargetChange(tick=t.tick, target=t.target.tolist(), accepted=t.accepted, reason=t.reason, source=t.source)
 
 
 def positions(m: pb.WorldState) -> np.ndarray:

@@ -265,3 +265,32 @@ def test_every_toml_example_in_the_docs_loads(tmp_path):
     for i, block in enumerate(blocks):
         s = load(write(tmp_path, block, f"doc{i}.toml"))
         assert geometry.is_connected(s.positions, s.params.d_max)
+
+
+@pytest.mark.parametrize(
+    "target, problem",
+    [
+        ("[1.0, 2.0, 3.0]", "leader.target.*is 2 numbers"),
+        ("[nan, 0.0]", "leader.target.*finite"),
+        ("[500.0, 0.0]", "leader.target.*outside the arena"),
+    ],
+)
+def test_a_bad_target_names_the_field(tmp_path, target, problem):
+    path = tmp_path / "bad.toml"
+    path.write_text(
+        "positions = [[0.0, 0.0], [5.0, 0.0]]\n[leader]\nindex = 0\narena = [[-50.0, 50.0], [-50.0, 50.0]]\n"
+        f"target = {target}\n"
+    )
+    with pytest.raises(ScenarioError, match=problem):
+        load(path)
+
+
+def test_targets_round_trip_and_need_a_leader():
+    s = builtin("paper", target=[20.0, 15.0], reach=3.0, targets=[[100, [0.0, 0.0]], [200, [10.0, 10.0]]])
+    assert s.target.tolist() == [20.0, 15.0] and s.reach == 3.0 and [t for t, _ in s.targets] == [100, 200]
+    again = from_dict(s.to_dict())
+    assert again.target.tolist() == s.target.tolist() and again.targets[1][1].tolist() == [10.0, 10.0]
+    with pytest.raises(ScenarioError, match="leader.targets"):
+        builtin("paper", targets=[[5, [0.0, 0.0]], [5, [1.0, 1.0]]])
+    with pytest.raises(ScenarioError, match="leader.target.*needs a leader"):
+        builtin("deadlock", target=[1.0, 1.0])

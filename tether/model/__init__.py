@@ -3,6 +3,6 @@ fixes a run's parameters, body frames and leader course; `initial` is its state 
 `observation` is every robot's reading of a state (the sensing of §II); `transition` applies
 every robot's step. `course` is the leader's path, `sensing` the measurement model."""
 
-from tether.model.world import Setup, WorldState, initial, observation, setup, transition
+from tether.model.world import Setup, WorldState, initial, observation, retarget, setup, transition
 
-__all__ = ["Setup", "WorldState", "initial", "observation", "setup", "transition"]
+__all__ = ["Setup", "WorldState", "initial", "observation", "retarget", "setup", "transition"]

@@ -1,13 +1,23 @@
-"""The leader's course in the world frame (paper §VI): sharp turns at scheduled ticks and mirror
-reflection off the arena's walls. Pure functions; the world rotates the heading into the leader's
-body frame elsewhere."""
+"""The leader's course in the world frame (paper §VI): a heading with sharp turns at scheduled
+ticks and mirror reflection off the arena's walls, or a target location to head for (the paper's
+"from a starting location to a target location"). Pure functions; the world rotates the heading
+into the leader's body frame elsewhere.
+
+The most recent instruction wins: a turn sets a heading and drops the target; a target (the
+scenario's, a scheduled one, or one set live) replaces the heading until the next turn. At a tick
+with both, the target wins. With a target the leader heads straight for it, and holds still once
+it is within `reach` of it (a target is always inside the arena, so no wall is in the way)."""
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_left
 from dataclasses import dataclass, field
 
 import numpy as np
+
+REACH = 2.0
+"""Default distance (world units) within which the leader has reached its target."""
 
 
 def _unit(vector, name: str) -> np.ndarray:
@@ -20,16 +30,38 @@ def _unit(vector, name: str) -> np.ndarray:
     return v
 
 
+def check_target(target, dim: int, arena: np.ndarray | None) -> np.ndarray:
+    """A target location: `dim` finite numbers, inside the arena if there is one; ValueError says
+    what is wrong."""
+    try:
+        point = np.array(target, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"a target is {dim} numbers, got {target!r}") from None
+    if point.shape != (dim,):
+        raise ValueError(f"a target in a {dim}D run is {dim} numbers, got {np.shape(point)[0] if point.ndim else 0}")
+    if not np.isfinite(point).all():
+        raise ValueError(f"a target must be finite, got {point.tolist()}")
+    if arena is not None and ((point < arena[:, 0]) | (point > arena[:, 1])).any():
+        raise ValueError(f"target {point.tolist()} is outside the arena {np.asarray(arena).tolist()}")
+    point.flags.writeable = False
+    return point
+
+
 @dataclass(frozen=True, eq=False)
 class Course:
-    """Initial unit heading, ((tick, unit heading), ...) turns, (dim, 2) arena or None, and the
-    leader's step length (used to reflect before a step would cross a wall)."""
+    """Initial unit heading, ((tick, unit heading), ...) turns, (dim, 2) arena or None, the leader's
+    step length (to reflect before a step would cross a wall), and the initial target (or None),
+    its reach, and ((tick, target), ...) targets scheduled for later ticks."""
 
     heading: np.ndarray
     turns: tuple = ()
     arena: np.ndarray | None = None
     speed: float = 0.0
+    target: np.ndarray | None = None
+    reach: float = REACH
+    targets: tuple = ()
     ticks: tuple = field(init=False, repr=False)
+    target_ticks: tuple = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -49,20 +81,48 @@ class Course:
             put("arena", arena)
         if not self.speed >= 0:
             raise ValueError(f"speed must be >= 0, got {self.speed}")
+        if not (math.isfinite(self.reach) and self.reach > 0):
+            raise ValueError(f"reach must be > 0, got {self.reach}")
+        if self.target is not None:
+            put("target", check_target(self.target, dim, self.arena))
+        targets = tuple((int(t), check_target(p, dim, self.arena)) for t, p in self.targets)
+        target_ticks = tuple(t for t, _ in targets)
+        if any(b <= a for a, b in zip(target_ticks, target_ticks[1:])) or any(t < 0 for t in target_ticks):
+            raise ValueError(f"target ticks must be >= 0 and strictly increasing, got {list(target_ticks)}")
         put("heading", heading)
         put("turns", turns)
         put("ticks", ticks)
+        put("targets", targets)
+        put("target_ticks", target_ticks)
         put("speed", float(self.speed))
+        put("reach", float(self.reach))
 
     @classmethod
     def from_scenario(cls, scenario) -> Course:
-        return cls(scenario.heading, scenario.turns, scenario.arena, scenario.params.leader_speed)
+        return cls(
+            scenario.heading,
+            scenario.turns,
+            scenario.arena,
+            scenario.params.leader_speed,
+            scenario.target,
+            scenario.reach,
+            scenario.targets,
+        )
+
+
+def _at(ticks: tuple, items: tuple, tick: int):
+    i = bisect_left(ticks, tick)
+    return items[i][1] if i < len(ticks) and ticks[i] == tick else None
 
 
 def scheduled(course: Course, tick: int) -> np.ndarray | None:
-    """The heading the schedule imposes at exactly `tick`, or None."""
-    i = bisect_left(course.ticks, tick)
-    return course.turns[i][1] if i < len(course.ticks) and course.ticks[i] == tick else None
+    """The heading a turn imposes at exactly `tick`, or None."""
+    return _at(course.ticks, course.turns, tick)
+
+
+def scheduled_target(course: Course, tick: int) -> np.ndarray | None:
+    """The target scheduled for exactly `tick`, or None."""
+    return _at(course.target_ticks, course.targets, tick)
 
 
 def reflect(arena: np.ndarray, position, heading, step: float) -> np.ndarray:
@@ -77,24 +137,53 @@ def reflect(arena: np.ndarray, position, heading, step: float) -> np.ndarray:
     return h
 
 
-def next_heading(course: Course, tick: int, position, heading) -> np.ndarray:
-    """The world-frame unit heading in force during `tick`: the turn scheduled for `tick` (if any)
-    replaces `heading`, then walls reflect it. Returns a new array."""
+def arrived(position, target: np.ndarray | None, reach: float) -> bool:
+    """Whether a leader at `position` is within `reach` of `target` (never, without a target)."""
+    return target is not None and float(np.linalg.norm(np.asarray(position, dtype=float) - target)) <= reach
+
+
+def reached(course: Course, position, target: np.ndarray | None) -> bool:
+    """Whether the leader at `position` is within the course's `reach` of `target`."""
+    return arrived(position, target, course.reach)
+
+
+def toward(course: Course, position, target: np.ndarray) -> np.ndarray:
+    """The unit direction from `position` to `target`; zero once the target is reached."""
+    if reached(course, position, target):
+        return np.zeros(len(target))
+    gap = target - np.asarray(position, dtype=float)
+    return gap / float(np.linalg.norm(gap))
+
+
+def next_heading(
+    course: Course, tick: int, position, heading, target: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The world-frame heading in force during `tick` and the target then: a turn scheduled for
+    `tick` replaces `heading` and drops the target, a target scheduled for `tick` replaces the
+    target (the target wins a tie); with a target the leader heads for it (zero once reached),
+    without one walls reflect the heading. Returns new arrays."""
     turn = scheduled(course, tick)
-    h = np.array(heading if turn is None else turn, dtype=float)
+    if turn is not None:
+        heading, target = turn, None
+    later = scheduled_target(course, tick)
+    if later is not None:
+        target = later
+    if target is not None:
+        return toward(course, position, target), target
+    h = np.array(heading, dtype=float)
     if course.arena is not None:
         h = reflect(course.arena, position, h, course.speed)
-    return h
+    return h, None
 
 
 def path(course: Course, start, ticks: int) -> tuple[np.ndarray, np.ndarray]:
     """The leader's free course when every step is a full `speed` step (no neighbours holding it
     back): positions (ticks + 1, dim) and the heading of each tick (ticks, dim)."""
     x = np.array(start, dtype=float)
-    h = course.heading
+    h, target = course.heading, course.target
     positions, headings = [x.copy()], []
     for tick in range(ticks):
-        h = next_heading(course, tick, x, h)
+        h, target = next_heading(course, tick, x, h, target)
         x = x + course.speed * h
         headings.append(h)
         positions.append(x.copy())

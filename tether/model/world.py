@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tether import rng as streams
-from tether.model.course import Course, next_heading
+from tether.model.course import Course, next_heading, toward
 from tether.model.sensing import Observation, body_frames, observe, to_body, to_world
 from tether.params import Params
 
@@ -27,11 +27,13 @@ class Setup:
 
 @dataclass(frozen=True, eq=False)
 class WorldState:
-    """True state before the step of `tick`; `heading` is the leader's course in force this tick."""
+    """True state before the step of `tick`; `heading` is the leader's course in force this tick
+    (zero once it has reached its target), `target` the location it heads for (None: a heading)."""
 
     tick: int
     positions: np.ndarray
     heading: np.ndarray | None
+    target: np.ndarray | None = None
 
 
 def setup(scenario, seed: int | None = None, noise: str | None = None) -> Setup:
@@ -43,14 +45,30 @@ def setup(scenario, seed: int | None = None, noise: str | None = None) -> Setup:
 
 
 def initial(
-    scenario, world: Setup, tick: int = 0, positions: np.ndarray | None = None, heading: np.ndarray | None = None
+    scenario,
+    world: Setup,
+    tick: int = 0,
+    positions: np.ndarray | None = None,
+    heading: np.ndarray | None = None,
+    target: np.ndarray | None = None,
 ) -> WorldState:
-    """State at `tick` (0, or a resumed tick with its logged positions and previous heading)."""
+    """State at `tick` (0, or a resumed tick with its logged positions, the previous heading and
+    target)."""
     positions = np.array(scenario.positions if positions is None else positions, dtype=float)
     if world.course is None:
         return WorldState(tick, positions, None)
     previous = world.course.heading if heading is None else np.asarray(heading, dtype=float)
-    return WorldState(tick, positions, next_heading(world.course, tick, positions[world.leader], previous))
+    aim = world.course.target if tick == 0 and target is None else target
+    return WorldState(tick, positions, *next_heading(world.course, tick, positions[world.leader], previous, aim))
+
+
+def retarget(world: Setup, state: WorldState, target: np.ndarray) -> WorldState:
+    """The state with a new target set at the start of its tick (a live target): the leader heads
+    for it during this tick. `target` is checked already (`tether.model.course.check_target`)."""
+    if world.course is None or world.leader is None:
+        raise ValueError("a target needs a leader")
+    heading = toward(world.course, state.positions[world.leader], target)  # as a target scheduled for this tick
+    return WorldState(state.tick, state.positions, heading, target)
 
 
 def observation(world: Setup, state: WorldState) -> Observation:
@@ -74,7 +92,7 @@ def observation(world: Setup, state: WorldState) -> Observation:
 def transition(world: Setup, state: WorldState, steps: np.ndarray) -> WorldState:
     """Apply every robot's body-frame step at once (rows of zeros for robots held still)."""
     positions = state.positions + to_world(world.frames, steps)
-    heading = None
-    if world.course is not None:
-        heading = next_heading(world.course, state.tick + 1, positions[world.leader], state.heading)
-    return WorldState(state.tick + 1, positions, heading)
+    if world.course is None:
+        return WorldState(state.tick + 1, positions, None)
+    heading, target = next_heading(world.course, state.tick + 1, positions[world.leader], state.heading, state.target)
+    return WorldState(state.tick + 1, positions, heading, target)

@@ -10,6 +10,7 @@ from scipy.spatial import cKDTree
 
 from tether import geometry
 from tether.errors import ScenarioError
+from tether.model.course import REACH, check_target
 from tether.params import BODY_FRAMES, NOISES, Params
 from tether.scenario import checks
 
@@ -27,7 +28,10 @@ class Scenario:
     """Initial true positions, parameters and the leader's world-frame course (paper §VI).
 
     Arrays are read-only. `turns` is ((tick, unit heading), ...) with strictly increasing ticks;
-    `arena` is a (dim, 2) array of [min, max] per axis (walls reflect the leader) or None."""
+    `arena` is a (dim, 2) array of [min, max] per axis (walls reflect the leader) or None;
+    `target` a location the leader heads for (None: its heading), reached within `reach`;
+    `targets` ((tick, location), ...) targets set later (as a live viewer sets them, or a replay).
+    How headings, turns and targets combine: tether.model.course."""
 
     name: str
     dim: int
@@ -41,6 +45,9 @@ class Scenario:
     seed: int = 0
     body_frames: str = "random"
     noise: str = "uniform"
+    target: np.ndarray | None = None
+    reach: float = REACH
+    targets: tuple = ()
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -77,8 +84,13 @@ class Scenario:
                 )
         put("turns", turns)
         if self.leader is None:
-            if turns:
-                raise ScenarioError("leader.turns", "needs a leader (leader.index)")
+            given = {
+                "turns": bool(turns),
+                "target": self.target is not None,
+                "targets": bool(len(checks.sequence(self.targets, "leader.targets"))),
+            }
+            for name in (name for name, set_ in given.items() if set_):
+                raise ScenarioError(f"leader.{name}", "needs a leader (leader.index)")
             if self.arena is not None:
                 raise ScenarioError("leader.arena", "needs a leader (leader.index)")
             return
@@ -90,6 +102,20 @@ class Scenario:
         put("leader", index % robots)
         if self.arena is not None:
             put("arena", checks.frozen(arena_of(self.arena, self.dim, self.positions[index % robots])))
+        put("reach", checks.positive(self.reach, "leader.reach"))
+        if self.target is not None:
+            put("target", target_of(self.target, "leader.target", self.dim, self.arena))
+        targets = tuple(
+            timed_target(t, f"leader.targets[{i}]", self.dim, self.arena)
+            for i, t in enumerate(checks.sequence(self.targets, "leader.targets"))
+        )
+        for i in range(1, len(targets)):
+            if targets[i][0] <= targets[i - 1][0]:
+                raise ScenarioError(
+                    f"leader.targets[{i}]",
+                    f"tick {targets[i][0]} must be greater than the previous target's tick {targets[i - 1][0]}",
+                )
+        put("targets", targets)
 
     @property
     def robots(self) -> int:
@@ -116,6 +142,9 @@ class Scenario:
                 "heading": np.asarray(self.heading).tolist(),
                 "turns": [[tick, h.tolist()] for tick, h in self.turns],
                 "arena": None if self.arena is None else self.arena.tolist(),
+                "target": None if self.target is None else self.target.tolist(),
+                "reach": self.reach,
+                "targets": [[tick, p.tolist()] for tick, p in self.targets],
             },
         }
 
@@ -126,6 +155,20 @@ def turn_of(value, field: str, dim: int) -> tuple[int, np.ndarray]:
         raise ScenarioError(field, f"must be [tick, heading], got {len(item)} items")
     tick = checks.integer(item[0], f"{field}.tick", low=0)
     return tick, checks.frozen(checks.direction(item[1], f"{field}.heading", dim))
+
+
+def target_of(value, field: str, dim: int, arena: np.ndarray | None) -> np.ndarray:
+    try:
+        return checks.frozen(check_target(value, dim, arena))
+    except ValueError as exc:
+        raise ScenarioError(field, str(exc)) from None
+
+
+def timed_target(value, field: str, dim: int, arena: np.ndarray | None) -> tuple[int, np.ndarray]:
+    item = checks.sequence(value, field)
+    if len(item) != 2:
+        raise ScenarioError(field, f"must be [tick, target], got {len(item)} items")
+    return checks.integer(item[0], f"{field}.tick", low=0), target_of(item[1], f"{field}.target", dim, arena)
 
 
 def arena_of(value, dim: int, leader_position: np.ndarray) -> np.ndarray:

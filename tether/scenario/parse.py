@@ -7,13 +7,14 @@ from dataclasses import fields
 from pathlib import Path
 
 from tether.errors import ParamsError, ScenarioError
+from tether.model.course import REACH
 from tether.params import Params
 from tether.scenario import checks
 from tether.scenario.generators import lattice, scatter
 from tether.scenario.model import DEFAULT_TICKS, Scenario
 
 TOP = ("name", "dim", "ticks", "seed", "body_frames", "noise", "params", "positions", "generator", "leader")
-LEADER = ("index", "heading", "turns", "arena")
+LEADER = ("index", "heading", "turns", "arena", "target", "reach", "targets")
 GENERATORS = {
     "scatter": ("kind", "robots", "links", "box", "center"),
     "lattice": ("kind", "rows", "cols", "spacing", "layers"),
@@ -90,6 +91,9 @@ def _build(data) -> Scenario:
         heading=leader.get("heading"),
         turns=leader.get("turns", ()),
         arena=leader.get("arena"),
+        target=leader.get("target"),
+        reach=leader.get("reach", REACH),
+        targets=leader.get("targets", ()),
         ticks=top.get("ticks", DEFAULT_TICKS),
         seed=seed,
         body_frames=top.get("body_frames", "random"),

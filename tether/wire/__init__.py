@@ -2,7 +2,7 @@
 
 from tether.wire import keys
 from tether.wire.codec import VERSION, Rejection
-from tether.wire.messages import AgentStats, RunInfo, State, Status
+from tether.wire.messages import AgentStats, RunInfo, State, Status, Target, TargetChange
 from tether.wire.rejections import Rejections
 from tether.wire.robots import CommandsIn, ReadingsIn, decode_commands, decode_readings, encode_command, encode_readings
 
@@ -16,6 +16,8 @@ __all__ = [
     "RunInfo",
     "State",
     "Status",
+    "Target",
+    "TargetChange",
     "decode_commands",
     "decode_readings",
     "encode_command",

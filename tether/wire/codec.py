@@ -12,6 +12,7 @@ import numpy as np
 from tether.errors import WireError
 
 VERSION = 1
+INT_MAX = 2**63 - 1  # integers (ticks, seeds, counts) are int64; msgpack carries up to 2**64 - 1
 
 
 class Rejection:
@@ -38,7 +39,7 @@ def unpack(payload: bytes, kind: str) -> dict[str, Any]:
         raise WireError(Rejection.UNDECODABLE, f"not msgpack: {exc}") from None
     if not isinstance(data, dict):
         raise WireError(Rejection.UNDECODABLE, f"expected a map, got {type(data).__name__}")
-    if data.get("v") != VERSION:
+    if type(data.get("v")) is not int or data["v"] != VERSION:  # (True and 1.0 equal 1)
         raise WireError(Rejection.VERSION, f"schema version {data.get('v')!r}, expected {VERSION}")
     if data.get("kind") != kind:
         raise WireError(Rejection.SCHEMA, f"kind {data.get('kind')!r}, expected {kind!r}")
@@ -48,9 +49,29 @@ def unpack(payload: bytes, kind: str) -> dict[str, Any]:
 def field(data: dict, name: str, kind: type | tuple[type, ...]) -> Any:
     if name not in data:
         raise WireError(Rejection.SCHEMA, f"missing field '{name}'")
-    value = data[name]
-    if not isinstance(value, kind) or (isinstance(value, bool) and kind is int):
+    value, kinds = data[name], kind if isinstance(kind, tuple) else (kind,)
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
         raise WireError(Rejection.SCHEMA, f"field '{name}' has type {type(value).__name__}")
+    if type(value) is int and value > INT_MAX:
+        raise WireError(Rejection.SCHEMA, f"field '{name}' is {value}, over 2**63 - 1")
+    return value
+
+
+def count(data: dict, name: str) -> int:
+    """Field `name` as an integer >= 0."""
+    value = field(data, name, int)
+    if value < 0:
+        raise WireError(Rejection.SCHEMA, f"field '{name}' must be >= 0, got {value}")
+    return value
+
+
+def counts(data: dict, name: str) -> dict[str, int]:
+    """Field `name` as a map of names to integers >= 0 (rejections by reason)."""
+    value = field(data, name, dict)
+    for key in value:
+        if not isinstance(key, str):
+            raise WireError(Rejection.SCHEMA, f"field '{name}' has a key of type {type(key).__name__}")
+        count(value, key)
     return value
 
 

@@ -13,19 +13,10 @@ from typing import NamedTuple
 
 ROOT = "tether"
 _NAME = re.compile(r"^[A-Za-z0-9_\-]{1,64}$")
-_ROBOT = re.compile(r"^r(\d+)$")
+_ROBOT = re.compile(r"^r(\d{1,18})$")  # a longer id names no robot (int() of 5,000 digits raises)
 
-READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS, MONITOR, TARGET = (
-    "reading",
-    "command",
-    "claim",
-    "state",
-    "status",
-    "info",
-    "stats",
-    "monitor",
-    "target",
-)
+READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS = "reading", "command", "claim", "state", "status", "info", "stats"
+MONITOR, TARGET, RETARGET = "monitor", "target", "retarget"
 
 
 def check_name(name: str, what: str = "run name") -> str:
@@ -125,6 +116,8 @@ def parse(key: str) -> Key | None:
         return Key(run, CLAIM, parts[3], robot_index(parts[3]), parts[5])
     if group == "world" and len(parts) == 4 and parts[3] in (STATE, STATUS, INFO):
         return Key(run, parts[3])
+    if group == "world" and len(parts) == 4 and parts[3] == TARGET:
+        return Key(run, RETARGET)
     if group == "world" and len(parts) == 4 and parts[3] == "alive":
         return Key(run, "world")
     if group == "agent" and len(parts) == 5 and parts[4] == STATS:
@@ -143,3 +136,8 @@ def target(run: str, name: str) -> str:
 
 def targets(run: str) -> str:
     return f"{ROOT}/{run}/monitor/*/target"
+
+
+def retargeted(run: str) -> str:
+    """The world's decision on each new target: applied at a tick, or refused, and why."""
+    return f"{ROOT}/{run}/world/target"

@@ -8,8 +8,11 @@ from dataclasses import field as dc_field
 
 import numpy as np
 
-from tether.errors import WireError
-from tether.wire.codec import Rejection, array, field, number, pack, to_bytes, unpack
+from tether.errors import TetherError, WireError
+from tether.params import Params
+from tether.wire.codec import Rejection, array, count, counts, field, number, pack, to_bytes, unpack
+
+MAX_ROBOTS = 1_000_000  # tether.scenario.parse.MAX_ROBOTS (not imported: the scenario package is heavy)
 
 
 def _dim(data: dict) -> int:
@@ -29,8 +32,8 @@ def _tick(data: dict) -> int:
 @dataclass(frozen=True, eq=False)
 class State:
     """True state before the step of `tick`, for the monitor: positions (N, dim) in robot order,
-    the leader's index (-1: none), the robots held still in the step that led here, and the
-    world's running totals."""
+    the leader's index (-1: none), the robots held still in the step that led here, the world's
+    running totals, and the leader's target location (None: it follows a heading)."""
 
     tick: int
     positions: np.ndarray
@@ -38,6 +41,7 @@ class State:
     held: np.ndarray = dc_field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     held_steps: int = 0
     rejected: int = 0
+    target: np.ndarray | None = None
 
     def encode(self) -> bytes:
         return pack(
@@ -50,6 +54,7 @@ class State:
                 "held": np.ascontiguousarray(self.held, "<i8").tobytes(),
                 "held_steps": self.held_steps,
                 "rejected": self.rejected,
+                "target": b"" if self.target is None else to_bytes(self.target),
             },
         )
 
@@ -58,15 +63,22 @@ class State:
         data = unpack(payload, "state")
         dim = _dim(data)
         held = field(data, "held", bytes)
-        if len(held) % 8:
-            raise WireError(Rejection.SCHEMA, "field 'held' is not int64 bytes")
+        if len(held) % 8 or (np.frombuffer(held, "<i8") < 0).any():
+            raise WireError(Rejection.SCHEMA, "field 'held' is not robot indices (int64 bytes)")
+        leader = field(data, "leader", int)
+        if leader < -1:
+            raise WireError(Rejection.SCHEMA, f"field 'leader' must be >= -1, got {leader}")
+        target = array(data, "target", dim) if data.get("target") else np.zeros((0, dim))
+        if len(target) > 1:
+            raise WireError(Rejection.SCHEMA, f"field 'target' holds {len(target)} points")
         return cls(
             _tick(data),
             array(data, "positions", dim),
-            field(data, "leader", int),
+            leader,
             np.frombuffer(held, "<i8"),
-            field(data, "held_steps", int),
-            field(data, "rejected", int),
+            count(data, "held_steps"),
+            count(data, "rejected"),
+            target[0] if len(target) else None,
         )
 
 
@@ -121,11 +133,11 @@ class Status:
             raise WireError(Rejection.SCHEMA, f"unknown phase {phase!r}")
         return cls(
             phase,
-            field(data, "tick", int),
-            field(data, "ticks", int),
-            field(data, "live", int),
-            field(data, "held_steps", int),
-            field(data, "rejected", dict),
+            count(data, "tick"),
+            count(data, "ticks"),
+            count(data, "live"),
+            count(data, "held_steps"),
+            counts(data, "rejected"),
             field(data, "reason", str),
             number(data, "seconds"),
             profile(data),
@@ -164,13 +176,20 @@ class RunInfo:
     @classmethod
     def decode(cls, payload: bytes) -> RunInfo:
         data = unpack(payload, "info")
+        robots = field(data, "robots", int)
+        if not 1 <= robots <= MAX_ROBOTS:
+            raise WireError(Rejection.SCHEMA, f"robots must be in [1, {MAX_ROBOTS}], got {robots}")
+        try:
+            Params.from_dict(field(data, "params", dict))
+        except (TetherError, TypeError, ValueError) as exc:
+            raise WireError(Rejection.SCHEMA, f"field 'params': {exc}") from None
         return cls(
             field(data, "run", str),
-            field(data, "robots", int),
+            robots,
             _dim(data),
-            field(data, "ticks", int),
+            count(data, "ticks"),
             field(data, "seed", int),
-            field(data, "params", dict),
+            data["params"],
             field(data, "scenario", dict),
             field(data, "world", str) if "world" in data else "",
         )
@@ -206,8 +225,69 @@ class AgentStats:
         return cls(
             field(data, "agent", str),
             field(data, "robots", list),
-            field(data, "readings", int),
-            field(data, "commands", int),
-            field(data, "rejected", dict),
+            count(data, "readings"),
+            count(data, "commands"),
+            counts(data, "rejected"),
             profile(data),
+        )
+
+
+def _floats(data: dict, name: str) -> np.ndarray:
+    """Field `name` as float64s, whatever their values (a target is judged by the world, not here)."""
+    raw = field(data, name, bytes)
+    if len(raw) % 8 or len(raw) > 8 * 64:
+        raise WireError(Rejection.SCHEMA, f"field '{name}' holds {len(raw)} bytes, not a few float64s")
+    return np.frombuffer(raw, "<f8").astype(float)
+
+
+@dataclass(frozen=True, eq=False)
+class Target:
+    """A new target location for the leader, from a live viewer (`source` names it), forwarded by a
+    monitor to the world, which judges it (`tether.model.course.check_target`: its dimension, NaN,
+    the arena) and applies it at the start of its next tick."""
+
+    target: np.ndarray
+    source: str = ""
+
+    def encode(self) -> bytes:
+        return pack("target", {"target": to_bytes(self.target), "source": self.source})
+
+    @classmethod
+    def decode(cls, payload: bytes) -> Target:
+        data = unpack(payload, "target")
+        return cls(_floats(data, "target"), field(data, "source", str))
+
+
+@dataclass(frozen=True, eq=False)
+class TargetChange:
+    """The world's decision on a new target: applied from the start of `tick` (`accepted`), or
+    refused for `reason`; `source` says where it came from."""
+
+    tick: int
+    target: np.ndarray
+    accepted: bool
+    reason: str = ""
+    source: str = ""
+
+    def encode(self) -> bytes:
+        return pack(
+            "retarget",
+            {
+                "tick": self.tick,
+                "target": to_bytes(self.target),
+                "accepted": self.accepted,
+                "reason": self.reason,
+                "source": self.source,
+            },
+        )
+
+    @classmethod
+    def decode(cls, payload: bytes) -> TargetChange:
+        data = unpack(payload, "retarget")
+        raw = field(data, "target", bytes)
+        if len(raw) % 8:
+            raise WireError(Rejection.SCHEMA, f"field 'target' holds {len(raw)} bytes")
+        target = np.frombuffer(raw, "<f8").astype(float)  # a refused target may be anything, NaN included
+        return cls(
+            _tick(data), target, field(data, "accepted", bool), field(data, "reason", str), field(data, "source", str)
         )

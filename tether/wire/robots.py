@@ -16,7 +16,7 @@ import numpy as np
 from tether import readings as values
 from tether.errors import WireError
 from tether.readings import Readings
-from tether.wire.codec import VERSION, Rejection, to_bytes, unpack
+from tether.wire.codec import INT_MAX, VERSION, Rejection, to_bytes, unpack
 
 READING, COMMAND = "reading", "command"
 _STEPS = {2: struct.Struct("<2d"), 3: struct.Struct("<3d")}
@@ -47,8 +47,8 @@ def _integer(data: dict, name: str, low: int = 0) -> int:
             Rejection.SCHEMA,
             f"missing field '{name}'" if value is None else f"field '{name}' has type {type(value).__name__}",
         )
-    if value < low:
-        raise WireError(Rejection.SCHEMA, f"field '{name}' must be >= {low}, got {value}")
+    if not low <= value <= INT_MAX:
+        raise WireError(Rejection.SCHEMA, f"field '{name}' must be in [{low}, 2**63 - 1], got {value}")
     return value
 
 
