@@ -290,7 +290,7 @@ def test_targets_round_trip_and_need_a_leader():
     assert s.target.tolist() == [20.0, 15.0] and s.reach == 3.0 and [t for t, _ in s.targets] == [100, 200]
     again = from_dict(s.to_dict())
     assert again.target.tolist() == s.target.tolist() and again.targets[1][1].tolist() == [10.0, 10.0]
-    with pytest.raises(ScenarioError, match="leader.targets"):
+    with pytest.raises(ScenarioError, match=r"leader\.targets"):
         builtin("paper", targets=[[5, [0.0, 0.0]], [5, [1.0, 1.0]]])
-    with pytest.raises(ScenarioError, match="leader.target.*needs a leader"):
+    with pytest.raises(ScenarioError, match=r"leader\.target.*needs a leader"):
         builtin("deadlock", target=[1.0, 1.0])
