@@ -46,6 +46,7 @@ test-fast: $(STAMP) ## unit tests only
 bench: $(STAMP) ## benchmarks; writes bench/results/*.json
 	$(BIN)/python -m bench.steering
 	$(BIN)/python -m bench.micro
+	$(BIN)/python -m bench.live
 	$(BIN)/python -m bench $(ARGS)
 
 $(DORA)/.installed:
