@@ -16,6 +16,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test,lint,plots]'
+	$(BIN)/python -m tether.warm
 	touch $(STAMP)
 
 venv: $(STAMP) ## create .venv and install the project with its test tools

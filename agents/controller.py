@@ -13,7 +13,7 @@ from tether import law
 from tether.errors import WireError
 from tether.params import Params
 from tether.readings import Readings
-from tether.wire import Rejection, decode_readings, encode_command
+from tether.wire import Rejection, decode_readings, encode_commands
 
 Steer = Callable[[Params, Readings], np.ndarray]
 Result = bytes | WireError
@@ -27,8 +27,9 @@ def steps(params: Params, readings: Readings) -> np.ndarray:
 class Controller:
     """The controllers of one agent process, by robot id; `steer` is the law (replaceable in tests)."""
 
-    def __init__(self, params: Params, agent: str, dim: int, steer: Steer = steps):
-        self.params, self.agent, self.dim, self.steer = params, agent, dim, steer
+    def __init__(self, params: Params, agent: str, dim: int, steer: Steer = steps, robots: int | None = None):
+        """`robots`: the run's, if known: a reading of as many rows or more is no robot's."""
+        self.params, self.agent, self.dim, self.steer, self.robots = params, agent, dim, steer, robots
         self.last: dict[str, int] = {}  # robot id -> the last tick it answered (-1: none yet)
 
     def add(self, rid: str) -> None:
@@ -61,9 +62,13 @@ class Controller:
         for j, exc in decoded.errors.items():
             results[places[j]] = exc
         keep = np.ones(len(decoded.index), dtype=bool)
+        counts = decoded.readings.counts
         for b, (j, tick) in enumerate(zip(decoded.index, decoded.ticks)):
             rid = items[places[j]][0]
-            if self.last[rid] >= 0 and tick != self.last[rid] + 1:
+            if self.robots is not None and counts[b] >= self.robots:
+                results[places[j]] = WireError(Rejection.SCHEMA, f"a reading of {counts[b]} rows")
+                keep[b] = False
+            elif self.last[rid] >= 0 and tick != self.last[rid] + 1:
                 results[places[j]] = WireError(Rejection.WRONG_TICK, f"tick {tick} after tick {self.last[rid]}")
                 keep[b] = False
             else:
@@ -71,6 +76,7 @@ class Controller:
         if keep.any():
             readings = decoded.readings if keep.all() else decoded.readings.select(keep)
             chosen = [(places[j], tick) for (j, tick), k in zip(zip(decoded.index, decoded.ticks), keep) if k]
-            for (k, tick), step in zip(chosen, self.steer(self.params, readings)):
-                results[k] = encode_command(tick, step, self.agent)
+            payloads = encode_commands([tick for _, tick in chosen], self.steer(self.params, readings), self.agent)
+            for (k, _), payload in zip(chosen, payloads):
+                results[k] = payload
         return results  # type: ignore[return-value]

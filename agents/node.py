@@ -1,6 +1,8 @@
-"""The agent process: claims robots with liveliness tokens, subscribes to each one's readings and
-publishes its commands. Each pass drains every owned robot's readings, hands them to the
-Controller in one batch, and publishes what it answers."""
+"""The agent process: claims robots with liveliness tokens (`agents.membership` decides which),
+subscribes to the readings of each key group it steers robots in, and publishes each robot's
+command. Each pass hands every reading that came to the Controller in one batch and publishes what
+it answers. It joins a run at any tick, adopts robots no one steers (`adopt`), and releases its
+robots when it leaves (its tokens vanish with its session)."""
 
 from __future__ import annotations
 
@@ -11,62 +13,191 @@ import zenoh
 
 from tether import bus
 from tether.agents.controller import Controller, Steer, steps
+from tether.agents.membership import Roster
 from tether.errors import RunError, WireError
 from tether.params import Params
 from tether.profile import Stages
-from tether.wire import AgentStats, Rejections, Status, keys
+from tether.warm import warm
+from tether.wire import AgentStats, Rejection, Rejections, Status, keys
 
 log = logging.getLogger("tether.agent")
 FULL_SCAN = 5e-3
-SCAN_PER_ROBOT = 20e-6
-"""The loop sleeps until its last robot's reading arrives (a `bus.Pump` on that one subscriber):
-the world publishes a tick's readings in robot order, so by then the others are in too, and the
-whole tick is steered as one batch. While idle it also looks at every robot's readings every
-max(FULL_SCAN, SCAN_PER_ROBOT × robots) seconds, and at the run's status every FULL_SCAN."""
+"""The loop sleeps until a reading comes to the key group of its highest robot (a `bus.Pump`
+there): the world publishes a tick's readings in robot order, so by then the others are in too.
+While idle it looks at every group, the claims and the run's status every FULL_SCAN seconds."""
+LAST_WAIT = 2e-3  # seconds the bell waits for the highest robot's own reading once its group rings
 CLAIMS_SETTLE = 1.0  # seconds to gather the claims that exist when an agent joins
+MEMBERSHIP_EVERY = 0.25  # seconds between looks at who steers what
 
 
-class Robot:
-    """The bus ends of one robot steered here: its reading subscriber, command publisher and claim."""
+class Bus:
+    """This agent's ends of the run: a readings subscriber per key group it steers robots in, and
+    per robot a command publisher and a claim token."""
 
-    def __init__(self, session: zenoh.Session, run: str, rid: str):
-        self.rid = rid
-        self.readings = bus.subscriber(session, keys.reading(run, rid), capacity=1024)
-        self.commands = bus.publisher(session, keys.command(run, rid))
-        self.token = None
+    def __init__(self, session: zenoh.Session, run: str, robots: int, agent: str):
+        self.session, self.run, self.robots, self.agent = session, run, robots, agent
+        self.groups: dict[str, object] = {}
+        self.publishers: dict[int, zenoh.Publisher] = {}
+        self.tokens: dict[int, object] = {}
+        self.rids = [keys.rid(i, robots) for i in range(robots)]
+        self.keys = {keys.reading(run, rid): i for i, rid in enumerate(self.rids)}
 
-    def claim(self, session: zenoh.Session, run: str, agent: str) -> None:
-        self.token = session.liveliness().declare_token(keys.claim(run, self.rid, agent))
+    def claim(self, robots: list[int]) -> None:
+        for robot in robots:
+            self.publishers[robot] = bus.publisher(self.session, keys.command(self.run, self.rids[robot]))
+        self.resubscribe()
+        for robot in robots:  # tokens last: the world may count the robot once its token is seen
+            self.tokens[robot] = self.session.liveliness().declare_token(
+                keys.claim(self.run, self.rids[robot], self.agent)
+            )
 
-    def release(self) -> None:
-        for entity in (self.token, self.readings, self.commands):
-            if entity is not None:
-                entity.undeclare()
+    def release(self, robots: list[int]) -> None:
+        for robot in robots:
+            for entity in (self.tokens.pop(robot, None), self.publishers.pop(robot, None)):
+                if entity is not None:
+                    entity.undeclare()
+        used = {keys.group(self.rids[r]) for r in self.publishers}
+        for name in [g for g in self.groups if g not in used]:
+            try:
+                self.groups.pop(name).undeclare()
+            except zenoh.ZError:  # the bell's, undeclared with it already
+                pass
+
+    def resubscribe(self) -> None:
+        """A readings subscriber on every key group with a robot steered here."""
+        for name in sorted({keys.group(self.rids[r]) for r in self.publishers} - set(self.groups)):
+            self.groups[name] = bus.subscriber(self.session, keys.group_readings(self.run, name), 4 * keys.GROUP)
+
+    def highest(self) -> int | None:
+        return max(self.publishers, default=None)
 
 
-def claimed(rivals, seconds: float = CLAIMS_SETTLE) -> dict[str, set[str]]:
-    """Current claims, robot id -> claimant agents, from the history of a liveliness subscriber
-    on the run's claims. (A liveliness get answered while another agent was declaring its tokens
-    was seen to block for good, so the subscriber's history is used; any claim that comes later is
-    settled by the smallest-id rule.)"""
-    holders: dict[str, set[str]] = {}
+def claimed(roster: Roster, watch, seconds: float = CLAIMS_SETTLE) -> None:
+    """Gather the claims and adopters that exist, from the history of liveliness subscribers. (A
+    liveliness get answered while another agent was declaring its tokens was seen to block for
+    good, so the subscribers' history is used; any claim that comes later is settled by the
+    smallest-id rule.)"""
     until = time.monotonic() + seconds
     while time.monotonic() < until:
-        for sample in bus.drain(rivals):
-            key = keys.parse(str(sample.key_expr))
-            if key is not None and key.kind == keys.CLAIM:
-                agents = holders.setdefault(key.rid, set())
-                (agents.add if sample.kind == zenoh.SampleKind.PUT else agents.discard)(key.name)
+        for handler in watch:
+            for sample in bus.drain(handler):
+                roster.seen(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT, time.monotonic())
         time.sleep(0.01)
-    return holders
 
 
-def ended(sample, rejections: Rejections) -> bool:
+def ended(sample, ticks: int, rejections: Rejections) -> bool:
+    """Whether a status says the run of `ticks` ticks is over."""
     try:
-        return Status.decode(sample.payload.to_bytes()).phase in ("done", "aborted")
+        status = Status.decode(sample.payload.to_bytes())
+        return status.ticks == ticks and status.phase in ("done", "aborted")
     except WireError as exc:
         rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
         return False
+
+
+class Agent:
+    """The loop around the Controller: membership, readings in, commands out."""
+
+    def __init__(self, session: zenoh.Session, info, roster: Roster, controller: Controller, watch):
+        self.session, self.info, self.roster, self.controller, self.watch = session, info, roster, controller, watch
+        self.bus = Bus(session, info.run, info.robots, roster.agent)
+        self.rejections, self.readings, self.commands, self.stages = Rejections(log), 0, 0, Stages()
+        self.bell: bus.Pump | None = None
+        self.bell_group = ""
+        self.pending: list = []  # samples the bell held when it moved
+
+    def membership(self, settled: bool = False) -> None:
+        """Take in the liveliness samples; release what a smaller id holds, claim what is free."""
+        now = time.monotonic()
+        for handler in self.watch:
+            for sample in bus.drain(handler):
+                self.roster.seen(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT, now)
+        lost = self.roster.to_release()
+        if lost:
+            log.warning("robots %s are also claimed by a smaller agent id, which owns them; releasing", lost[:8])
+            self.bus.release(lost)
+            self.roster.released(lost, now)
+            for robot in lost:
+                self.controller.remove(self.bus.rids[robot])
+        gained = self.roster.to_claim(now, settled)
+        if gained:
+            self.bus.claim(gained)
+            self.roster.claimed(gained)
+            for robot in gained:
+                self.controller.add(self.bus.rids[robot])
+            log.info(
+                "agent %s claimed %d robot(s), now steers %d", self.roster.agent, len(gained), len(self.roster.mine)
+            )
+        if lost or gained:
+            self.ring()
+
+    def ring(self) -> None:
+        """Put the bell on the key group of the highest robot steered here: a `bus.Pump` on that
+        group's own subscriber (when the bell moves, the group it leaves gets a new subscriber)."""
+        highest = self.bus.highest()
+        name = "" if highest is None else keys.group(self.bus.rids[highest])
+        if name == self.bell_group:
+            return
+        if self.bell is not None:
+            self.pending += self.bell.take()
+            self.bell.close()  # (undeclares the group's subscriber)
+            self.bus.groups.pop(self.bell_group, None)
+            self.bus.resubscribe()
+        self.bell, self.bell_group = None, name
+        if name:
+            self.bell = bus.Pump(self.bus.groups[name], capacity=4 * keys.GROUP, name="tether-bell")
+
+    def take(self) -> list:
+        """The readings that came: the bell's (waiting up to FULL_SCAN for the first, then up to
+        LAST_WAIT for the highest robot's own), then every other group's."""
+        came, self.pending = self.pending, []
+        if self.bell is None:
+            time.sleep(FULL_SCAN)
+            return came
+        came += self.bell.take(timeout=FULL_SCAN)
+        if came:
+            last = keys.reading(self.info.run, self.bus.rids[self.bus.highest()])
+            until = time.monotonic() + LAST_WAIT
+            while all(str(s.key_expr) != last for s in came[-keys.GROUP :]) and time.monotonic() < until:
+                came += self.bell.take(timeout=LAST_WAIT / 4)
+        others = [s for name, handler in self.bus.groups.items() if name != self.bell_group for s in bus.drain(handler)]
+        return others + came
+
+    def steer(self, samples: list) -> None:
+        items, where = [], []
+        for sample in samples:
+            key = str(sample.key_expr)
+            robot = self.bus.keys.get(key)
+            if robot is None:
+                self.rejections.add(WireError(Rejection.UNKNOWN_ROBOT, "no robot of this run", key))
+            elif robot in self.bus.publishers:
+                items.append((self.bus.rids[robot], sample.payload.to_bytes()))
+                where.append((robot, key))
+            # (any other robot of a group steered here belongs to another agent)
+        if not items:
+            return
+        if not self.readings:
+            self.stages.begin()  # the run's own cost starts with its first reading
+        self.readings += len(items)
+        with self.stages.stage("steering"):
+            results = self.controller.handle(items)
+        with self.stages.stage("publishing"):
+            for (robot, key), result in zip(where, results):
+                if isinstance(result, WireError):
+                    self.rejections.add(WireError(result.reason, result.detail, key))
+                else:
+                    self.bus.publishers[robot].put(result)
+                    self.commands += 1
+
+    def stats(self) -> AgentStats:
+        mine = [self.bus.rids[r] for r in sorted(self.roster.mine)]
+        return AgentStats(
+            self.roster.agent, mine, self.readings, self.commands, dict(self.rejections.counts), self.stages.report()
+        )
+
+    def close(self) -> None:
+        if self.bell is not None:
+            self.bell.close()
 
 
 def main(
@@ -77,82 +208,44 @@ def main(
     info_timeout: float = 30.0,
     orphan_timeout: float = 10.0,
     steer: Steer = steps,
+    adopt: bool = False,
 ) -> AgentStats:
-    """Claim `robots` (all if None) and steer them with `steer` until the world says the run is
-    over, or the world has been gone for `orphan_timeout` seconds."""
+    """Claim `robots` (all if None) that no one steers, or with `adopt` a share of the robots no
+    one steers (within `robots` if given), and steer them with `steer` until the world says the
+    run is over, or the world has been gone for `orphan_timeout` seconds."""
     keys.check_name(run)
+    warm()  # the kernels, before the first tick's deadline
     with bus.open_session(conf) as session:
         agent = agent or f"a{session.zid()}"
         keys.check_name(agent, "agent id")
         info = bus.fetch_info(session, run, info_timeout)
-        wanted = list(range(info.robots)) if robots is None else robots
-        unknown = [r for r in wanted if not 0 <= r < info.robots]
+        unknown = [r for r in robots or [] if not 0 <= r < info.robots]
         if unknown:
             raise RunError(f"run {run!r} has {info.robots} robots; no robot {unknown[0]}")
-        rivals = session.liveliness().declare_subscriber(
-            keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True
-        )
-        taken = claimed(rivals)
-        mine: dict[str, Robot] = {}
-        controller = Controller(Params.from_dict(info.params), agent, info.dim, steer)
-        for index in wanted:
-            rid = keys.rid(index, info.robots)
-            if taken.get(rid):
-                log.warning("robot %s is already claimed by %s; leaving it", rid, sorted(taken[rid]))
-                continue
-            mine[rid] = Robot(session, run, rid)
-            controller.add(rid)
+        wanted = None if robots is None else frozenset(robots)
+        roster = Roster(run, info.robots, agent, wanted, adopt)
+        fifo = zenoh.handlers.FifoChannel
+        watch = [
+            session.liveliness().declare_subscriber(keys.claims(run), fifo(bus.FIFO_CAPACITY), history=True),
+            session.liveliness().declare_subscriber(keys.adopters(run), fifo(1024), history=True),
+        ]
+        token = session.liveliness().declare_token(keys.adopter(run, agent)) if adopt else None
+        claimed(roster, watch)
+        controller = Controller(Params.from_dict(info.params), agent, info.dim, steer, info.robots)
         status = bus.subscriber(session, keys.status(run), capacity=1024)
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
-        for robot in mine.values():
-            robot.claim(session, run, agent)
-        log.info("agent %s steers %d robots of run %s", agent, len(mine), run)
+        loop = Agent(session, info, roster, controller, watch)
+        loop.membership(settled=True)
+        log.info("agent %s steers %d robots of run %s%s", agent, len(roster.mine), run, " (adopting)" if adopt else "")
         bus.settle()
-        rejections, readings, commands, stages = Rejections(log), 0, 0, Stages()
-        last, bell, scan = None, None, 0.0
+        looked = time.monotonic()
         try:
             while True:
-                if mine and (last is None or mine.get(last.rid) is not last):  # ids are zero-padded: the highest index
-                    if bell is not None:
-                        bell.close()
-                    last = mine[max(mine)]
-                    bell = bus.Pump(last.readings, name="tether-bell")
-                if bell is None:  # no robot left to steer: just watch the run's end
-                    waiting = []
-                    time.sleep(FULL_SCAN)
-                else:
-                    waiting = bell.take(timeout=FULL_SCAN)
-                pending = []
-                if waiting or time.monotonic() >= scan:
-                    pending = [
-                        (robot, sample)
-                        for robot in mine.values()
-                        if robot is not last
-                        for sample in bus.drain(robot.readings)
-                    ] + [(last, s) for s in waiting]
-                    scan = time.monotonic() + max(FULL_SCAN, SCAN_PER_ROBOT * len(mine))
-                if pending:
-                    if not readings:
-                        stages.begin()  # the run's own cost starts with its first reading
-                    readings += len(pending)
-                    with stages.stage("steering"):
-                        results = controller.handle(
-                            [(robot.rid, sample.payload.to_bytes()) for robot, sample in pending]
-                        )
-                    with stages.stage("publishing"):
-                        for (robot, sample), result in zip(pending, results):
-                            if isinstance(result, WireError):
-                                rejections.add(WireError(result.reason, result.detail, str(sample.key_expr)))
-                                continue
-                            robot.commands.put(result)
-                            commands += 1
-                for sample in bus.drain(rivals):
-                    key = keys.parse(str(sample.key_expr))
-                    if key is not None and key.rid in mine and key.name < agent and sample.kind == zenoh.SampleKind.PUT:
-                        log.warning("robot %s is also claimed by %s, which owns it; releasing", key.rid, key.name)
-                        mine.pop(key.rid).release()
-                        controller.remove(key.rid)
-                if any(ended(sample, rejections) for sample in bus.drain(status)):
+                loop.steer(loop.take())
+                if time.monotonic() - looked >= MEMBERSHIP_EVERY:
+                    loop.membership()
+                    looked = time.monotonic()
+                if any(ended(sample, info.ticks, loop.rejections) for sample in bus.drain(status)):
                     break
                 if world.lost():
                     log.warning("the world of run %s is gone for %g s; leaving", run, orphan_timeout)
@@ -160,9 +253,9 @@ def main(
         except KeyboardInterrupt:
             log.info("agent %s interrupted", agent)
         finally:
-            if bell is not None:
-                bell.close()
-        stats = AgentStats(agent, sorted(mine), readings, commands, dict(rejections.counts), stages.report())
+            loop.close()
+        stats = loop.stats()
+        del token
         session.put(keys.agent_stats(run, agent), stats.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
         time.sleep(0.2)
         return stats

@@ -35,6 +35,7 @@ from tether.monitor.log.recorder import Recorder
 from tether.monitor.log.scene import Scene
 from tether.options import indices
 from tether.scenario import resolve
+from tether.warm import warm
 from tether.wire import RunInfo, State, encode_readings, keys
 from tether.world.referee import Claims, Collector
 
@@ -62,6 +63,7 @@ class Clock:
 
 def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None = None) -> dict:
     """`ticks` ticks of the work; CPU ms per tick of each role, the sum and the critical path."""
+    warm()  # the compiled kernels, as every process loads them before it joins a run
     scenario = scenario_of(robots)
     world, n, dim = setup(scenario), scenario.robots, scenario.dim
     state = initial(scenario, world)

@@ -6,7 +6,7 @@ COPY tether ./tether
 COPY agents ./agents
 COPY world ./world
 COPY monitor ./monitor
-RUN pip install --no-cache-dir .
+RUN pip install --no-cache-dir . && python -m tether.warm
 WORKDIR /data
 ENTRYPOINT ["tether"]
 CMD ["--help"]

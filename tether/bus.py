@@ -25,21 +25,25 @@ MODES = ("peer", "client", "router")
 
 
 def config(
-    mode: str = "peer",
+    mode: str | None = None,
     listen: Iterable[str] = (),
     connect: Iterable[str] = (),
     file: str | Path | None = None,
     multicast: bool = False,
 ) -> zenoh.Config:
     """A zenoh config: from `file` (json5) if given, else defaults; explicit endpoints and mode
-    override it. Multicast scouting stays off unless asked for, so runs are hermetic."""
-    if mode not in MODES:
+    override it (no mode: the file's, or peer). Multicast scouting stays off unless asked for, so
+    runs are hermetic."""
+    if mode is None and not file:
+        mode = "peer"
+    if mode is not None and mode not in MODES:
         raise ConfigError(f"zenoh mode must be one of {', '.join(MODES)}, got {mode!r}")
     if file and not Path(file).is_file():
         raise ConfigError(f"zenoh configuration {file}: no such file")
     try:
         conf = zenoh.Config.from_file(str(file)) if file else zenoh.Config()
-        conf.insert_json5("mode", json.dumps(mode))
+        if mode is not None:
+            conf.insert_json5("mode", json.dumps(mode))
         if not file or not multicast:
             conf.insert_json5("scouting/multicast/enabled", json.dumps(multicast))
         listen, connect = list(listen), list(connect)
@@ -205,10 +209,16 @@ def replies(handler, timeout: float) -> list:
     return out
 
 
+def ask(session: zenoh.Session, run: str, timeout: float):
+    """The run's info query, every answer kept (zenoh's default consolidation keeps one per key:
+    a second world, or a forged answer, would hide the others)."""
+    return session.get(keys.info(run), timeout=timeout, consolidation=zenoh.ConsolidationMode.NONE)
+
+
 def infos(session: zenoh.Session, run: str, timeout: float = 1.0) -> list[RunInfo]:
     """Every answer to the run's info query within `timeout` seconds: one per world serving it."""
     found = []
-    for reply in replies(session.get(keys.info(run), timeout=timeout), timeout + 0.5):
+    for reply in replies(ask(session, run, timeout), timeout + 0.5):
         if reply.ok is not None:
             try:
                 found.append(RunInfo.decode(reply.ok.payload.to_bytes()))
@@ -221,9 +231,12 @@ def fetch_info(session: zenoh.Session, run: str, timeout: float) -> RunInfo:
     """Ask the world for the run's parameters, retrying until it answers or `timeout` passes."""
     until = time.monotonic() + timeout
     while time.monotonic() < until:
-        for reply in replies(session.get(keys.info(run), timeout=1.0), 2.0):
+        for reply in replies(ask(session, run, 1.0), 2.0):
             if reply.ok is not None:
-                return RunInfo.decode(reply.ok.payload.to_bytes())
+                try:
+                    return RunInfo.decode(reply.ok.payload.to_bytes())
+                except WireError as exc:  # (anyone can answer: a forged answer is no reason to stop)
+                    log.warning("an answer on %s was rejected: %s", keys.info(run), exc)
         time.sleep(0.1)
     raise RunError(f"no world answered on {keys.info(run)} within {timeout:g} s")
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import sys
 from contextlib import contextmanager
 from dataclasses import asdict
@@ -30,7 +31,7 @@ SCENARIO = typer.Argument("paper", help="A built-in scenario name or a TOML file
 RUN = typer.Option("tether", "--run", help="Run name: the second chunk of every key (tether/<run>/...).")
 LISTEN = typer.Option([], "--listen", help="Zenoh endpoint to listen on (repeatable), e.g. tcp/0.0.0.0:7447.")
 CONNECT = typer.Option([], "--connect", help="Zenoh endpoint to connect to (repeatable).")
-MODE = typer.Option("peer", "--mode", help="Zenoh mode: peer, client or router.")
+MODE = typer.Option(None, "--mode", help="Zenoh mode: peer, client or router (default: the config file's, or peer).")
 ZCONF = typer.Option(None, "--zenoh-config", help="A zenoh json5 config file; --mode/--listen/--connect override it.")
 TICKS = typer.Option(None, "--ticks", help="Ticks to run (default: the scenario's).")
 SEED = typer.Option(
@@ -111,14 +112,20 @@ def clean_errors():
 
 
 def logs(verbose: bool) -> None:
+    """tether's log on stderr; zenoh's own too when RUST_LOG asks for it (e.g. the router's
+    access-control refusals: RUST_LOG=zenoh::net::routing::interceptor::access_control=trace)."""
     logging.basicConfig(
         level=logging.DEBUG if verbose else logging.INFO,
         stream=sys.stderr,
         format="%(asctime)s %(name)s %(levelname)s %(message)s",
     )
+    if os.environ.get("RUST_LOG"):
+        import zenoh
+
+        zenoh.init_log_from_env_or("error")
 
 
-def zenoh_config(mode: str, listen: list[str], connect: list[str], file: Path | None):
+def zenoh_config(mode: str | None, listen: list[str], connect: list[str], file: Path | None):
     from tether import bus
 
     return bus.config(mode, listen, connect, file)
@@ -307,11 +314,14 @@ def world(
     replay_targets: Path | None = REPLAY,
     listen: list[str] = LISTEN,
     connect: list[str] = CONNECT,
-    mode: str = MODE,
+    mode: str | None = MODE,
     zenoh_config_file: Path | None = ZCONF,
     deadline: float = DEADLINE,
     start_timeout: float = typer.Option(30.0, "--start-timeout", help="Seconds to wait for every robot's controller."),
     monitors: int = typer.Option(0, "--monitors", help="Monitors to wait for before tick 0."),
+    rate: float | None = typer.Option(
+        None, "--rate", help="Ticks per second at most, e.g. 10 for a run in real time (default: as fast as it goes)."
+    ),
     progress: bool = typer.Option(False, "--progress", help="Print machine-readable progress lines."),
     summary: Path | None = typer.Option(
         None,
@@ -334,6 +344,7 @@ def world(
             options.seconds(deadline, "--deadline"),
             options.seconds(start_timeout, "--start-timeout"),
             options.count(monitors, "--monitors", 0),
+            rate=None if rate is None else options.rate(rate, "--rate"),
         )
         options.outputs(summary=summary)
         conf = zenoh_config(mode, listen, connect, zenoh_config_file)
@@ -361,17 +372,25 @@ def world(
 @app.command()
 def agent(
     run_name: str = RUN,
-    robots: str | None = typer.Option(None, "--robots", help="Robots to claim, e.g. 0-15,20 (default: all)."),
+    robots: str | None = typer.Option(
+        None, "--robots", help="Robots to steer whenever no one else does, e.g. 0-15,20 (default: all)."
+    ),
+    adopt: bool = typer.Option(
+        False,
+        "--adopt",
+        help="Take a share of the robots no one steers (within --robots if given), at join and whenever"
+        " an agent leaves; the adopters deal them out among themselves.",
+    ),
     listen: list[str] = LISTEN,
     connect: list[str] = CONNECT,
-    mode: str = MODE,
+    mode: str | None = MODE,
     zenoh_config_file: Path | None = ZCONF,
     agent_id: str | None = typer.Option(None, "--id", help="Agent id (default: from the zenoh session id)."),
     info_timeout: float = INFO_TIMEOUT,
     orphan_timeout: float = ORPHAN_TIMEOUT,
     verbose: bool = VERBOSE,
 ):
-    """An agent alone: claims robots and steers them, each on its own readings."""
+    """An agent alone: joins the run at any tick, claims robots and steers them, each on its own readings."""
     from tether import bus, options
     from tether.agents import node
 
@@ -390,6 +409,7 @@ def agent(
             agent_id,
             options.seconds(info_timeout, "--info-timeout"),
             options.seconds(orphan_timeout, "--orphan-timeout"),
+            adopt=adopt,
         )
         logging.getLogger("tether.agent").info(
             "agent %s done: %d readings, %d commands, rejected %s",
@@ -407,7 +427,7 @@ def monitor(
     summary: Path | None = typer.Option(None, "--summary", help="Summary JSON to write."),
     listen: list[str] = LISTEN,
     connect: list[str] = CONNECT,
-    mode: str = MODE,
+    mode: str | None = MODE,
     zenoh_config_file: Path | None = ZCONF,
     info_timeout: float = INFO_TIMEOUT,
     mirror: bool = MIRROR,
@@ -463,7 +483,8 @@ def router(
     logs(verbose)
     bus.stop_on_signals()
     with clean_errors():
-        node.main(zenoh_config("router", listen or ["tcp/0.0.0.0:7447"], connect, zenoh_config_file))
+        default = [] if zenoh_config_file else ["tcp/0.0.0.0:7447"]  # a config file says where it listens
+        node.main(zenoh_config("router", listen or default, connect, zenoh_config_file))
 
 
 @app.command()

@@ -42,6 +42,12 @@ def seconds(value: float, option: str) -> float:
     return value
 
 
+def rate(value: float, option: str) -> float:
+    if not (math.isfinite(value) and value > 0):
+        raise OptionError(option, f"must be a positive number of ticks per second, got {value:g}")
+    return value
+
+
 def count(value: int, option: str, low: int, high: int | None = None) -> int:
     if value < low or (high is not None and value > high):
         span = f"in [{low}, {high}]" if high is not None else f">= {low}"

@@ -35,6 +35,9 @@ def problems(offsets: np.ndarray, ranges: np.ndarray, bearings: np.ndarray, goal
     ]
 
 
+_FIELDS = ("dim", "offsets", "ranges", "bearings", "goals", "leaders")
+
+
 @dataclass(frozen=True, eq=False)
 class Readings:
     dim: int
@@ -69,6 +72,18 @@ class Readings:
             raise ValueError(f"reading {bad} {found[bad]}")
 
     @classmethod
+    def checked(cls, dim: int, offsets, ranges, bearings, goals, leaders) -> Readings:
+        """Readings from arrays of readings already checked, in their exact shapes and types
+        (offsets int64, ranges (T,), bearings (T, dim − 1), goals (B, dim) float64, leaders bool):
+        a selection, an order or a concatenation of checked ones, or rows a decoder has just
+        checked with `problems`. Nothing is checked again."""
+        out = object.__new__(cls)
+        put = object.__setattr__
+        for name, value in zip(_FIELDS, (dim, offsets, ranges, bearings, goals, leaders)):
+            put(out, name, value)
+        return out
+
+    @classmethod
     def one(cls, ranges, bearings, goal=None, dim: int | None = None) -> Readings:
         """A batch of one reading; `dim` is inferred from the bearings' columns if not given."""
         ranges = np.asarray(ranges, dtype=float).reshape(-1)
@@ -91,7 +106,7 @@ class Readings:
                 np.zeros(0, dtype=bool),
             )
         counts = np.concatenate([p.counts for p in parts])
-        return cls(
+        return cls.checked(
             dim,
             np.concatenate([[0], np.cumsum(counts)]),
             np.concatenate([p.ranges for p in parts]),
@@ -128,7 +143,7 @@ class Readings:
         keep = np.asarray(keep, dtype=bool)
         counts = self.counts[keep]
         rows = np.repeat(keep, self.counts)
-        return Readings(
+        return Readings.checked(
             self.dim,
             np.concatenate([[0], np.cumsum(counts)]),
             self.ranges[rows],
@@ -145,7 +160,7 @@ class Readings:
             [np.arange(lo, hi) for lo, hi in zip(self.starts[order], self.starts[order] + counts)]
             or [np.zeros(0, dtype=np.int64)]
         )
-        return Readings(
+        return Readings.checked(
             self.dim,
             np.concatenate([[0], np.cumsum(counts)]),
             self.ranges[rows],
@@ -157,9 +172,9 @@ class Readings:
     def reading(self, b: int) -> Readings:
         """Reading b alone, as a batch of one."""
         lo, hi = int(self.offsets[b]), int(self.offsets[b + 1])
-        return Readings(
+        return Readings.checked(
             self.dim,
-            np.array([0, hi - lo]),
+            np.array([0, hi - lo], dtype=np.int64),
             self.ranges[lo:hi],
             self.bearings[lo:hi],
             self.goals[b : b + 1],

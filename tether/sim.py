@@ -94,7 +94,7 @@ def simulate(
             on_tick(c)
         if state.tick == ticks:
             break
-        decisions = law.steer(world.params, observation(world, state).readings, corners=corners)
+        decisions = law.steer(world.params, observation(world, state, c.pairs).readings, corners=corners)
         if corners:
             result.corners.append(int(decisions.corners.sum()))
         state = transition(world, state, decisions.steps)

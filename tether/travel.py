@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from tether.geometry import length
+
 
 class Travel:
     """Running travel figures of a run's true states."""
@@ -21,10 +23,10 @@ class Travel:
         centroid = positions.mean(axis=0)
         mine = positions[leader] if leader >= 0 else centroid
         if self.last is not None:
-            self.leader_path += float(np.linalg.norm(mine - self.last[0]))
-            self.centroid_path += float(np.linalg.norm(centroid - self.last[1]))
+            self.leader_path += length(mine - self.last[0])
+            self.centroid_path += length(centroid - self.last[1])
         self.last = (mine.copy(), centroid)
-        self.lag = float(np.linalg.norm(mine - centroid)) if leader >= 0 else 0.0
+        self.lag = length(mine - centroid) if leader >= 0 else 0.0
         self.max_lag = max(self.max_lag, self.lag)
 
     def to_json(self) -> dict:

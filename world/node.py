@@ -16,6 +16,7 @@ from tether.errors import Incomplete, RunError, WireError
 from tether.model import WorldState, initial, observation, retarget, setup, transition
 from tether.model.course import check_target
 from tether.profile import Stages
+from tether.warm import warm
 from tether.wire import Rejections, RunInfo, State, Status, Target, TargetChange, encode_readings, keys
 from tether.world.referee import Claims, Collector
 
@@ -31,6 +32,7 @@ class Timing:
     monitors: int = 0  # monitors to wait for before tick 0
     linger: float = 0.3  # seconds to keep the session open after the last message
     drain_timeout: float = 600.0  # seconds to wait for the monitors to take in the whole run
+    rate: float | None = None  # ticks per second at most (None: as fast as the commands come)
 
 
 class World:
@@ -78,11 +80,7 @@ class World:
         query too (it answers while it asks): two worlds that started together both see both, and
         the one with the smaller id keeps the run. Only worlds this session can reach are seen:
         across a partition two worlds can both start (docs/protocol.md)."""
-        replies, until, others = (
-            self.session.get(keys.info(self.run), timeout=timeout),
-            time.monotonic() + timeout,
-            set(),
-        )
+        replies, until, others = (bus.ask(self.session, self.run, timeout), time.monotonic() + timeout, set())
         while time.monotonic() < until + 0.5:
             self.service()
             try:
@@ -109,9 +107,7 @@ class World:
             query.reply(keys.info(self.run), self.info.encode())
             busy = True
         for sample in bus.drain(self.liveliness):
-            robot = self.claims.update(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
-            if robot is not None and collector is not None:
-                collector.forget(robot)
+            self.claim(sample, collector)
             busy = True
         for sample in bus.drain(self.monitor_tokens):
             key = keys.parse(str(sample.key_expr))
@@ -119,6 +115,11 @@ class World:
                 (self.monitors.add if sample.kind == zenoh.SampleKind.PUT else self.monitors.discard)(key.name)
             busy = True
         return busy
+
+    def claim(self, sample, collector: Collector | None) -> None:
+        robot = self.claims.update(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
+        if robot is not None and collector is not None:
+            collector.claimed(robot)
 
     def status(self, phase: str, tick: int, reason: str = "", seconds: float = 0.0) -> Status:
         status = Status(
@@ -176,6 +177,9 @@ class World:
             if left <= 0:
                 break
             samples = self.commands.take(timeout=min(SERVICE_EVERY, left))  # sleeps until commands come
+            if samples:  # the claims first: a new claimant's first commands may come with its token
+                for sample in bus.drain(self.liveliness):
+                    self.claim(sample, collector)
             for exc in collector.offer([(str(s.key_expr), s.payload.to_bytes()) for s in samples]):
                 self.rejections.add(exc)
             if not samples:
@@ -253,6 +257,7 @@ def main(
     """Serve one run to its end; returns the final status (phase 'done'). Raises Incomplete for a
     run that was aborted, RunError if another world serves `run`."""
     keys.check_name(run)
+    warm()  # the kernels, before the first tick's deadline
     ticks = scenario.ticks if ticks is None else ticks
     with bus.open_session(conf) as session:
         others = served_by(session, run)
@@ -274,6 +279,8 @@ def main(
             world.stages.begin()
             started, shown = time.perf_counter(), 0.0
             while True:
+                if timing.rate:  # a paced run: tick k starts no earlier than k / rate s after tick 0
+                    time.sleep(max(0.0, started + state.tick / timing.rate - time.perf_counter()))
                 state = world.retarget(state)
                 with world.stages.stage("publishing"):
                     world.publish(state, held)

@@ -106,8 +106,9 @@ class Collector:
         self.answered[robot] = True
         self.expected.discard(robot)
 
-    def forget(self, robot: int) -> None:
-        """A claimant left mid-tick: stop waiting for it."""
+    def claimed(self, robot: int) -> None:
+        """A robot's claims changed mid-tick: wait for its command only while it has an owner (a
+        new owner is not waited for: it answers from the next tick on, if not this one)."""
         if not self.answered[robot] and self.claims.owner(robot) is None:
             self.expected.discard(robot)
 

@@ -82,49 +82,56 @@ class Audit:
         self.audited = self.violations = self.unaudited = 0
         self.by_robot: Counter = Counter()
 
-    def _tick(self, tick: int) -> _Open | None:
+    def _book(self, tick: int, count: int) -> _Open | None:
+        """The open book of `tick` for `count` messages; None (all of them unaudited) once it is settled."""
         if tick < self.floor or tick in self.settled:
-            self.unaudited += 1  # it came after its tick was settled
+            self.unaudited += count  # they came after their tick was settled
             return None
         found = self.open.get(tick)
         if found is None:
             found = self.open[tick] = _Open(self.robots, self.dim)
         return found
 
-    def take_readings(self, robots: list[int], decoded: ReadingsIn) -> None:
-        """Readings decoded in one batch; `robots[b]` is the robot of decoded reading b."""
-        by_tick: dict[int, list[int]] = {}
-        for b, tick in enumerate(decoded.ticks):
-            by_tick.setdefault(tick, []).append(b)
-        for tick, rows in by_tick.items():
-            book = self._tick(tick)
+    def _fresh(self, robots: np.ndarray, ticks: list[int], seen: str):
+        """(book, rows, robots) per tick of a batch: the rows whose robot is not yet `seen` in its
+        book, the first of each robot within the batch (a repeat is ignored)."""
+        ticks_ = np.asarray(ticks, dtype=np.int64)
+        groups = (
+            [(int(ticks_[0]), np.arange(len(ticks_)))]
+            if len(ticks_) and (ticks_ == ticks_[0]).all()
+            else [(int(t), np.flatnonzero(ticks_ == t)) for t in np.unique(ticks_)]
+        )
+        for tick, rows in groups:
+            book = self._book(tick, len(rows))
             if book is None:
-                self.unaudited += len(rows) - 1
                 continue
-            fresh = [b for b in rows if not book.read[robots[b]]]  # a repeat is ignored
-            if not fresh:
-                continue
-            mine = np.array([robots[b] for b in fresh])
+            mine = robots[rows]
+            new = ~getattr(book, seen)[mine]
+            rows, mine = rows[new], mine[new]
             if len(np.unique(mine)) < len(mine):  # repeats within the batch: the first of each
                 _, first = np.unique(mine, return_index=True)
-                fresh = [fresh[k] for k in sorted(first.tolist())]
-                mine = np.array([robots[b] for b in fresh])
+                first.sort()
+                rows, mine = rows[first], mine[first]
+            if len(rows):
+                yield book, rows, mine
+
+    def take_readings(self, robots: list[int], decoded: ReadingsIn) -> None:
+        """Readings decoded in one batch; `robots[b]` is the robot of decoded reading b."""
+        for book, rows, mine in self._fresh(np.asarray(robots, dtype=np.int64), decoded.ticks, "read"):
             book.read[mine] = True
             keep = np.zeros(len(decoded.ticks), dtype=bool)
-            keep[fresh] = True
-            book.parts.append((mine, decoded.readings.select(keep)))
+            keep[rows] = True
+            book.parts.append((mine, decoded.readings if keep.all() else decoded.readings.select(keep)))
 
     def take_commands(self, robots: list[int], decoded: CommandsIn) -> None:
         """Commands decoded in one batch; `robots[b]` is the robot of decoded command b. The first
         command of a robot and tick counts (as the world takes it); repeats are ignored."""
-        for b, tick in enumerate(decoded.ticks):
-            book = self._tick(tick)
-            robot = robots[b]
-            if book is None or book.answered[robot]:
-                continue
-            book.answered[robot] = True
-            book.steps[robot] = decoded.steps[b]
-            book.agents[robot] = decoded.agents[b]
+        for book, rows, mine in self._fresh(np.asarray(robots, dtype=np.int64), decoded.ticks, "answered"):
+            book.answered[mine] = True
+            book.steps[mine] = decoded.steps[rows]
+            agents = decoded.agents
+            for robot, row in zip(mine.tolist(), rows.tolist()):
+                book.agents[robot] = agents[row]
 
     def advance(self, tick: int, held: np.ndarray) -> list[Settled]:
         """The world's state of `tick` arrived, with the robots it `held` still in the step of tick

@@ -78,14 +78,29 @@ class Events:
             )
         ]
 
-    def claims(self, changes: dict[str, tuple[list[int], list[int]]]) -> list[Event]:
-        """`changes`: agent -> (robots claimed, robots released) in one batch of liveliness samples."""
+    def claims(
+        self, changes: dict[str, tuple[list[int], list[int]]], adopted: dict[str, list[int]], tick: int
+    ) -> list[Event]:
+        """`changes`: agent -> (robots claimed, robots released) in one batch of liveliness samples;
+        `adopted`: the claimed robots no one held since an agent left them; `tick`: the latest
+        state's (-1 before tick 0)."""
+        at = "before tick 0" if tick < 0 else f"at tick {tick}"
         out = []
         for agent, (claimed, released) in sorted(changes.items()):
-            if claimed:
-                verb = "joined and claimed" if self.agents[agent] == 0 else "claimed"
+            taken = [r for r in claimed if r not in adopted.get(agent, [])]
+            joined = self.agents[agent] == 0
+            if taken:
+                verb = "joined and claimed" if joined else "claimed"
                 out.append(
-                    Event(INFO, f"agent {agent} {verb} {len(claimed)} robot(s): {names(self.rids, claimed)}", "agents")
+                    Event(INFO, f"agent {agent} {verb} {len(taken)} robot(s) {at}: {names(self.rids, taken)}", "agents")
+                )
+            if adopted.get(agent):
+                verb = "joined and adopted" if joined and not taken else "adopted"
+                robots = adopted[agent]
+                out.append(
+                    Event(
+                        INFO, f"agent {agent} {verb} {len(robots)} robot(s) {at}: {names(self.rids, robots)}", "agents"
+                    )
                 )
             self.agents[agent] += len(claimed) - len(released)
             if released:
@@ -93,7 +108,7 @@ class Events:
                 out.append(
                     Event(
                         WARNING if left else INFO,
-                        f"agent {agent} released {len(released)} robot(s){left}: {names(self.rids, released)}",
+                        f"agent {agent} released {len(released)} robot(s){left} {at}: {names(self.rids, released)}",
                         "agents",
                     )
                 )

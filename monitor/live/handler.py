@@ -81,6 +81,7 @@ class Monitor:
         self.claimants: set[str] = set()
         self.holders: dict[int, set[str]] = {}  # robot -> its live claimants
         self.owners: dict[int, str] = {}  # robot -> the smallest of them, which owns it
+        self.steered: set[int] = set()  # robots ever claimed
         self.targets: list[TargetChange] = []
         self.reached: list[tuple[int, np.ndarray]] = []
         self.reach = float((info.scenario.get("leader") or {}).get("reach") or REACH)
@@ -94,35 +95,36 @@ class Monitor:
     def on_samples(self, samples: list[tuple[str, bytes]]) -> list[r.Entry]:
         """The entries of each (key, payload), in order; each run of robot messages is decoded in one batch."""
         out: list[r.Entry] = []
-        robots: list[tuple[str, int, str, bytes]] = []
-        for key, payload in samples:
-            route = self.routes.get(key)
-            if route is not None:
-                robots.append((route[0], route[1], key, payload))
+        run: list[int] = []  # positions in `samples` of the robot messages since the last other one
+        routes = self.routes
+        for at, (key, _) in enumerate(samples):
+            if key in routes:
+                run.append(at)
                 continue
-            if robots:
-                out += self._robots(robots)
-                robots = []
-            out += self._other(key, payload)
-        if robots:
-            out += self._robots(robots)
+            if run:
+                out += self._robots(samples, run)
+                run = []
+            out += self._other(*samples[at])
+        if run:
+            out += self._robots(samples, run)
         return out
 
-    def _robots(self, items: list[tuple[str, int, str, bytes]]) -> list[r.Entry]:
+    def _robots(self, samples: list[tuple[str, bytes]], run: list[int]) -> list[r.Entry]:
         out: list[r.Entry] = []
+        routes = self.routes
         for kind in (keys.READING, keys.COMMAND):
-            mine = [item for item in items if item[0] == kind]
+            mine = [at for at in run if routes[samples[at][0]][0] == kind]
             if not mine:
                 continue
-            payloads = [payload for *_, payload in mine]
+            payloads = [samples[at][1] for at in mine]
             decoded = (decode_readings if kind == keys.READING else decode_commands)(payloads, self.info.dim)
             for j, exc in decoded.errors.items():
-                out += self.reject(WireError(exc.reason, exc.detail, mine[j][2]))
-            robots = [mine[j][1] for j in decoded.index]
+                out += self.reject(WireError(exc.reason, exc.detail, samples[mine[j]][0]))
+            robots = [routes[samples[mine[j]][0]][1] for j in decoded.index]
             verdicts = self._verdicts(kind, robots, decoded)
             if verdicts:
                 for b, exc in sorted(verdicts.items()):
-                    out += self.reject(WireError(exc.reason, exc.detail, mine[decoded.index[b]][2]))
+                    out += self.reject(WireError(exc.reason, exc.detail, samples[mine[decoded.index[b]]][0]))
                 keep = np.ones(len(robots), dtype=bool)
                 keep[list(verdicts)] = False
                 decoded, robots = self._keep(decoded, keep), [robot for robot, k in zip(robots, keep) if k]
@@ -200,6 +202,7 @@ class Monitor:
         at the end) and who owns each robot, and log who joined and left. A claim on no robot of
         the run is ignored, as the world ignores it."""
         changes: dict[str, tuple[list[int], list[int]]] = {}
+        adopted: dict[str, list[int]] = {}
         for key, alive in samples:
             parsed = keys.parse(key)
             if parsed is None or parsed.kind != keys.CLAIM or parsed.run != self.info.run:
@@ -208,13 +211,16 @@ class Monitor:
                 continue
             self.claimants.add(parsed.name)
             holders = self.holders.setdefault(parsed.robot, set())
+            if alive and parsed.robot in self.steered and not holders:  # its agent had left: an adoption
+                adopted.setdefault(parsed.name, []).append(parsed.robot)
+            self.steered.add(parsed.robot)
             (holders.add if alive else holders.discard)(parsed.name)
             if holders:
                 self.owners[parsed.robot] = min(holders)
             else:
                 self.owners.pop(parsed.robot, None)
             changes.setdefault(parsed.name, ([], []))[0 if alive else 1].append(parsed.robot)
-        return self._events(self.events.claims(changes))
+        return self._events(self.events.claims(changes, adopted, self.last_tick))
 
     def on_status(self, status: Status) -> list[r.Entry]:
         if status.ticks != self.info.ticks or status.live > self.info.robots:

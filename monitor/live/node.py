@@ -19,6 +19,7 @@ from tether.monitor.log.live import LiveView
 from tether.monitor.log.recorder import Recorder
 from tether.monitor.log.runinfo import SUMMARY, metadata
 from tether.monitor.log.scene import Scene
+from tether.warm import warm
 from tether.wire import Target, keys
 
 log = logging.getLogger("tether.monitor")
@@ -49,6 +50,7 @@ def main(
     the world has been gone for `orphan_timeout` seconds (the log then says it is incomplete).
     With `live` (host, port), serve it to Foxglove viewers too, and forward their new targets."""
     keys.check_name(run)
+    warm()  # the kernels, before the first tick's traffic
     with bus.open_session(conf) as session:
         info = bus.fetch_info(session, run, info_timeout)
         monitor = Monitor(info, recording)
@@ -74,10 +76,11 @@ def main(
                 samples = traffic.take(timeout=WAKE, limit=4096)
                 if cpu_from is None and monitor.positions is not None:
                     cpu_from = time.process_time()  # the run's own cost starts with its first state
-                entries = monitor.on_samples([(str(s.key_expr), s.payload.to_bytes()) for s in samples])
                 changes = [(str(s.key_expr), s.kind == zenoh.SampleKind.PUT) for s in bus.drain(claims)]
-                if changes:
-                    entries += monitor.on_claims(changes)
+                entries = (
+                    monitor.on_claims(changes) if changes else []
+                )  # first: a new owner's commands follow its token
+                entries += monitor.on_samples([(str(s.key_expr), s.payload.to_bytes()) for s in samples])
                 if view is not None and forward is not None:
                     for source, point in view.wanted():
                         forward.put(Target(np.array(point), f"{me} {source}").encode())

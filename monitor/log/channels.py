@@ -1,7 +1,8 @@
 """The log's channels, and how each record is written on them: tether's own records as protobuf
-(schemas: tether.proto), the scene and the events as Foxglove's own typed messages. Every record
-is encoded once and logged on each sink that carries its topic: the MCAP file (every topic) and,
-if one is served, the live view (what a viewer watches). Everything recorded goes through here."""
+(schemas: tether.proto), the scene and the events as Foxglove's own messages (the scene's bytes
+come ready from scene.py). Every record is encoded once and logged on each sink that carries its
+topic: the MCAP file (every topic) and, if one is served, the live view (what a viewer watches).
+Everything recorded goes through here."""
 
 from __future__ import annotations
 
@@ -81,15 +82,15 @@ class Channels:
         if isinstance(m, r.Event):
             return [(events.EVENTS, events.event(ns, m).encode())]
         if isinstance(m, r.Frame):
-            frame = self.scene.frame(ns, m).encode()
+            frame = self.scene.frame(ns, m)
             self.frame = frame, ns
             return [(SCENE, frame)]
         if isinstance(m, r.Broken):
-            return [(SCENE, self.scene.broken(ns, m).encode())]
+            return [(SCENE, self.scene.broken(ns, m))]
         if isinstance(m, r.Offence):
             ring = self.scene.violation(ns, m)
             return [(robots.VIOLATIONS, robots.violation(m).SerializeToString())] + (
-                [] if ring is None else [(SCENE, ring.encode())]
+                [] if ring is None else [(SCENE, ring)]
             )
         topic, message = self._proto(m)
         return [(topic, message.SerializeToString())]

@@ -1,7 +1,10 @@
-"""/scene as Foxglove's foxglove.SceneUpdate: every robot a sphere (the leader larger, in orange,
-with a label), the links as one LINE_LIST through the robots' positions, and optionally each
-robot's sensing range. Broken links and violations get entities of their own that stay up for
-`highlight` seconds. 2D runs lie at z = 0."""
+"""/scene as Foxglove's foxglove.SceneUpdate, in protobuf bytes: every robot a sphere (the leader larger, in orange,
+with a label), the links as one LINE_LIST through the robots' positions, and optionally each robot's sensing range.
+Broken links and violations get entities of their own that stay up for `highlight` seconds. 2D runs lie at z = 0.
+
+What grows with the robots is built from numpy, not one typed message per robot: each sphere, cylinder and line
+point is one fixed-size record (the typed API's encoding, every coordinate present) tiled with the coordinates
+written in. The rest is typed and encoded; protobuf fields concatenate, so the pieces join into one message."""
 
 from __future__ import annotations
 
@@ -17,7 +20,6 @@ from foxglove.messages import (
     Pose,
     Quaternion,
     SceneEntity,
-    SceneUpdate,
     SpherePrimitive,
     TextPrimitive,
     Timestamp,
@@ -40,11 +42,57 @@ LINK, BROKEN, RANGE = (
 )
 TEXT = Color(r=0.1, g=0.1, b=0.1, a=1.0)
 IDENTITY = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
+ENTITIES, SPHERES, CYLINDERS, LINES, POINTS, INDICES = 2, 9, 10, 11, 5, 8  # field numbers
+MARK = (1.0625, 2.0625, 3.0625)  # a template's position, found again by its bytes
 
 
-def _xyz(positions: np.ndarray) -> list[list[float]]:
-    p = positions if positions.shape[1] == 3 else np.hstack([positions, np.zeros((len(positions), 1))])
-    return np.round(p, 4).tolist()
+def _varint(v: int) -> bytes:
+    out = bytearray()
+    while v > 0x7F:
+        out.append(v & 0x7F | 0x80)
+        v >>= 7
+    out.append(v)
+    return bytes(out)
+
+
+def _flat(parts) -> list:
+    return [q for p in parts for q in (p if isinstance(p, list) else [p])]
+
+
+def _field(number: int, *parts) -> list:
+    """A length-delimited field whose body is `parts` (bytes-like, or lists of them): its pieces, to join once."""
+    flat = _flat(parts)
+    return [_varint(number << 3 | 2) + _varint(sum(len(q) for q in flat)), *flat]
+
+
+class _Tiles:
+    """Field `number` holding `message` once per row of an (n, 3) array, each row's x, y, z in place of MARK."""
+
+    def __init__(self, number: int, message):
+        self.record = b"".join(_field(number, message.encode()))
+        mark = Vector3(x=MARK[0], y=MARK[1], z=MARK[2]).encode()  # x, y, z: each a key and 8 bytes
+        at = self.record.find(mark)
+        if at < 0 or self.record.count(mark) != 1:
+            raise ValueError("the template's position is not where it can be written")
+        offsets = [at + 1, at + 10, at + 19]
+        self.dtype = np.dtype({"names": list("xyz"), "formats": ["<f8"] * 3, "offsets": offsets, "itemsize": len(self)})
+
+    def __len__(self) -> int:
+        return len(self.record)
+
+    def __call__(self, xyz: np.ndarray) -> bytearray:
+        out = bytearray(self.record) * len(xyz)
+        rows = np.frombuffer(out, dtype=self.dtype)
+        rows["x"], rows["y"], rows["z"] = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+        return out
+
+
+def _xyz(positions: np.ndarray) -> np.ndarray:
+    """(n, 3) rounded positions, z = 0 in 2D, -0.0 as 0.0 (as the typed encoder, which omits it, reads back)."""
+    p = np.zeros((len(positions), 3))
+    np.round(positions, 4, out=p[:, : positions.shape[1]])
+    p += 0.0
+    return p
 
 
 def _stamp(ns: int) -> Timestamp:
@@ -55,119 +103,98 @@ def _pose(x: float, y: float, z: float) -> Pose:
     return Pose(position=Vector3(x=x, y=y, z=z), orientation=IDENTITY)
 
 
-def _balls(points: list[list[float]], size: float, color: Color) -> list[SpherePrimitive]:
-    scale = Vector3(x=size, y=size, z=size)
-    return [SpherePrimitive(pose=_pose(*p), size=scale, color=color) for p in points]
+def _ball(point, size: float, color: Color) -> SpherePrimitive:
+    return SpherePrimitive(pose=_pose(*point), size=Vector3(x=size, y=size, z=size), color=color)
 
 
-def _lines(points: list[list[float]], indices: list[int], thickness: float, color: Color) -> LinePrimitive:
+def _cylinder(point, size: Vector3) -> CylinderPrimitive:
+    return CylinderPrimitive(pose=_pose(*point), size=size, bottom_scale=1.0, top_scale=1.0, color=RANGE)
+
+
+def _line(thickness: float, color: Color, points: list[Point3] | None = None) -> LinePrimitive:
     return LinePrimitive(
         type=LinePrimitiveLineType.LineList,
         pose=Pose(orientation=IDENTITY),
         thickness=thickness,
         scale_invariant=False,
-        points=[Point3(x=x, y=y, z=z) for x, y, z in points],
+        points=points or [],
         color=color,
-        indices=indices,
     )
 
 
-def _text(point: list[float], text: str, size: float) -> TextPrimitive:
+def _text(point, text: str, size: float) -> TextPrimitive:
     return TextPrimitive(
         pose=_pose(*point), billboard=True, font_size=size, scale_invariant=False, color=TEXT, text=text
     )
 
 
-def _entity(ns: int, id_: str, lifetime: float = 0.0, metadata: dict | None = None, **primitives) -> SceneEntity:
+def _entity(ns: int, id_: str, lifetime: float = 0.0, metadata: dict | None = None, tiled=(), **primitives) -> list:
+    """One SceneUpdate.entities field: the typed entity, then `tiled` (encoded fields of SceneEntity) appended."""
     life = Duration(sec=int(lifetime), nsec=round((lifetime % 1) * 1e9))
     meta = [KeyValuePair(key=k, value=str(v)) for k, v in (metadata or {}).items()]
-    return SceneEntity(
+    typed = SceneEntity(
         timestamp=_stamp(ns), frame_id=FRAME, id=id_, lifetime=life, frame_locked=False, metadata=meta, **primitives
     )
+    return _field(ENTITIES, typed.encode(), *tiled)
 
 
 class Scene:
-    """Builds the /scene messages of one run."""
+    """Builds the /scene messages of one run, as protobuf bytes."""
 
     def __init__(
         self, d_max: float, rids: list[str], ranges: bool = False, highlight: float = 1.0, radius: float = 0.5
     ):
         self.d_max, self.rids, self.ranges, self.highlight, self.radius = d_max, rids, ranges, highlight, radius
+        d, reach = 2 * radius, 2 * d_max
+        self._robot = _Tiles(SPHERES, _ball(MARK, d, ROBOT))
+        self._point = _Tiles(POINTS, Point3(x=MARK[0], y=MARK[1], z=MARK[2]))
+        self._links = _line(0.06, LINK).encode()
+        self._reach = _Tiles(SPHERES, _ball(MARK, reach, RANGE))
+        self._disc = _Tiles(CYLINDERS, _cylinder(MARK, Vector3(x=reach, y=reach, z=0.01)))
 
-    def frame(self, ns: int, f: r.Frame) -> SceneUpdate:
-        points = _xyz(f.positions)
+    def frame(self, ns: int, f: r.Frame) -> bytes:
+        xyz = _xyz(f.positions)
         d = 2 * self.radius
-        followers = points if f.leader < 0 else points[: f.leader] + points[f.leader + 1 :]
-        meta = {"tick": f.tick, "robots": len(points), "links": len(f.pairs)}
-        entities = [
-            _entity(
-                ns,
-                "robots",
-                metadata=meta,
-                spheres=_balls(followers, d, ROBOT),
-                lines=[_lines(points, f.pairs.ravel().tolist(), 0.06, LINK)],
-            )
-        ]
+        followers = xyz if f.leader < 0 else np.delete(xyz, f.leader, axis=0)
+        indices = np.ascontiguousarray(f.pairs, dtype="<u4").tobytes()
+        line = _field(LINES, self._links, self._point(xyz), _field(INDICES, indices) if indices else [])
+        meta = {"tick": f.tick, "robots": len(xyz), "links": len(f.pairs)}
+        entities = [_entity(ns, "robots", metadata=meta, tiled=[self._robot(followers), line])]
         if f.leader >= 0:
-            x, y, z = points[f.leader]
+            x, y, z = xyz[f.leader].tolist()
             entities.append(
                 _entity(
                     ns,
                     "leader",
                     metadata={"rid": self.rids[f.leader]},
-                    spheres=_balls([points[f.leader]], 1.6 * d, LEADER),
-                    texts=[_text([x, y, z + 1.5 * d], f"leader {self.rids[f.leader]}", 1.2)],
+                    spheres=[_ball((x, y, z), 1.6 * d, LEADER)],
+                    texts=[_text((x, y, z + 1.5 * d), f"leader {self.rids[f.leader]}", 1.2)],
                 )
             )
         if self.ranges:
-            reach = 2 * self.d_max
-            if f.positions.shape[1] == 3:
-                entities.append(_entity(ns, "ranges", spheres=_balls(points, reach, RANGE)))
-            else:
-                size = Vector3(x=reach, y=reach, z=0.01)
-                entities.append(
-                    _entity(
-                        ns,
-                        "ranges",
-                        cylinders=[
-                            CylinderPrimitive(pose=_pose(*p), size=size, bottom_scale=1.0, top_scale=1.0, color=RANGE)
-                            for p in points
-                        ],
-                    )
-                )
-        return SceneUpdate(entities=entities)
+            tiles = self._reach if f.positions.shape[1] == 3 else self._disc
+            entities.append(_entity(ns, "ranges", tiled=[tiles(xyz)]))
+        return b"".join(_flat(entities))
 
-    def broken(self, ns: int, b: r.Broken) -> SceneUpdate:
+    def broken(self, ns: int, b: r.Broken) -> bytes:
         """The links that broke in the step that led to `tick`, drawn between their ends now."""
-        ends = _xyz(b.positions[b.pairs.ravel()])
+        ends = [Point3(x=x, y=y, z=z) for x, y, z in _xyz(b.positions[b.pairs.ravel()]).tolist()]
         names = ", ".join(f"{self.rids[i]}-{self.rids[j]}" for i, j in b.pairs[:20].tolist())
-        return SceneUpdate(
-            entities=[
-                _entity(
-                    ns,
-                    f"broken/{b.tick}",
-                    self.highlight,
-                    {"tick": b.tick, "links": names},
-                    lines=[_lines(ends, [], 0.3, BROKEN)],
-                )
-            ]
-        )
+        meta = {"tick": b.tick, "links": names}
+        return b"".join(_entity(ns, f"broken/{b.tick}", self.highlight, meta, lines=[_line(0.3, BROKEN, ends)]))
 
-    def violation(self, ns: int, v: r.Offence) -> SceneUpdate | None:
+    def violation(self, ns: int, v: r.Offence) -> bytes | None:
         """A robot whose commanded step exceeded its bound, ringed in red."""
         if v.position is None:
             return None
-        [point] = _xyz(v.position[None])
+        x, y, z = _xyz(v.position[None])[0].tolist()
         d = 4 * self.radius
-        return SceneUpdate(
-            entities=[
-                _entity(
-                    ns,
-                    f"violation/{v.rid}/{v.tick}",
-                    self.highlight,
-                    {"tick": v.tick, "rid": v.rid, "length": f"{v.length:.6g}"},
-                    spheres=_balls([point], d, VIOLATOR),
-                    texts=[_text([point[0], point[1], point[2] + d], f"{v.rid} over bound", 1.0)],
-                )
-            ]
+        entity = _entity(
+            ns,
+            f"violation/{v.rid}/{v.tick}",
+            self.highlight,
+            {"tick": v.tick, "rid": v.rid, "length": f"{v.length:.6g}"},
+            spheres=[_ball((x, y, z), d, VIOLATOR)],
+            texts=[_text((x, y, z + d), f"{v.rid} over bound", 1.0)],
         )
+        return b"".join(entity)

@@ -106,10 +106,10 @@ def test_corner_heavy_batches(dim, data):
 @settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data(), deg=st.sampled_from([0.0, 1.0, 12.0, 45.0]))
 def test_3d_batches_large_enough_for_the_corner_screen(data, deg):
-    """SCREEN_BATCH or more undecided 3D readings: the screen runs on the batch, not on a reading
-    alone, and every flag stays the cone program's, so every step stays the same."""
+    """Many undecided 3D readings at once: the screen runs on each, and every flag stays the cone
+    program's, so every step stays the same as the reading's alone."""
     p = Params(bound="corner", angle_error_deg=deg)
-    readings = data.draw(batches(3, most=10, size=corner.SCREEN_BATCH + 10, min_size=corner.SCREEN_BATCH + 1))
+    readings = data.draw(batches(3, most=10, size=42, min_size=33))
     flags = law.steer(p, readings, corners=True).corners
     for b in range(len(readings)):
         one = readings.reading(b)

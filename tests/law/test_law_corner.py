@@ -1,5 +1,5 @@
 """The corner test (Definition 4, eq. 9) of tether.law.corner: the 2D largest-gap apex, the 3D cone
-apex of the least-distance program, the 3D screen (`_wide`, `_corners_3d`) against the program, and
+apex of the least-distance program, the 3D screen (`_screen`, `_corners_3d`) against the program, and
 both against the brute-force reference of law_reference.py."""
 
 from __future__ import annotations
@@ -182,7 +182,7 @@ def _units3(rng, count, axis, half):
 @pytest.mark.parametrize("deg", [0.0, 12.0, 45.0, 89.0])
 def test_3d_corner_screen_agrees_with_the_cone_program_and_the_reference(deg):
     """corners() decides 3D corners by the Frank–Wolfe screen and the cone program for the rest
-    (the screen runs: far more than SCREEN_BATCH readings); the answer must equal
+    (on 302 readings at once); the answer must equal
     cone_apex < threshold on every reading, including cones right at the threshold and sets spanning
     more than a hemisphere, and the reference's brute-force apex away from the threshold."""
     params = Params(angle_error_deg=deg)
@@ -195,7 +195,6 @@ def test_3d_corner_screen_agrees_with_the_cone_program_and_the_reference(deg):
         sets.append(_units3(rng, count, rng.normal(size=3), max(half, 0.0)) * rng.uniform(0.5, 12.0))
     sets.append(np.zeros((1, 3)))
     sets.append(np.vstack([np.eye(3), np.zeros((1, 3))]))
-    assert len(sets) > corner.SCREEN_BATCH
     got = flags(sets, params)
     assert got == [corner.cone_apex(s) < threshold for s in sets]
     assert 0 < sum(got) < len(got) - 2  # both answers were exercised
@@ -203,6 +202,12 @@ def test_3d_corner_screen_agrees_with_the_cone_program_and_the_reference(deg):
         apex = ref.apex_3d([tuple(u / np.linalg.norm(u)) for u in s])
         if abs(apex - ref.threshold(params)) > 1e-9 and apex < math.pi - 2.5e-6:  # (the known gap: see above)
             assert flag == (apex < ref.threshold(params)), (s.tolist(), apex)
+
+
+def screen(sets: np.ndarray, limit: float) -> np.ndarray:
+    """`corner._screen` on equal-sized sets of unit rows (S, M, 3), one segment each."""
+    offsets = np.arange(len(sets) + 1) * sets.shape[1]
+    return corner._screen(offsets, np.ascontiguousarray(sets.reshape(-1, 3)), limit, corner.WIDE_ITERATIONS)
 
 
 @settings(max_examples=40, deadline=None)
@@ -213,12 +218,12 @@ def test_3d_corner_screen_agrees_with_the_cone_program_and_the_reference(deg):
     spread=st.sampled_from([0.2, 1.0, 1.5, 3.2]),
 )
 def test_the_screen_only_ever_says_no_corner_when_sure(count, seed, deg, spread):
-    """`_wide` marks a set wide only when a convex combination of its directions is shorter than
+    """`_screen` marks a set wide only when a convex combination of its directions is shorter than
     cos(threshold/2) − SCREEN_MARGIN: then the reference's cone is at least the threshold."""
     rng = np.random.default_rng(seed)
     threshold = corner.threshold(Params(angle_error_deg=deg))
-    sets = np.stack([_units3(rng, count, rng.normal(size=3), spread / 2) for _ in range(corner.SCREEN_BATCH)])
-    wide = corner._wide(sets, math.cos(threshold / 2) - corner.SCREEN_MARGIN, corner.WIDE_ITERATIONS)
+    sets = np.stack([_units3(rng, count, rng.normal(size=3), spread / 2) for _ in range(32)])
+    wide = screen(sets, math.cos(threshold / 2) - corner.SCREEN_MARGIN)
     for units, is_wide in zip(sets, wide):
         if is_wide:
             assert ref.cone_cosine([tuple(u) for u in units]) < math.cos(threshold / 2)
@@ -226,5 +231,5 @@ def test_the_screen_only_ever_says_no_corner_when_sure(count, seed, deg, spread)
 
 def test_the_screen_finds_sets_that_surround_the_origin():
     sets = np.stack([np.vstack([np.eye(3), -np.eye(3)]), _cone(np.array([0.0, 0.0, 1.0]), 0.1, 6)])
-    assert corner._wide(sets, 0.5, corner.WIDE_ITERATIONS).tolist() == [True, False]
-    assert corner._wide(sets, 0.0, corner.WIDE_ITERATIONS).tolist() == [False, False]  # no limit: never sure
+    assert screen(sets, 0.5).tolist() == [True, False]
+    assert screen(sets, 0.0).tolist() == [False, False]  # no limit: never sure

@@ -1,5 +1,5 @@
 """Closed forms of tether.law.kernel: unit directions, eq. 14, eq. 3, limit, the leader's step, the
-segment sums and maxima, the canonical order, and the error bound of a measured position (eq. S1,
+canonical order, and the error bound of a measured position (eq. S1,
 S2 of docs/safe-bound.md) with the radii of mode 'safe'."""
 
 from __future__ import annotations
@@ -41,21 +41,11 @@ def test_unit_directions_and_positions_2d_and_3d():
     assert kernel.unit_directions(np.zeros((0, 2))).shape == (0, 3)
 
 
-def test_norms_and_dots():
+def test_norms():
     v = np.array([[3.0, 4.0], [0.0, 0.0], [-1.0, 1.0]])
     np.testing.assert_array_equal(kernel.norms(v), [5.0, 0.0, math.sqrt(2.0)])
-    np.testing.assert_array_equal(kernel.dots(v, v), [25.0, 0.0, 2.0])
     w = np.array([[1.0, 2.0, 2.0]])
     assert kernel.norms(w).tolist() == [3.0]
-
-
-def test_segment_sum_and_max_with_empty_readings():
-    readings = Readings.concat([reading2([1.0, 2.0], [0.0, 1.0]), reading2([], []), reading2([5.0], [0.0])], 2)
-    np.testing.assert_array_equal(kernel.segment_sum(readings, readings.ranges), [3.0, 0.0, 5.0])
-    np.testing.assert_array_equal(kernel.segment_max(readings, readings.ranges, -1.0), [2.0, -1.0, 5.0])
-    nothing = Readings.concat([reading2([], []), reading2([], [])], 2)
-    np.testing.assert_array_equal(kernel.segment_sum(nothing, nothing.ranges), [0.0, 0.0])
-    np.testing.assert_array_equal(kernel.segment_max(nothing, nothing.ranges, 7.0), [7.0, 7.0])
 
 
 def test_canonical_orders_each_reading_by_range_then_bearing():

@@ -142,10 +142,9 @@ def test_steer_matches_the_reference_on_corner_heavy_batches(dim, data):
 
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data(), deg=st.sampled_from([0.0, 1.0, 12.0, 45.0]))
-def test_steer_matches_the_reference_on_3d_batches_large_enough_for_the_corner_screen(data, deg):
+def test_steer_matches_the_reference_on_large_3d_batches_through_the_corner_screen(data, deg):
     p = Params(bound="corner", angle_error_deg=deg, gain=0.5)
-    size = law_corner.SCREEN_BATCH
-    assert_matches(p, data.draw(batches(3, most=8, size=size + 8, min_size=size + 2)))
+    assert_matches(p, data.draw(batches(3, most=8, size=40, min_size=34)))
 
 
 @pytest.mark.parametrize("bound", ["strict", "corner", "corner-all", "safe"])

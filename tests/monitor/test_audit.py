@@ -8,7 +8,7 @@ from tether import law
 from tether.monitor.live.audit import LAG, Audit
 from tether.readings import Readings
 from tether.scenario import resolve
-from tether.wire import CommandsIn, ReadingsIn, decode_readings
+from tether.wire import CommandsIn, ReadingsIn, decode_readings, keys
 
 P = resolve("paper", bound="strict").params
 
@@ -72,7 +72,7 @@ def test_what_is_never_paired_is_unaudited_never_a_violation():
 def test_every_verdict_is_the_law_s_on_that_reading_alone(mode):
     scenario = resolve("paper", bound=mode)
     rng = np.random.default_rng(7)
-    readings = [(int(k.split("/")[3][1:]), p) for k, p in traffic(scenario, 6) if k.endswith("/reading")]
+    readings = [(keys.parse(k).robot, p) for k, p in traffic(scenario, 6) if k.endswith("/reading")]
     audit, expected, steps = Audit(scenario.params, scenario.robots, 2), 0, []
     for robot, payload in readings:
         one = decode_readings([payload], 2)
@@ -88,7 +88,7 @@ def test_every_verdict_is_the_law_s_on_that_reading_alone(mode):
 
 def test_each_tick_s_readings_are_kept_in_robot_order():
     scenario = resolve("paper")
-    payloads = [(int(k.split("/")[3][1:]), p) for k, p in traffic(scenario, 1) if k.endswith("/reading")]
+    payloads = [(keys.parse(k).robot, p) for k, p in traffic(scenario, 1) if k.endswith("/reading")]
     audit = Audit(scenario.params, scenario.robots, 2)
     order = np.random.default_rng(3).permutation(len(payloads))
     for chunk in np.array_split(order, 4):

@@ -100,7 +100,7 @@ def test_bursts_and_message_order_change_nothing(strict):
     """The loop hands the handler whatever burst arrived; commands may come before or after all
     readings of their tick: the same records, rejections and counts."""
     messages = list(traffic(strict, TICKS, scale={5: 4.0}))
-    messages[70:70] = [(keys.reading("unit", "r003"), b"\x00junk"), ("tether/another/robot/r001/reading", b"")]
+    messages[70:70] = [(keys.reading("unit", "r003"), b"\x00junk"), ("tether/another/robot/g0/r001/reading", b"")]
     apart = list(traffic(strict, TICKS, scale={5: 4.0}, interleave=False))
     apart[70:70] = messages[70:72]
 

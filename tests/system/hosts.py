@@ -11,8 +11,11 @@ from conftest import ROOT
 class Hosts:
     """`count` namespaces, host i at 10.77.<net>.(i+1)/24 on a bridge of their own."""
 
+    made = 0  # hosts built by this process: each set gets names of its own
+
     def __init__(self, count: int):
-        tag = self.tag = os.getpid() % 10000
+        Hosts.made += 1
+        tag = self.tag = (os.getpid() * 7 + Hosts.made) % 10000
         self.names = [f"tt{tag}h{i}" for i in range(count)]
         self.bridge, self.net = f"tt{tag}br", tag % 250
         self.procs: list[subprocess.Popen] = []

@@ -72,7 +72,13 @@ def test_a_signal_ends_the_whole_run_and_its_log_stays_readable(tmp_path, signum
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(after)
+    if after > 5:  # once the monitor has begun its log (start-up takes longer on a loaded machine)
+        until = time.monotonic() + 60
+        while not (out.exists() and out.stat().st_size > 0) and time.monotonic() < until:
+            time.sleep(0.1)
+        time.sleep(after - 5)
+    else:
+        time.sleep(after)
     launcher.send_signal(signum)
     _, err = launcher.communicate(timeout=60)
     assert launcher.returncode == 128 + signum, err[-2000:]

@@ -78,7 +78,8 @@ def test_bad_messages_are_typed_rejections(payload, reason):
 def test_keys_separate_roles_and_parse_back():
     run, rid = "demo", keys.rid(7, 32)
     assert rid == "r007" and keys.rid(7, 10000) == "r0007"
-    assert keys.reading(run, rid) == "tether/demo/robot/r007/reading"
+    assert keys.reading(run, rid) == "tether/demo/robot/g0/r007/reading"
+    assert keys.command(run, keys.rid(5000, 10000)) == "tether/demo/robot/g19/r5000/command"
     assert keys.parse(keys.reading(run, rid)) == keys.Key(run, keys.READING, rid, 7)
     assert keys.parse(keys.command(run, rid)) == keys.Key(run, keys.COMMAND, rid, 7)
     assert keys.parse(keys.claim(run, rid, "a1")) == keys.Key(run, keys.CLAIM, rid, 7, "a1")
@@ -86,7 +87,11 @@ def test_keys_separate_roles_and_parse_back():
     assert keys.parse(keys.agent_stats(run, "a1")) == keys.Key(run, keys.STATS, name="a1")
     assert keys.parse(keys.monitor(run, "m1")) == keys.Key(run, keys.MONITOR, name="m1")
     assert keys.parse(keys.target(run, "m1")) == keys.Key(run, keys.TARGET, name="m1")
-    assert keys.parse("tether/demo/robot/r007/other") is None
+    assert keys.parse(keys.adopter(run, "a1")) == keys.Key(run, keys.ADOPTER, name="a1")
+    assert keys.parse("tether/demo/robot/g0/r007/other") is None
+    assert keys.parse("tether/demo/robot/r007/reading") is None  # no group
+    assert keys.parse("tether/demo/robot/g1/r007/reading") is None  # another's group
+    assert keys.parse("tether/demo/robot/g/r7x/command") == keys.Key(run, keys.COMMAND, "r7x", None)
     assert keys.parse("elsewhere/demo/world/state") is None
     assert keys.robot_index("r007") == 7 and keys.robot_index("x7") is None
 

@@ -41,6 +41,8 @@ from tether.wire import (
     RunInfo,
     State,
     Status,
+    Target,
+    TargetChange,
     decode_commands,
     decode_readings,
     encode_command,
@@ -53,7 +55,9 @@ from tether.world.referee import Claims, Collector
 REASONS = {v for k, v in vars(Rejection).items() if k.isupper()}
 INT_MAX = 2**63 - 1
 RUN, TICKS = "fuzz", 6
-FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+FUZZ = settings(
+    max_examples=40, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True, database=None
+)
 SCENARIO = resolve("paper")
 SCENARIO_3D = resolve("paper-3d")
 N = SCENARIO.robots
@@ -141,6 +145,8 @@ def valid_payloads() -> dict[str, list[bytes]]:
     out["status"] = [Status("running", 3, TICKS, N, 0, {"wrong-tick": 2}, "", 1.5, {"sensing": 0.1}).encode()]
     out["info"] = [info_of(SCENARIO).encode()]
     out["stats"] = [AgentStats("a1", ["r000", "r001"], 10, 9, {"schema": 1}).encode()]
+    out["target"] = [Target(np.array([40.0, -3.0]), "m1 viewer").encode()]
+    out["retarget"] = [TargetChange(3, np.array([40.0, -3.0]), False, "out of the arena", "m1").encode()]
     return out
 
 
@@ -158,16 +164,19 @@ def wrong_value(value):
     if isinstance(value, bool):
         return st.one_of(INTS, JUNK)
     if isinstance(value, int):
-        return st.one_of(INTS, st.booleans(), FLOATS, st.sampled_from([-1, 2**63, 2**64 - 1]))
+        return st.one_of(st.sampled_from([-1, -2, -(2**63), 2**63, 2**64 - 1]), st.booleans(), INTS, FLOATS)
     if isinstance(value, float):
         return st.one_of(FLOATS, st.booleans(), INTS)
     if isinstance(value, bytes):  # float64 arrays: NaN, inf, odd lengths, other row counts, far too many rows
         big = st.integers(1, 5).map(lambda k: f8(np.ones(k * 10_000)))
-        return st.one_of(FLOAT_BYTES, big, st.just(value + value), st.just(value[:-1]), st.just(value[:8]))
+        negative = st.sampled_from([-1, -(2**40), 2**62]).map(lambda i: np.array([i], "<i8").tobytes())
+        return st.one_of(FLOAT_BYTES, big, negative, st.just(value + value), st.just(value[:-1]), st.just(value[:8]))
     if isinstance(value, str):
         return st.one_of(st.text(max_size=10), st.just(""), st.just("x" * 70), st.just(value.upper()))
     if isinstance(value, dict):
-        return st.dictionaries(st.text(max_size=6), JUNK, max_size=4)
+        return st.dictionaries(st.text(max_size=6), st.one_of(st.sampled_from([-1, 2**63]), JUNK), min_size=1)
+    if isinstance(value, list):
+        return st.lists(JUNK, max_size=4)
     return JUNK
 
 
@@ -177,9 +186,9 @@ def wrong_maps(draw, kinds=None):
     given wrong values, extra fields, or the whole map nested as junk."""
     kind = draw(st.sampled_from(sorted(kinds or VALID)))
     data = msgpack.unpackb(draw(st.sampled_from(VALID[kind])), raw=False)
-    names = draw(st.lists(st.sampled_from([*sorted(data), "extra"]), max_size=3, unique=True))
-    for name in names:
-        how = draw(st.integers(0, 3))
+    names = draw(st.lists(st.sampled_from([*sorted(data), "extra"]), min_size=1, max_size=3, unique=True))
+    for name in names if draw(st.integers(0, 2)) else names[:1]:  # mostly one field wrong, well typed
+        how = draw(st.integers(0, 5))
         if how == 0:
             data.pop(name, None)
         elif how == 1:
@@ -205,10 +214,13 @@ def mangled(draw):
 
 
 def payloads(kinds=None):
+    """Any bytes, mostly a message of one of `kinds` with something wrong."""
     return st.one_of(
+        wrong_maps(kinds),
+        wrong_maps(kinds),
+        wrong_maps(kinds),
         st.binary(max_size=200),
         JUNK.map(packed),
-        wrong_maps(kinds),
         wrong_maps(),
         mangled(),
         st.sampled_from([p for k, ps in VALID.items() if kinds is None or k in kinds for p in ps]),
@@ -234,9 +246,9 @@ def any_key(draw, run: str = RUN):
     rid = draw(RIDS)
     kind = draw(st.sampled_from(KINDS_OF_KEY))
     return {
-        "reading": f"tether/{where}/robot/{rid}/reading",
-        "command": f"tether/{where}/robot/{rid}/command",
-        "claim": f"tether/{where}/robot/{rid}/claim/{draw(st.sampled_from(['a1', 'a0', 'z9', '']))}",
+        "reading": f"tether/{where}/robot/{keys.group(rid)}/{rid}/reading",
+        "command": f"tether/{where}/robot/{keys.group(rid)}/{rid}/command",
+        "claim": f"tether/{where}/robot/{keys.group(rid)}/{rid}/claim/{draw(st.sampled_from(['a1', 'a0', 'z9', '']))}",
         "state": f"tether/{where}/world/state",
         "status": f"tether/{where}/world/status",
         "info": f"tether/{where}/world/info",
@@ -279,7 +291,7 @@ def check_commands(decoded, count: int, dim: int) -> None:
     assert all(isinstance(a, str) for a in decoded.agents)
 
 
-@FUZZ
+@settings(FUZZ, max_examples=100)
 @given(st.lists(payloads({"reading"}), max_size=6), st.sampled_from([2, 3]))
 def test_readings_decode_or_are_rejected_each_on_its_own(batch, dim):
     decoded = judged("decode/readings", lambda: decode_readings(batch, dim))
@@ -292,7 +304,7 @@ def test_readings_decode_or_are_rejected_each_on_its_own(batch, dim):
     tally("decode/readings", reasons(decoded.errors.values()), tried=len(batch))
 
 
-@FUZZ
+@settings(FUZZ, max_examples=100)
 @given(st.lists(payloads({"command"}), max_size=6), st.sampled_from([2, 3]))
 def test_commands_decode_or_are_rejected_each_on_its_own(batch, dim):
     decoded = judged("decode/commands", lambda: decode_commands(batch, dim))
@@ -325,10 +337,12 @@ def check_message(message) -> None:
 
 
 DECODERS = {"state": State, "status": Status, "info": RunInfo, "stats": AgentStats}
+DECODERS.update(target=Target, retarget=TargetChange)  # the live view's (the world's, the monitor's)
 
 
-@FUZZ
-@given(st.sampled_from(sorted(DECODERS)), st.data())
+@pytest.mark.parametrize("kind", sorted(DECODERS))
+@settings(FUZZ, max_examples=80)
+@given(data=st.data())
 def test_every_other_message_decodes_or_is_a_typed_rejection(kind, data):
     payload = data.draw(payloads({kind}))
     cls = f"decode/{kind}"
@@ -369,31 +383,6 @@ def test_integers_are_int64_and_never_bools(field, value):
         status[field] = value
         with pytest.raises(WireError):
             Status.decode(packed(status))
-
-
-@pytest.mark.parametrize("size", [10_000_000])
-def test_oversize_payloads_are_judged_in_bounded_time(size):
-    """10 MB of garbage, of nils, of nested arrays, a bin field, and a reading of 10^6 rows."""
-    rows = 1_000_000
-    big = [
-        b"\xc1" + bytes(size),
-        b"\xdd" + size.to_bytes(4, "big") + b"\xc0" * size,
-        b"\x91" * size,
-        packed({"v": 1, "kind": "command", "tick": 1, "dim": 2, "step": f8([0, 0]), "agent": "a", "pad": bytes(size)}),
-        packed(
-            {"v": 1, "kind": "reading", "tick": 1, "dim": 2, "ranges": f8(np.ones(rows)), "bearings": f8(np.ones(rows))}
-        ),
-    ]
-    t = time.perf_counter()
-    for payload in big:
-        decode_readings([payload], 2), decode_commands([payload], 2)
-        for cls in DECODERS.values():
-            try:
-                cls.decode(payload)
-            except WireError as exc:
-                check_error(exc)
-    assert time.perf_counter() - t < 20
-    tally("decode/oversize", tried=len(big) * 6)
 
 
 # ------------------------------------------------------------------ the claims
@@ -582,6 +571,7 @@ def forgeries(draw):
                     Status("done", TICKS, TICKS + 1, N),
                     Status("aborted", TICKS + 1, TICKS, N),
                     Status("running", 0, TICKS, N + 1),
+                    Status("running", 0, TICKS, 2**40),
                 ]
             )
         )
@@ -604,7 +594,7 @@ def matched(draw):
 
 
 CLAIM_KEYS = st.builds(
-    lambda run, rid, agent: f"tether/{run}/robot/{rid}/claim/{agent}",
+    lambda run, rid, agent: f"tether/{run}/robot/{keys.group(rid)}/{rid}/claim/{agent}",
     st.sampled_from([RUN, RUN, "other"]),
     RIDS,
     st.sampled_from(["a1", "a0", "z9", ""]),
@@ -650,3 +640,117 @@ def test_the_monitor_rejects_every_forgery_and_ends_as_the_clean_run(forged, dat
     assert monitor.rejections.total == len(forged), (monitor.rejections.counts, forged)
     assert {k: summary[k] for k in RESULT} == CLEAN_RESULT
     tally("monitor/forgeries", monitor.rejections.counts.elements(), tried=len(forged))
+
+
+# ------------------------------------------------------------------ oversize
+
+
+def test_oversize_payloads_are_judged_in_bounded_time():
+    """10 MB of garbage, of nils, of nested arrays, a bin field, and a reading of 10^6 rows, to
+    every decoder and every handler: each is judged (the reading of 10^6 rows is more than a run of
+    32 robots has, so the monitor rejects it), in seconds."""
+    size, rows = 10_000_000, 1_000_000
+    big = [
+        b"\xc1" + bytes(size),
+        b"\xdd" + size.to_bytes(4, "big") + b"\xc0" * size,
+        b"\x91" * size,
+        packed({"v": 1, "kind": "command", "tick": 1, "dim": 2, "step": f8([0, 0]), "agent": "a", "pad": bytes(size)}),
+        packed(
+            {"v": 1, "kind": "reading", "tick": 1, "dim": 2, "ranges": f8(np.ones(rows)), "bearings": f8(np.ones(rows))}
+        ),
+    ]
+    t = time.perf_counter()
+    for payload in big:
+        decode_readings([payload], 2), decode_commands([payload], 2)
+        for cls in DECODERS.values():
+            try:
+                cls.decode(payload)
+            except WireError as exc:
+                check_error(exc)
+    rid = keys.rid(0, N)
+    controller = Controller(SCENARIO.params, "a1", 2)
+    controller.add(rid)
+    controller.handle([(rid, p) for p in big])
+    Collector(RUN, 1, 2, claims_of(), {}).offer([(keys.command(RUN, rid), p) for p in big])
+    monitor = Monitor(info_of(SCENARIO))
+    monitor.on_claims(CLAIMS)
+    for key in (keys.reading(RUN, rid), keys.command(RUN, rid), keys.state(RUN), keys.status(RUN)):
+        monitor.on_samples([(key, p) for p in big])
+    assert monitor.rejections.total == 4 * len(big), monitor.rejections.counts
+    assert time.perf_counter() - t < 30
+    tally("oversize", monitor.rejections.counts.elements(), tried=len(big) * (len(DECODERS) + 2 + 1 + 1 + 4))
+
+
+# ------------------------------------------------------------------ the bugs the fuzzing found
+
+
+def with_fields(kind: str, **fields) -> bytes:
+    return packed({**msgpack.unpackb(VALID[kind][0]), **fields})
+
+
+@pytest.mark.parametrize(
+    "decoder, payload",
+    [
+        (State, with_fields("state", held_steps=-1)),
+        (State, with_fields("state", rejected=2**63)),
+        (State, with_fields("state", leader=-2)),
+        (State, with_fields("state", held=np.array([-1], "<i8").tobytes())),
+        (Status, with_fields("status", tick=-1)),
+        (Status, with_fields("status", live=True)),
+        (Status, with_fields("status", rejected={"schema": "many"})),
+        (Status, with_fields("status", rejected={"schema": -3})),
+        (Status, with_fields("status", seconds=True)),
+        (AgentStats, with_fields("stats", readings=-1)),
+        (AgentStats, with_fields("stats", rejected={"x": [1]})),
+        (RunInfo, with_fields("info", robots=0)),
+        (RunInfo, with_fields("info", robots=2**40)),
+        (RunInfo, with_fields("info", ticks=-1)),
+        (RunInfo, with_fields("info", params={"d_max": "far"})),
+        (RunInfo, with_fields("info", params={"gain": -1.0})),
+        (RunInfo, with_fields("info", v=True)),
+    ],
+)
+def test_wrong_values_of_the_right_type_are_rejected(decoder, payload):
+    """Counts the monitor adds up, robots it lists and parameters agents steer with are checked
+    where they are decoded (a negative count or a string one crashed the monitor's summary)."""
+    with pytest.raises(WireError) as err:
+        decoder.decode(payload)
+    assert err.value.reason in (Rejection.SCHEMA, Rejection.VERSION)
+    tally("regressions", [err.value.reason])
+
+
+def test_keys_that_name_no_robot_of_the_run():
+    """A robot id of 5,000 digits made `keys.parse` raise (int() refuses it); 'r7' and 'r0007' are
+    not robot 7's key (r007): the world took commands on them that the monitor rejected."""
+    long = "r" + "1" * 5000
+    assert keys.parse(keys.command(RUN, long)).robot is None
+    claims = Claims(RUN, 32)
+    for rid in (long, "r7", "r0007", "r032"):
+        assert claims.update(keys.claim(RUN, rid, "a0"), True) is None
+        sample = (keys.command(RUN, rid), encode_command(0, np.zeros(2), "a0"))
+        assert reasons(Collector(RUN, 0, 2, claims).offer([sample])) == [Rejection.UNKNOWN_ROBOT]
+    tally("regressions", [Rejection.UNKNOWN_ROBOT] * 4, tried=5)
+
+
+def test_the_monitor_rejects_what_crashed_it_or_slipped_past_it():
+    """A claim on robot r999 and a state holding robot N or led by robot N raised IndexError; a
+    status of 2**40 live robots could not be recorded (uint32); stats on another agent's key, puts
+    on claim and info keys, and a reading of another tick went unchecked."""
+    monitor = Monitor(info_of(SCENARIO), clock=lambda: 7)
+    entries = monitor.on_claims([(keys.claim(RUN, "r999", "a0"), True), *CLAIMS])
+    entries += monitor.on_samples(CLEAN[:3])  # the status, the state of tick 0, the first reading
+    bad = [
+        (keys.state(RUN), State(1, np.zeros((N, 2)), 0, np.array([N])).encode()),
+        (keys.state(RUN), State(1, np.zeros((N, 2)), N).encode()),
+        (keys.status(RUN), Status("running", 0, TICKS, 2**40).encode()),
+        (keys.agent_stats(RUN, "b2"), AgentStats("a1", [], 0, 0, {}).encode()),
+        (keys.claim(RUN, "r000", "a1"), b""),
+        (keys.info(RUN), info_of(SCENARIO).encode()),
+        (keys.reading(RUN, "r001"), CLEAN[2][1].replace(b"\xa4tick\x00", b"\xa4tick\x01")),
+        (keys.command(RUN, "r001"), encode_command(0, np.ones(2), "b2")),
+    ]
+    entries += monitor.on_samples(bad)
+    recordable(entries)
+    assert monitor.rejections.total == len(bad) and monitor.owners == {i: "a1" for i in range(N)}
+    assert monitor.last_tick == 0 and not monitor.agents and monitor.claimants == {"a1"}
+    tally("regressions", monitor.rejections.counts.elements(), tried=len(bad) + 1)

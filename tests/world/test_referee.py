@@ -57,7 +57,7 @@ def test_rejects_unknown_robots_keys_and_garbage():
         col,
         (keys.command(RUN, "r099"), payload),
         (keys.command(RUN, "r000"), b"\x00\x01"),
-        ("tether/other/robot/r001/command", payload),
+        ("tether/other/robot/g0/r001/command", payload),
         (keys.state(RUN), payload),
     ) == [Rejection.UNKNOWN_ROBOT, Rejection.UNDECODABLE, Rejection.UNKNOWN_KEY, Rejection.UNKNOWN_KEY]
     assert col.held().tolist() == [0, 1, 2]
@@ -83,7 +83,7 @@ def test_smaller_agent_id_owns_a_contested_robot_and_leaving_releases_it():
     col = Collector(RUN, 0, 2, c)
     c.update(keys.claim(RUN, "r002", "a0"), False)
     c.update(keys.claim(RUN, "r002", "a2"), False)
-    col.forget(2)
+    col.claimed(2)
     assert c.owner(2) is None and c.live() == 2
     col.offer([sample(0), sample(1)])
     assert col.complete

@@ -11,7 +11,8 @@ import math
 import numpy as np
 from scipy.optimize import nnls
 
-from tether.law.kernel import by_segment, dots, flagged, norms
+from tether.compiled import compiled
+from tether.law.kernel import norms
 from tether.params import Params
 from tether.readings import Readings
 
@@ -25,33 +26,39 @@ must be for the screen to call it no corner without the least-distance program."
 WIDE_ITERATIONS = 24
 """Frank–Wolfe iterations of that screen (it only ever decides 'no corner', and only when sure)."""
 
-SCREEN_BATCH = 32
-"""Fewest undecided 3D readings for which the screen runs at all; it never changes an answer."""
-
 RESOLUTION = 2.5e-6
 """Radians within which of π the 3D apex reads as π (no open hemisphere, so no corner): the
 least-distance program stops at a residual of 1e-12, a hull about 1e-6 from the origin. Only a
 sensor with Δθ below this sees the difference, and it errs on the safe side (eq. 3 applies)."""
 
 
+@compiled
+def _apex_2d(offsets, rows):
+    apex = np.zeros(len(offsets) - 1)
+    for s in range(len(offsets) - 1):
+        lo, hi = offsets[s], offsets[s + 1]
+        if lo == hi:
+            continue
+        angles = np.empty(hi - lo)
+        pointless = False
+        for i in range(lo, hi):
+            pointless = pointless or (rows[i, 0] == 0.0 and rows[i, 1] == 0.0)
+            angles[i - lo] = math.atan2(rows[i, 1], rows[i, 0])
+        if pointless:
+            apex[s] = math.pi
+            continue
+        angles.sort()  # equal angles in any order: the gaps are the same
+        gap = 2.0 * math.pi - (angles[-1] - angles[0])
+        for i in range(1, len(angles)):
+            gap = max(gap, angles[i] - angles[i - 1])
+        apex[s] = 2.0 * math.pi - gap
+    return apex
+
+
 def apex_2d(readings: Readings, rows: np.ndarray) -> np.ndarray:
     """Per reading, 2π minus the largest circular gap of the sorted angles of its rows (π if a
     row has length 0; 0 for a reading with no rows). The angle of a row (x, y) is atan2(y, x)."""
-    apex = np.zeros(len(readings))
-    if not len(rows):
-        return apex
-    pointless = flagged(readings, (rows[:, 0] == 0.0) & (rows[:, 1] == 0.0))
-    angles = np.arctan2(rows[:, 1], rows[:, 0])
-    angles = angles[by_segment(readings, angles)]  # equal angles in any order: the gaps are the same
-    gaps = np.empty(len(rows))
-    gaps[:-1] = angles[1:] - angles[:-1]
-    filled = readings.filled
-    first = readings.starts[filled]
-    last = first + readings.counts[filled] - 1
-    gaps[last] = 2.0 * math.pi - (angles[last] - angles[first])
-    apex[filled] = 2.0 * math.pi - np.maximum.reduceat(gaps, first)
-    apex[pointless] = math.pi
-    return apex
+    return _apex_2d(readings.offsets, np.ascontiguousarray(rows, dtype=np.float64))
 
 
 def _ldp_cone(units: np.ndarray) -> float:
@@ -85,29 +92,37 @@ def cone_apex(rows: np.ndarray) -> float:
     return 2.0 * math.acos(min(cosine, 1.0))
 
 
-def _wide(units: np.ndarray, limit: float, iterations: int) -> np.ndarray:
-    """For each set of unit rows units[s] (S, M, 3), whether a convex combination p of them with
+@compiled
+def _screen(offsets, units, limit, iterations):
+    """Per segment with 2 rows or more, whether a convex combination p of its unit rows with
     |p| < limit was found (Frank–Wolfe with exact line search on min |p|² over their hull)."""
-    wide = np.zeros(len(units), dtype=bool)
+    wide = np.zeros(len(offsets) - 1, dtype=np.bool_)
     if limit <= 0.0:
         return wide
-    live = np.arange(len(units))
-    p = units.mean(axis=1)
-    for _ in range(iterations):
-        square = dots(p, p)
-        found = square < limit * limit
-        wide[live[found]] = True
-        products = (units[:, :, 0] * p[:, None, 0] + units[:, :, 1] * p[:, None, 1]) + units[:, :, 2] * p[:, None, 2]
-        k = np.argmin(products, axis=1)
-        pick = np.arange(len(live))
-        vertex = units[pick, k]
-        gap = square - products[pick, k]  # p·(p − vertex) ≥ 0; 0 at the hull's nearest point
-        going = ~found & (gap > 0.0)
-        if not going.any():
-            break
-        live, units, p, vertex, gap = live[going], units[going], p[going], vertex[going], gap[going]
-        step = p - vertex
-        p = p - np.minimum(1.0, gap / dots(step, step))[:, None] * step
+    for s in range(len(offsets) - 1):
+        lo, hi = offsets[s], offsets[s + 1]
+        if hi - lo < 2:
+            continue
+        p = np.zeros(3)
+        for i in range(lo, hi):
+            for k in range(3):
+                p[k] += units[i, k]
+        p /= hi - lo
+        for _ in range(iterations):
+            square = (p[0] * p[0] + p[1] * p[1]) + p[2] * p[2]
+            if square < limit * limit:
+                wide[s] = True
+                break
+            best, vertex = math.inf, lo
+            for i in range(lo, hi):
+                product = (units[i, 0] * p[0] + units[i, 1] * p[1]) + units[i, 2] * p[2]
+                if product < best:
+                    best, vertex = product, i
+            gap = square - best  # p·(p − vertex) ≥ 0; 0 at the hull's nearest point
+            if not gap > 0.0:
+                break
+            step = p - units[vertex]
+            p = p - min(1.0, gap / ((step[0] * step[0] + step[1] * step[1]) + step[2] * step[2])) * step
     return wide
 
 
@@ -118,26 +133,19 @@ def _corners_3d(readings: Readings, rows: np.ndarray, threshold: float) -> np.nd
     convex combination p with |p| < cos(threshold/2) − SCREEN_MARGIN is not: for every unit c,
     min_k c·û_k ≤ c·p ≤ |p|, so every cone holding them has half-angle above threshold/2 (the
     rounding in p and in the program's cosine is far below the margin). Frank–Wolfe iterations
-    over the reading's hull look for such a p (in batches of SCREEN_BATCH readings or more);
-    every other reading runs the least-distance program."""
+    over the reading's hull look for such a p; every other reading runs the least-distance program."""
     corner = np.zeros(len(readings), dtype=bool)
     if not len(rows):
         return corner
     lengths = norms(rows)
     zero = lengths == 0
     units = np.divide(rows, lengths[:, None], out=np.zeros_like(rows), where=~zero[:, None])
-    live = readings.filled & ~flagged(readings, zero)
+    pointless = np.zeros(len(readings), dtype=bool)
+    pointless[readings.owners[zero]] = True
+    live = readings.filled & ~pointless
     corner[live & (readings.counts == 1)] = True
-    several = np.flatnonzero(live & (readings.counts >= 2))
-    if not len(several):
-        return corner
-    wide = np.zeros(len(several), dtype=bool)
-    if len(several) >= SCREEN_BATCH:  # below that, the iterations cost more than the programs they save
-        counts = readings.counts[several]
-        columns = np.minimum(np.arange(int(counts.max()))[None, :], counts[:, None] - 1)  # pad with the last row
-        sets = units[readings.starts[several][:, None] + columns]
-        wide = _wide(sets, math.cos(threshold / 2.0) - SCREEN_MARGIN, WIDE_ITERATIONS)
-    for b in several[~wide]:
+    wide = _screen(readings.offsets, units, math.cos(threshold / 2.0) - SCREEN_MARGIN, WIDE_ITERATIONS)
+    for b in np.flatnonzero(live & (readings.counts >= 2) & ~wide):
         lo = readings.starts[b]
         corner[b] = cone_apex(rows[lo : lo + readings.counts[b]]) < threshold
     return corner

@@ -1,9 +1,8 @@
-"""The law's arithmetic on ragged rows (`tether.readings.Readings`): every computation is per
-reading (a segment of rows): a sort keyed by the segment first, sums and maxima by
-`np.add.reduceat` / `np.maximum.reduceat` over the segments' starts, and elementwise arithmetic.
-No value of one reading enters the arithmetic of another, and a segment's arithmetic does not
-depend on where it sits in the batch, so a robot's step is the same bit for bit whether it is
-steered alone or among thousands, in whatever grouping and order."""
+"""The law's arithmetic on ragged rows (`tether.readings.Readings`), compiled with numba: every
+computation is a loop over one reading's rows (a segment), in the reading's own canonical order,
+so no value of one reading enters the arithmetic of another and a robot's step is the same bit for
+bit whether it is steered alone or among thousands, in whatever grouping and order. Sums run over
+the rows in that order; there is no other implementation to differ from."""
 
 from __future__ import annotations
 
@@ -11,166 +10,192 @@ import math
 
 import numpy as np
 
+from tether.compiled import compiled
 from tether.params import Params
 from tether.readings import Readings
+
+JIT = dict(cache=True, nogil=True, error_model="numpy")  # (as tether.compiled)
 
 # ---------------------------------------------------------------- rows and segments
 
 
+@compiled
+def _norms(v):
+    out = np.empty(v.shape[0])
+    for i in range(v.shape[0]):
+        square = 0.0
+        for k in range(v.shape[1]):
+            square += v[i, k] * v[i, k]
+        out[i] = math.sqrt(square)
+    return out
+
+
 def norms(v: np.ndarray) -> np.ndarray:
     """Euclidean length of each row of v (N, dim), always as √((v₀² + v₁²) + v₂²)."""
-    square = v[:, 0] * v[:, 0]
-    for k in range(1, v.shape[1]):
-        square = square + v[:, k] * v[:, k]
-    return np.sqrt(square)
+    return _norms(np.ascontiguousarray(v, dtype=np.float64))
 
 
-def dots(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise dot products (a₀b₀ + a₁b₁) + a₂b₂."""
-    total = a[:, 0] * b[:, 0]
-    for k in range(1, a.shape[1]):
-        total = total + a[:, k] * b[:, k]
-    return total
+@compiled
+def _before(ranges, bearings, a, b):
+    """Whether row a sorts before row b: by range, then by each bearing."""
+    if ranges[a] != ranges[b]:
+        return ranges[a] < ranges[b]
+    for k in range(bearings.shape[1]):
+        if bearings[a, k] != bearings[b, k]:
+            return bearings[a, k] < bearings[b, k]
+    return False
 
 
-def segment_sum(readings: Readings, values: np.ndarray) -> np.ndarray:
-    """Per reading, the sum of its rows' values (T,): the first row plus the pairwise sum of the
-    others (numpy's reduce of the segment alone); 0 for a reading with no rows."""
-    total = len(readings.ranges)
-    if total and readings.filled.all():
-        return np.add.reduceat(values, readings.starts)
-    out = np.zeros(len(readings))
-    if total:
-        out[readings.filled] = np.add.reduceat(values, readings.starts[readings.filled])
-    return out
+@compiled
+def _canonical(offsets, ranges, bearings):
+    """The permutation sorting each segment's rows by range, then bearings (insertion sort: a
+    reading has tens of rows)."""
+    order = np.arange(len(ranges))
+    for s in range(len(offsets) - 1):
+        for i in range(offsets[s] + 1, offsets[s + 1]):
+            row = order[i]
+            j = i - 1
+            while j >= offsets[s] and _before(ranges, bearings, row, order[j]):
+                order[j + 1] = order[j]
+                j -= 1
+            order[j + 1] = row
+    return order
 
 
-def segment_max(readings: Readings, values: np.ndarray, empty: float) -> np.ndarray:
-    """Per reading, the maximum of its rows' values (T,); `empty` for a reading with no rows."""
-    total = len(readings.ranges)
-    if total and readings.filled.all():
-        return np.maximum.reduceat(values, readings.starts)
-    out = np.full(len(readings), empty, dtype=float)
-    if total:
-        out[readings.filled] = np.maximum.reduceat(values, readings.starts[readings.filled])
-    return out
+def canonical(readings: Readings) -> Readings:
+    """The readings with each one's rows sorted by range, then bearings: the order the law works
+    in, so a step never depends on the order in which a sensor lists its neighbours."""
+    if not len(readings.ranges):
+        return readings
+    order = _canonical(readings.offsets, readings.ranges, readings.bearings)
+    return Readings(
+        readings.dim,
+        readings.offsets,
+        readings.ranges[order],
+        readings.bearings[order],
+        readings.goals,
+        readings.leaders,
+    )
 
 
-def flagged(readings: Readings, rows: np.ndarray) -> np.ndarray:
-    """Per reading, whether any of its rows is set in the boolean rows (T,)."""
-    return np.bincount(readings.owners[rows], minlength=len(readings)) > 0
-
-
-def expand(readings: Readings, owners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For items owned by readings `owners` (C,): (item, row) index pairs joining each item to
-    every row of its own reading, items in order and rows in reading order."""
-    reps = readings.counts[owners]
-    total = int(reps.sum())
-    item = np.repeat(np.arange(len(owners)), reps)
-    first = np.cumsum(reps) - reps
-    row = np.repeat(readings.starts[owners] - first, reps) + np.arange(total)
-    return item, row
-
-
-def by_segment(readings: Readings, keys: np.ndarray) -> np.ndarray:
-    """A permutation sorting rows by reading, then by keys (T,); rows with equal keys in any order."""
-    order = np.argsort(keys)
-    owners = readings.owners
-    if len(readings) <= np.iinfo(np.int16).max:
-        owners = owners.astype(np.int16)
-    return order[np.argsort(owners[order], kind="stable")]
+@compiled
+def _units(bearings):
+    units = np.empty((bearings.shape[0], bearings.shape[1] + 1))
+    for i in range(bearings.shape[0]):
+        if bearings.shape[1] == 1:
+            units[i, 0] = math.cos(bearings[i, 0])
+            units[i, 1] = math.sin(bearings[i, 0])
+        else:
+            sine = math.sin(bearings[i, 1])
+            units[i, 0] = sine * math.cos(bearings[i, 0])
+            units[i, 1] = sine * math.sin(bearings[i, 0])
+            units[i, 2] = math.cos(bearings[i, 1])
+    return units
 
 
 def unit_directions(bearings: np.ndarray) -> np.ndarray:
     """Unit vectors of bearings (T, dim − 1): 2D (cos θ, sin θ); 3D (sin θ cos φ, sin θ sin φ,
     cos θ) from columns [azimuth φ, zenith θ]."""
-    units = np.empty((len(bearings), bearings.shape[1] + 1))
-    if bearings.shape[1] == 1:
-        theta = bearings[:, 0]
-        units[:, 0] = np.cos(theta)
-        units[:, 1] = np.sin(theta)
-        return units
-    phi, theta = bearings[:, 0], bearings[:, 1]
-    sine = np.sin(theta)
-    units[:, 0] = sine * np.cos(phi)
-    units[:, 1] = sine * np.sin(phi)
-    units[:, 2] = np.cos(theta)
-    return units
-
-
-def canonical(readings: Readings) -> Readings:
-    """The readings with each one's rows sorted by range, then bearings: the order the law works
-    in, so a step never depends on the order in which a sensor lists its neighbours. When no two
-    rows of a reading share a range the order is unique, and a sort by range then a stable sort
-    by reading finds it; otherwise a full lexsort decides."""
-    if not len(readings.ranges):
-        return readings
-    ranges, bearings, owners = readings.ranges, readings.bearings, readings.owners
-    order = by_segment(readings, ranges)
-    ordered, mine = ranges[order], owners[order]
-    if ((ordered[1:] == ordered[:-1]) & (mine[1:] == mine[:-1])).any():
-        order = np.lexsort(tuple(bearings.T[::-1]) + (ranges, owners))
-    return Readings(readings.dim, readings.offsets, ranges[order], bearings[order], readings.goals, readings.leaders)
+    return _units(np.ascontiguousarray(bearings, dtype=np.float64))
 
 
 # ---------------------------------------------------------------- desired steps
 
 
+@compiled
+def _limit(v, length):
+    out = v.copy()
+    for i in range(v.shape[0]):
+        square = 0.0
+        for k in range(v.shape[1]):
+            square += v[i, k] * v[i, k]
+        norm = math.sqrt(square)
+        cap = length[i]
+        if not norm > cap:
+            continue
+        if cap <= 0.0:
+            out[i, :] = 0.0
+            continue
+        scale = cap / norm
+        for k in range(v.shape[1]):
+            out[i, k] = v[i, k] * scale
+        while True:  # never longer than `cap` after rounding
+            square = 0.0
+            for k in range(v.shape[1]):
+                square += out[i, k] * out[i, k]
+            if not math.sqrt(square) > cap:
+                break
+            for k in range(v.shape[1]):
+                out[i, k] *= 1.0 - 2.0**-52
+    return out
+
+
 def limit(v: np.ndarray, length) -> np.ndarray:
     """Each row of v (N, dim) scaled down to its `length` (N,) or scalar if longer, never longer
     than it after rounding."""
-    v = np.array(v, dtype=float)
-    length = np.full(len(v), float(length)) if np.ndim(length) == 0 else np.asarray(length, dtype=float)
-    norm = norms(v) if len(v) else np.zeros(0)
-    over = norm > length
-    if not over.any():
-        return v
-    stop = over & (length <= 0.0)
-    v[stop] = 0.0
-    scaled = np.flatnonzero(over & ~stop)
-    if len(scaled):
-        cap = length[scaled]
-        out = v[scaled] * (cap / norm[scaled])[:, None]
-        while True:
-            long = norms(out) > cap
-            if not long.any():
-                break
-            out[long] = out[long] * (1.0 - 2.0**-52)
-        v[scaled] = out
-    return v
+    v = np.ascontiguousarray(v, dtype=np.float64)
+    caps = np.full(len(v), float(length)) if np.ndim(length) == 0 else np.ascontiguousarray(length, dtype=np.float64)
+    return _limit(v, caps)
+
+
+@compiled
+def _leader_steps(goals, speed):
+    out = np.zeros_like(goals)
+    for i in range(goals.shape[0]):
+        square = 0.0
+        for k in range(goals.shape[1]):
+            square += goals[i, k] * goals[i, k]
+        length = math.sqrt(square)
+        if length != 0.0:
+            for k in range(goals.shape[1]):
+                out[i, k] = speed * goals[i, k] / length
+    return out
 
 
 def leader_steps(goals: np.ndarray, params: Params) -> np.ndarray:
     """The leader's desired step for each goal row (§III, rule 2): leader_speed · ĝ (zero for a zero goal)."""
-    out = np.zeros_like(goals)
-    length = norms(goals) if len(goals) else np.zeros(0)
-    moving = length != 0.0
-    if moving.any():
-        out[moving] = params.leader_speed * goals[moving] / length[moving, None]
+    return _leader_steps(np.ascontiguousarray(goals, dtype=np.float64), params.leader_speed)
+
+
+@compiled
+def _gradient(offsets, ranges, units, d0, gain):
+    out = np.zeros((len(offsets) - 1, units.shape[1]))
+    for s in range(len(offsets) - 1):
+        for i in range(offsets[s], offsets[s + 1]):
+            weight = ranges[i] - d0
+            for k in range(units.shape[1]):
+                out[s, k] += weight * units[i, k]
+        for k in range(units.shape[1]):
+            out[s, k] *= 2.0 * gain
     return out
 
 
 def gradient(readings: Readings, units: np.ndarray, params: Params) -> np.ndarray:
-    """Eq. 14 per reading: v = 2γ Σ_k (r̂_k − d0) û_k."""
-    weights = readings.ranges - params.d0
-    total = np.empty((len(readings), units.shape[1]))
-    for k in range(units.shape[1]):
-        total[:, k] = segment_sum(readings, weights * units[:, k])
-    return 2.0 * params.gain * total
+    """Eq. 14 per reading: v = 2γ Σ_k (r̂_k − d0) û_k (the sum in the reading's canonical order)."""
+    return _gradient(readings.offsets, readings.ranges, units, params.d0, params.gain)
 
 
 # ---------------------------------------------------------------- bounds
 
 
-def eq3(readings: Readings, params: Params) -> np.ndarray:
-    """Eq. 3 per reading: max(0, (d_m − max_k r̂_k)/2 − margin); d_m/2 when nothing is in range."""
-    if len(readings.ranges) and readings.filled.all():
-        return np.maximum(0.0, (params.d_m - segment_max(readings, readings.ranges, 0.0)) / 2.0 - params.margin)
-    out = np.full(len(readings), params.d_m / 2.0)
-    if len(readings.ranges):
-        farthest = segment_max(readings, readings.ranges, 0.0)[readings.filled]
-        out[readings.filled] = np.maximum(0.0, (params.d_m - farthest) / 2.0 - params.margin)
+@compiled
+def _eq3(offsets, ranges, kept, d_m, margin):
+    """Eq. 3 per segment over its kept rows; d_m/2 with none."""
+    out = np.empty(len(offsets) - 1)
+    for s in range(len(offsets) - 1):
+        farthest, any_row = 0.0, False
+        for i in range(offsets[s], offsets[s + 1]):
+            if kept[i] and (not any_row or ranges[i] > farthest):
+                farthest, any_row = ranges[i], True
+        out[s] = max(0.0, (d_m - farthest) / 2.0 - margin) if any_row else d_m / 2.0
     return out
+
+
+def eq3(readings: Readings, params: Params, kept: np.ndarray | None = None) -> np.ndarray:
+    """Eq. 3 per reading: max(0, (d_m − max_k r̂_k)/2 − margin) over its rows (or its `kept`
+    rows); d_m/2 when there is none."""
+    kept = np.ones(len(readings.ranges), dtype=np.bool_) if kept is None else kept
+    return _eq3(readings.offsets, readings.ranges, kept, params.d_m, params.margin)
 
 
 def chord(dim: int, angle_error: float) -> float:
@@ -196,55 +221,115 @@ def safe_radii(ranges: np.ndarray, params: Params, dim: int) -> tuple[np.ndarray
     return ball, disk
 
 
-def safe_lengths(readings: Readings, v: np.ndarray, x: np.ndarray, params: Params) -> np.ndarray:
-    """Per reading, the largest s in [0, |v|] such that s·v/|v| is admissible for every neighbour
-    (ball or disk, docs/safe-bound.md). Along the ray a neighbour admits s ∈ [0, b_k] ∪ [lo_k, hi_k],
-    so the admissible set is a finite union of closed intervals whose maximum is |v| or an upper end
-    b_k / hi_k: every candidate is tested against every neighbour of its own reading, and the
-    largest admissible one is kept (0 always is)."""
-    out = np.zeros(len(readings))
-    if not len(readings.ranges):
-        return out
-    length = norms(v)
-    active = (length > 0.0) & readings.filled
-    if not active.any():
-        return out
-    owners = readings.owners
-    w = np.zeros_like(v)
-    w[active] = v[active] / length[active, None]
-    ball, disk = safe_radii(readings.ranges, params, readings.dim)
-    centre = x / 2.0
-    ahead = w[owners]
-    along = dots(centre, ahead)
-    across = centre - along[:, None] * ahead
-    reach = disk * disk - dots(across, across)
-    chords = (disk >= 0.0) & (reach >= 0.0)
-    root = np.sqrt(np.where(chords, reach, 0.0))
-    lo = np.where(chords, along - root, math.inf)
-    hi = np.where(chords, along + root, -math.inf)
-    mine = active[owners]
-    candidates = np.concatenate([np.flatnonzero(active), owners[mine], owners[mine]])
-    values = np.concatenate([length[active], ball[mine], hi[mine]])
-    keep = (values >= 0.0) & (values <= length[candidates])
-    candidates, values = candidates[keep], values[keep]
-    item, row = expand(readings, candidates)
-    candidate = values[item]
-    inside = (candidate <= ball[row]) | ((candidate >= lo[row]) & (candidate <= hi[row]))
-    admitted = np.bincount(item[~inside], minlength=len(values)) == 0
-    np.maximum.at(out, candidates[admitted], values[admitted])
+@compiled
+def _safe_lengths(offsets, v, x, ball, disk, kept):
+    """Per segment, the largest s in [0, |v|] with s·v/|v| admissible for every kept row: along
+    the ray row k admits [0, ball_k] ∪ [lo_k, hi_k] (the chord of its disk), so the answer is |v|
+    or some ball_k or hi_k, whichever is largest among the candidates every kept row admits."""
+    out = np.zeros(len(offsets) - 1)
+    dim = v.shape[1]
+    for s in range(len(offsets) - 1):
+        lo, hi = offsets[s], offsets[s + 1]
+        square = 0.0
+        for k in range(dim):
+            square += v[s, k] * v[s, k]
+        length = math.sqrt(square)
+        if length == 0.0 or lo == hi:
+            continue
+        w = v[s] / length
+        near = np.full(hi - lo, math.inf)
+        far = np.full(hi - lo, -math.inf)
+        for i in range(lo, hi):
+            along = 0.0
+            for k in range(dim):
+                along += x[i, k] / 2.0 * w[k]
+            across = 0.0
+            for k in range(dim):
+                d = x[i, k] / 2.0 - along * w[k]
+                across += d * d
+            reach = disk[i] * disk[i] - across
+            if disk[i] >= 0.0 and reach >= 0.0:
+                root = math.sqrt(reach)
+                near[i - lo], far[i - lo] = along - root, along + root
+        best = 0.0
+        for c in range(-1, 2 * (hi - lo)):  # candidates: |v|, then each row's ball_k and hi_k
+            if c < 0:
+                value = length
+            elif not kept[lo + c // 2]:
+                continue
+            else:
+                value = ball[lo + c // 2] if c % 2 == 0 else far[c // 2]
+            if not (0.0 <= value <= length) or value <= best:
+                continue
+            admitted = True
+            for i in range(lo, hi):
+                if kept[i] and not (value <= ball[i] or near[i - lo] <= value <= far[i - lo]):
+                    admitted = False
+                    break
+            if admitted:
+                best = value
+        out[s] = best
     return out
 
 
-def safe_admits(readings: Readings, x: np.ndarray, steps: np.ndarray, params: Params, tolerance: float) -> np.ndarray:
-    """Per reading, whether its step lies, for every neighbour k, in the ball |v| ≤ ball_k or the
-    disk |v − x̂_k/2| ≤ disk_k (`safe_radii`), each with `tolerance`; with no neighbour, a follower
-    must stay still and a leader obeys d_m/2 (eq. 3)."""
-    length = norms(steps) if len(steps) else np.zeros(0)
+def safe_lengths(
+    readings: Readings, v: np.ndarray, x: np.ndarray, params: Params, kept: np.ndarray | None = None
+) -> np.ndarray:
+    """Per reading, the largest s in [0, |v|] such that s·v/|v| is admissible for every neighbour
+    (or every `kept` one): the ball or the disk (docs/safe-bound.md). Along the ray a neighbour
+    admits s ∈ [0, b_k] ∪ [lo_k, hi_k], so the largest admissible length is |v| or an upper end
+    b_k / hi_k: every candidate is tested against every neighbour of its own reading (0 always is)."""
     ball, disk = safe_radii(readings.ranges, params, readings.dim)
-    off = norms(steps[readings.owners] - x / 2.0) if len(x) else np.zeros(0)
-    fails = ~((length[readings.owners] <= ball + tolerance) | (off <= disk + tolerance))
-    ok = ~flagged(readings, fails)
-    empty = ~readings.filled
-    alone = np.where(readings.leaders, params.d_m / 2.0, 0.0)
-    ok[empty] = length[empty] <= alone[empty] + tolerance
-    return ok
+    kept = np.ones(len(readings.ranges), dtype=np.bool_) if kept is None else kept
+    return _safe_lengths(readings.offsets, np.ascontiguousarray(v, dtype=np.float64), x, ball, disk, kept)
+
+
+@compiled
+def _safe_admits(offsets, leaders, x, steps, ball, disk, kept, alone_leader, tolerance):
+    out = np.ones(len(offsets) - 1, dtype=np.bool_)
+    for s in range(len(offsets) - 1):
+        length = 0.0
+        for k in range(steps.shape[1]):
+            length += steps[s, k] * steps[s, k]
+        length = math.sqrt(length)
+        lo, hi = offsets[s], offsets[s + 1]
+        if lo == hi:
+            out[s] = length <= (alone_leader if leaders[s] else 0.0) + tolerance
+            continue
+        for i in range(lo, hi):
+            if not kept[i] or length <= ball[i] + tolerance:
+                continue
+            off = 0.0
+            for k in range(steps.shape[1]):
+                d = steps[s, k] - x[i, k] / 2.0
+                off += d * d
+            if not math.sqrt(off) <= disk[i] + tolerance:
+                out[s] = False
+                break
+    return out
+
+
+def safe_admits(
+    readings: Readings,
+    x: np.ndarray,
+    steps: np.ndarray,
+    params: Params,
+    tolerance: float,
+    kept: np.ndarray | None = None,
+) -> np.ndarray:
+    """Per reading, whether its step lies, for every neighbour k (or every `kept` one), in the ball
+    |v| ≤ ball_k or the disk |v − x̂_k/2| ≤ disk_k (`safe_radii`), each with `tolerance`; with no
+    neighbour, a follower must stay still and a leader obeys d_m/2 (eq. 3)."""
+    ball, disk = safe_radii(readings.ranges, params, readings.dim)
+    kept = np.ones(len(readings.ranges), dtype=np.bool_) if kept is None else kept
+    return _safe_admits(
+        readings.offsets,
+        readings.leaders,
+        x,
+        np.ascontiguousarray(steps, dtype=np.float64),
+        ball,
+        disk,
+        kept,
+        params.d_m / 2.0,
+        tolerance,
+    )

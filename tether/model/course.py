@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from tether.geometry import length
+
 REACH = 2.0
 """Default distance (world units) within which the leader has reached its target."""
 
@@ -127,19 +129,21 @@ def scheduled_target(course: Course, tick: int) -> np.ndarray | None:
 
 def reflect(arena: np.ndarray, position, heading, step: float) -> np.ndarray:
     """Mirror the heading's component normal to each wall that the leader is beyond, or would
-    cross with a step of length `step`, when that component points outward."""
-    x = np.asarray(position, dtype=float)
-    h = np.array(heading, dtype=float)
-    ahead = x + step * h
-    low, high = arena[:, 0], arena[:, 1]
-    out = ((h < 0) & ((x < low) | (ahead < low))) | ((h > 0) & ((x > high) | (ahead > high)))
-    h[out] = -h[out]
-    return h
+    cross with a step of length `step`, when that component points outward. (In Python floats:
+    the same float64 operations as numpy's on arrays, without their overhead.)"""
+    x = np.asarray(position, dtype=float).tolist()
+    h = np.array(heading, dtype=float).tolist()
+    step = float(step)
+    for k, (low, high) in enumerate(np.asarray(arena, dtype=float).tolist()):
+        ahead = x[k] + step * h[k]
+        if (h[k] < 0 and (x[k] < low or ahead < low)) or (h[k] > 0 and (x[k] > high or ahead > high)):
+            h[k] = -h[k]
+    return np.array(h)
 
 
 def arrived(position, target: np.ndarray | None, reach: float) -> bool:
     """Whether a leader at `position` is within `reach` of `target` (never, without a target)."""
-    return target is not None and float(np.linalg.norm(np.asarray(position, dtype=float) - target)) <= reach
+    return target is not None and length(np.asarray(position, dtype=float) - target) <= reach
 
 
 def reached(course: Course, position, target: np.ndarray | None) -> bool:
@@ -152,7 +156,7 @@ def toward(course: Course, position, target: np.ndarray) -> np.ndarray:
     if reached(course, position, target):
         return np.zeros(len(target))
     gap = target - np.asarray(position, dtype=float)
-    return gap / float(np.linalg.norm(gap))
+    return gap / length(gap)
 
 
 def next_heading(

@@ -4,12 +4,14 @@ in the sensing robot's own body frame, in shuffled order, with no identities."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from tether import geometry
+from tether.compiled import compiled
 from tether.params import Params
 from tether.readings import Readings
 
@@ -25,13 +27,22 @@ def body_frames(robots: int, dim: int, kind: str, rng: np.random.Generator) -> n
     return Rotation.random(robots, random_state=rng).as_matrix()
 
 
+@compiled
+def _to_body(frames, vectors):
+    out = np.empty(vectors.shape)
+    for p in range(vectors.shape[0]):
+        for k in range(vectors.shape[1]):
+            value = frames[p, 0, k] * vectors[p, 0]
+            for i in range(1, vectors.shape[1]):
+                value += frames[p, i, k] * vectors[p, i]
+            out[p, k] = value
+    return out
+
+
 def to_body(frames: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     """World-frame vectors (P, dim) into the body frames (P, dim, dim): Rᵀ w, summed row by row
-    (the same float64 as einsum's "pij,pi->pj", with less overhead on a tick's readings)."""
-    out = frames[:, 0, :] * vectors[:, 0:1]
-    for i in range(1, vectors.shape[1]):
-        out += frames[:, i, :] * vectors[:, i : i + 1]
-    return out
+    (the same float64 as einsum's "pij,pi->pj", and as the sensing kernel's)."""
+    return _to_body(np.ascontiguousarray(frames, dtype=np.float64), np.ascontiguousarray(vectors, dtype=np.float64))
 
 
 def to_world(frames: np.ndarray, vectors: np.ndarray) -> np.ndarray:
@@ -59,6 +70,86 @@ def errors(rng: np.random.Generator, bound: float, shape, noise: str) -> np.ndar
     return rng.uniform(-bound, bound, shape)
 
 
+@compiled
+def _increasing(values, lo, hi):
+    increasing = True
+    for a in range(lo + 1, hi):
+        increasing &= values[a - 1] <= values[a]
+    return increasing
+
+
+@compiled
+def _sense(positions, frames, pairs, range_errors, angle_errors, draws):
+    """All of observe's arithmetic but the angles' arccos and atan2, which stay numpy's (its SIMD
+    results and libm's, numba's, differ in the last bit). Row r of the links' directed pairs
+    (src, dst) sorted by (src, dst) takes range_errors[r], angle_errors[r] and draws[r]; each
+    robot's rows are then sorted by src + draw in float64: numpy's argsort(src + draws, "stable")
+    exactly (by draw; equal sums in row order). Returns each robot's first row and, in that order,
+    (dim + 1, rows) values: the range max(0, ‖v‖ + e_r) of v = R_srcᵀ(x_dst − x_src), v₀, v₁ and in
+    3D the zenith's cosine clip(v₂ / max(‖v‖, 1e-300), −1, 1) (to_body's, kernel.norms's and
+    numpy's float64 operations, in their order); and the angle errors. None if a pair names a
+    robot out of range."""
+    robots, dim = positions.shape
+    links, rows = pairs.shape[0], 2 * pairs.shape[0]
+    offsets = np.zeros(robots + 1, dtype=np.int64)
+    for p in range(links):
+        for side in range(2):
+            i = pairs[p, side]
+            if i < 0 or i >= robots:
+                return None
+            offsets[i + 1] += 1
+    for i in range(robots):
+        offsets[i + 1] += offsets[i]
+    dst, fill = np.empty(rows, dtype=np.int64), offsets[:-1].copy()
+    for p in range(links):  # a link (i, j): row i→j and row j→i
+        i, j = pairs[p, 0], pairs[p, 1]
+        dst[fill[i]] = j
+        fill[i] += 1
+        dst[fill[j]] = i
+        fill[j] += 1
+    keys, order = np.empty(rows), np.arange(rows)
+    for i in range(robots):
+        lo, hi = offsets[i], offsets[i + 1]
+        if not _increasing(dst, lo, hi):  # sorted already when the pairs are, as links() gives them
+            dst[lo:hi] = np.sort(dst[lo:hi])
+        for row in range(lo, hi):
+            keys[row] = float(i) + draws[row]
+        if hi - lo > 32:
+            order[lo:hi] = lo + np.argsort(keys[lo:hi], kind="mergesort")  # stable
+            continue
+        for a in range(lo, hi):  # a row's place: the rows before it (branch-free, 2× an insertion sort)
+            key, place = keys[a], lo
+            for b in range(lo, a):
+                place += keys[b] <= key
+            for b in range(a + 1, hi):
+                place += keys[b] < key
+            order[place] = a
+    values, angles = np.empty((dim + 1, rows)), np.empty((rows, dim - 1))  # one array: fewer to box
+    for i in range(robots):
+        for a in range(offsets[i], offsets[i + 1]):
+            row = order[a]
+            j = dst[row]
+            d0, d1 = positions[j, 0] - positions[i, 0], positions[j, 1] - positions[i, 1]
+            if dim == 2:  # unrolled: loops over the axes here cost 2× the kernel
+                v0 = frames[i, 0, 0] * d0 + frames[i, 1, 0] * d1
+                v1 = frames[i, 0, 1] * d0 + frames[i, 1, 1] * d1
+                norm = math.sqrt(v0 * v0 + v1 * v1)
+                angles[a, 0] = angle_errors[row, 0]
+            else:
+                d2 = positions[j, 2] - positions[i, 2]
+                v0 = (frames[i, 0, 0] * d0 + frames[i, 1, 0] * d1) + frames[i, 2, 0] * d2
+                v1 = (frames[i, 0, 1] * d0 + frames[i, 1, 1] * d1) + frames[i, 2, 1] * d2
+                v2 = (frames[i, 0, 2] * d0 + frames[i, 1, 2] * d1) + frames[i, 2, 2] * d2
+                norm = math.sqrt((v0 * v0 + v1 * v1) + v2 * v2)
+                c = v2 / (1e-300 if norm < 1e-300 else norm)  # np.maximum's, NaN kept
+                values[3, a] = -1.0 if c < -1.0 else 1.0 if c > 1.0 else c  # np.clip's, NaN kept
+                angles[a, 0], angles[a, 1] = angle_errors[row, 0], angle_errors[row, 1]
+            value = norm + range_errors[row]
+            values[0, a] = 0.0 if value < 0.0 else value  # np.maximum(0.0, ·), NaN kept
+            values[1, a], values[2, a] = v0, v1
+    return offsets, values, angles
+
+
 def observe(
     positions: np.ndarray,
     frames: np.ndarray,
@@ -69,32 +160,34 @@ def observe(
     goals: np.ndarray | None = None,
     leaders: np.ndarray | None = None,
 ) -> Observation:
-    """Readings of every robot from the true positions (`pairs`: the links, if already known);
-    `goals` (N, dim) where `leaders` (N,) are set."""
+    """Readings of every robot from the true positions (`pairs`: the links, if already known,
+    in any order); `goals` (N, dim) where `leaders` (N,) are set. Rows are the links' directed
+    pairs sorted by (src, dst); `rng` draws, in this order, a range error per row, the angle errors
+    per row (side by side in 3D), and a uniform [0, 1) per row, by which each robot's rows are
+    shuffled (sorted by src + draw, stably). Angles: 2D atan2(v₁, v₀); 3D azimuth atan2(v₁, v₀)
+    and zenith arccos(v₂ / ‖v‖), v the body-frame relative position."""
     robots, dim = positions.shape
+    if dim not in (2, 3):
+        raise ValueError(f"sensing is 2D or 3D, not {dim}D")
     if pairs is None:
         pairs = geometry.links(positions, params.d_max)
-    src = np.concatenate([pairs[:, 0], pairs[:, 1]])
-    dst = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    canonical = np.argsort(src * robots + dst, kind="stable")  # by (src, dst): the codes are unique
-    src, dst = src[canonical], dst[canonical]
-    rel = to_body(frames.take(src, axis=0), positions.take(dst, axis=0) - positions.take(src, axis=0))
-    true_range = rel[:, 0] * rel[:, 0]  # np.linalg.norm's own sum, in its order, without its overhead
-    for i in range(1, dim):
-        true_range += rel[:, i] * rel[:, i]
-    true_range = np.sqrt(true_range)
-    ranges = np.maximum(0.0, true_range + errors(rng, params.range_error, len(src), noise))
-    if dim == 2:
-        angles = np.arctan2(rel[:, 1], rel[:, 0])[:, None]
-    else:
-        zenith = np.arccos(np.clip(rel[:, 2] / np.maximum(true_range, 1e-300), -1.0, 1.0))
-        angles = np.stack([np.arctan2(rel[:, 1], rel[:, 0]), zenith], axis=1)
-    angles = angles + errors(rng, params.angle_error, angles.shape, noise)
-    shuffled = np.argsort(src + rng.random(len(src)), kind="stable")  # each robot's rows in random
-    #   order: lexsort((draws, src))'s, as src is sorted and each draw is in [0, 1) (a sum rounded up
-    #   to src + 1 ties, and stays in its robot's rows: the sort is stable)
-    offsets = np.zeros(robots + 1, dtype=np.int64)
-    np.cumsum(np.bincount(src, minlength=robots), out=offsets[1:])
+    count = 2 * len(pairs)
+    range_errors = errors(rng, params.range_error, count, noise)
+    angle_errors = errors(rng, params.angle_error, (count, dim - 1), noise)
+    sensed = _sense(
+        np.ascontiguousarray(positions, dtype=np.float64),
+        np.ascontiguousarray(frames, dtype=np.float64),
+        np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2),
+        range_errors,
+        angle_errors,
+        rng.random(count),
+    )
+    if sensed is None:
+        raise ValueError(f"links name robots outside 0..{robots - 1}")
+    offsets, values, bearings = sensed  # the angle errors, to which the angles are added
+    bearings[:, 0] += np.arctan2(values[2], values[1])
+    if dim == 3:
+        bearings[:, 1] += np.arccos(values[3])
     goals = np.zeros((robots, dim)) if goals is None else goals
     leaders = np.zeros(robots, dtype=bool) if leaders is None else leaders
-    return Observation(Readings(dim, offsets, ranges[shuffled], angles[shuffled], goals, leaders), pairs)
+    return Observation(Readings(dim, offsets, values[0], bearings, goals, leaders), pairs)

@@ -71,8 +71,9 @@ def retarget(world: Setup, state: WorldState, target: np.ndarray) -> WorldState:
     return WorldState(state.tick, state.positions, heading, target)
 
 
-def observation(world: Setup, state: WorldState) -> Observation:
-    """Every robot's reading of this tick; the leader's alone carries its goal in body frame."""
+def observation(world: Setup, state: WorldState, pairs: np.ndarray | None = None) -> Observation:
+    """Every robot's reading of this tick; the leader's alone carries its goal in body frame.
+    `pairs`: the links of `state.positions` if known already (`tether.geometry.links`'s)."""
     robots, dim = state.positions.shape
     goals, leaders = np.zeros((robots, dim)), np.zeros(robots, dtype=bool)
     if world.leader is not None and state.heading is not None:
@@ -83,6 +84,7 @@ def observation(world: Setup, state: WorldState) -> Observation:
         world.frames,
         world.params,
         streams.sensing(world.seed, state.tick),
+        pairs=pairs,
         noise=world.noise,
         goals=goals,
         leaders=leaders,

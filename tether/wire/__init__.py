@@ -4,7 +4,15 @@ from tether.wire import keys
 from tether.wire.codec import VERSION, Rejection
 from tether.wire.messages import AgentStats, RunInfo, State, Status, Target, TargetChange
 from tether.wire.rejections import Rejections
-from tether.wire.robots import CommandsIn, ReadingsIn, decode_commands, decode_readings, encode_command, encode_readings
+from tether.wire.robots import (
+    CommandsIn,
+    ReadingsIn,
+    decode_commands,
+    decode_readings,
+    encode_command,
+    encode_commands,
+    encode_readings,
+)
 
 __all__ = [
     "VERSION",
@@ -21,6 +29,7 @@ __all__ = [
     "decode_commands",
     "decode_readings",
     "encode_command",
+    "encode_commands",
     "encode_readings",
     "keys",
 ]

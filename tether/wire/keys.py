@@ -1,9 +1,14 @@
 """Every zenoh key expression of a run, built and parsed here alone.
 
 Keys are grouped by the role that writes them, so router ACL rules can separate roles: the world
-puts `robot/*/reading` and `world/**`, agents put `robot/*/command` and `agent/**` and declare
-the `robot/*/claim/*` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
+puts `robot/**/reading` and `world/**`, agents put `robot/**/command` and `agent/**` and declare
+the `robot/**/claim/*` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
 live view, puts `monitor/*/target`.
+
+A robot's keys sit in its group of GROUP robots, `robot/g<index // GROUP>/<rid>/...`: zenoh's cost
+to declare a key grows with its siblings, so ten thousand robots in groups of 256 declare their
+keys several times faster than side by side, and an agent subscribes to a group's readings with
+one wildcard (`group_readings`) instead of one subscriber per robot.
 """
 
 from __future__ import annotations
@@ -16,7 +21,9 @@ _NAME = re.compile(r"^[A-Za-z0-9_\-]{1,64}$")
 _ROBOT = re.compile(r"^r(\d{1,18})$")  # a longer id names no robot (int() of 5,000 digits raises)
 
 READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS = "reading", "command", "claim", "state", "status", "info", "stats"
-MONITOR, TARGET, RETARGET = "monitor", "target", "retarget"
+MONITOR, TARGET, RETARGET, ALIVE, ADOPTER = "monitor", "target", "retarget", "alive", "adopt"
+GROUP = 256
+"""Robots per key group (measured in bench/micro.py's `declarations`)."""
 
 
 def check_name(name: str, what: str = "run name") -> str:
@@ -36,25 +43,50 @@ def robot_index(rid_: str) -> int | None:
     return int(m.group(1)) if m else None
 
 
+def group(rid_: str) -> str:
+    """The key group of robot `rid_` ('g19' for 'r05000'); robot ids that name no robot index
+    ('r7x') sit in group 'g' (they name no key of the contract either)."""
+    index = robot_index(rid_)
+    return "g" if index is None else f"g{index // GROUP}"
+
+
+def _robot(run: str, rid_: str) -> str:
+    return f"{ROOT}/{run}/robot/{group(rid_)}/{rid_}"
+
+
 def reading(run: str, rid_: str) -> str:
-    return f"{ROOT}/{run}/robot/{rid_}/reading"
+    return f"{_robot(run, rid_)}/reading"
 
 
 def command(run: str, rid_: str) -> str:
-    return f"{ROOT}/{run}/robot/{rid_}/command"
+    return f"{_robot(run, rid_)}/command"
 
 
 def claim(run: str, rid_: str, agent: str) -> str:
     """Liveliness token an agent holds while it steers robot `rid_`."""
-    return f"{ROOT}/{run}/robot/{rid_}/claim/{agent}"
+    return f"{_robot(run, rid_)}/claim/{agent}"
 
 
-def claims(run: str, rid_: str = "*") -> str:
-    return f"{ROOT}/{run}/robot/{rid_}/claim/*"
+def claims(run: str) -> str:
+    return f"{ROOT}/{run}/robot/*/*/claim/*"
 
 
 def commands(run: str) -> str:
-    return f"{ROOT}/{run}/robot/*/command"
+    return f"{ROOT}/{run}/robot/*/*/command"
+
+
+def group_readings(run: str, name: str) -> str:
+    """The readings of every robot of key group `name` (see `group`)."""
+    return f"{ROOT}/{run}/robot/{name}/*/reading"
+
+
+def adopter(run: str, agent: str) -> str:
+    """Liveliness token an adopting agent holds: it takes a share of the robots no one steers."""
+    return f"{ROOT}/{run}/agent/{agent}/{ADOPTER}"
+
+
+def adopters(run: str) -> str:
+    return f"{ROOT}/{run}/agent/*/{ADOPTER}"
 
 
 def state(run: str) -> str:
@@ -94,8 +126,9 @@ def everything(run: str) -> str:
 
 class Key(NamedTuple):
     """A concrete key of a run: its `kind` (READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS,
-    MONITOR), the robot id and index of a robot key, the agent of a claim or stats key, the
-    monitor's name of a monitor key."""
+    MONITOR, TARGET, RETARGET, ADOPTER, "world" for its liveliness token), the robot id and
+    index of a robot key, the agent of a claim, stats or agent key, the monitor's name of a
+    monitor key."""
 
     run: str
     kind: str
@@ -109,22 +142,29 @@ def parse(key: str) -> Key | None:
     parts = str(key).split("/")
     if len(parts) < 4 or parts[0] != ROOT:
         return None
-    run, group = parts[1], parts[2]
-    if group == "robot" and len(parts) == 5 and parts[4] in (READING, COMMAND):
-        return Key(run, parts[4], parts[3], robot_index(parts[3]))
-    if group == "robot" and len(parts) == 6 and parts[4] == CLAIM:
-        return Key(run, CLAIM, parts[3], robot_index(parts[3]), parts[5])
-    if group == "world" and len(parts) == 4 and parts[3] in (STATE, STATUS, INFO):
+    run, branch = parts[1], parts[2]
+    if branch == "robot":
+        if len(parts) < 6 or parts[3] != group(parts[4]):
+            return None  # (a robot id in another's group names no key of the contract)
+        if len(parts) == 6 and parts[5] in (READING, COMMAND):
+            return Key(run, parts[5], parts[4], robot_index(parts[4]))
+        if len(parts) == 7 and parts[5] == CLAIM:
+            return Key(run, CLAIM, parts[4], robot_index(parts[4]), parts[6])
+        return None
+    group_ = branch
+    if group_ == "world" and len(parts) == 4 and parts[3] in (STATE, STATUS, INFO):
         return Key(run, parts[3])
-    if group == "world" and len(parts) == 4 and parts[3] == TARGET:
+    if group_ == "world" and len(parts) == 4 and parts[3] == TARGET:
         return Key(run, RETARGET)
-    if group == "world" and len(parts) == 4 and parts[3] == "alive":
+    if group_ == "world" and len(parts) == 4 and parts[3] == ALIVE:
         return Key(run, "world")
-    if group == "agent" and len(parts) == 5 and parts[4] == STATS:
+    if group_ == "agent" and len(parts) == 5 and parts[4] == STATS:
         return Key(run, STATS, name=parts[3])
-    if group == "monitor" and len(parts) == 5 and parts[4] == "alive":
+    if group_ == "agent" and len(parts) == 5 and parts[4] == ADOPTER:
+        return Key(run, ADOPTER, name=parts[3])
+    if group_ == "monitor" and len(parts) == 5 and parts[4] == ALIVE:
         return Key(run, MONITOR, name=parts[3])
-    if group == "monitor" and len(parts) == 5 and parts[4] == TARGET:
+    if group_ == "monitor" and len(parts) == 5 and parts[4] == TARGET:
         return Key(run, TARGET, name=parts[3])
     return None
 

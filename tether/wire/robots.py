@@ -16,6 +16,7 @@ import numpy as np
 from tether import readings as values
 from tether.errors import WireError
 from tether.readings import Readings
+from tether.wire import scan
 from tether.wire.codec import INT_MAX, VERSION, Rejection, to_bytes, unpack
 
 READING, COMMAND = "reading", "command"
@@ -25,19 +26,23 @@ _REASON = {values.NON_FINITE: Rejection.NON_FINITE, values.NEGATIVE: Rejection.S
 
 def encode_readings(tick: int, readings: Readings) -> list[bytes]:
     """Robot i's `reading` of `tick` for each reading i: a map of `tick`, `dim`, `ranges`,
-    `bearings` (little-endian float64 bytes) and, for the leader alone, `goal`."""
-    dim = readings.dim
-    flat_r, flat_b, width = to_bytes(readings.ranges), to_bytes(readings.bearings), 8 * (dim - 1)
-    head = {"v": VERSION, "kind": READING, "tick": tick, "dim": dim}
-    bounds, leaders = readings.offsets.tolist(), readings.leaders.tolist()
-    out = []
-    for robot in range(len(readings)):
-        lo, hi = bounds[robot], bounds[robot + 1]
-        body = {**head, "ranges": flat_r[8 * lo : 8 * hi], "bearings": flat_b[width * lo : width * hi]}
-        if leaders[robot]:
-            body["goal"] = to_bytes(readings.goals[robot])
-        out.append(msgpack.packb(body, use_bin_type=True))
-    return out
+    `bearings` (little-endian float64 bytes) and, for the leader alone, `goal`; the bytes of
+    `msgpack.packb` on that map, written for the whole tick at once (`scan.pack_readings`)."""
+    if not 0 <= tick <= INT_MAX:
+        raise ValueError(f"tick {tick} out of [0, 2**63 - 1]")
+    data, ends = scan.pack_readings(
+        tick, readings.dim, readings.offsets, readings.ranges, readings.bearings, readings.goals, readings.leaders
+    )
+    whole, bounds = data.tobytes(), ends.tolist()
+    return [whole[lo:hi] for lo, hi in zip(bounds, bounds[1:])]
+
+
+def _joined(payloads: list[bytes]) -> tuple[bytes, np.ndarray, np.ndarray]:
+    """The payloads end to end, as bytes and as uint8, with their boundaries (P + 1,)."""
+    ends = np.zeros(len(payloads) + 1, dtype=np.int64)
+    np.cumsum(np.fromiter(map(len, payloads), dtype=np.int64, count=len(payloads)), out=ends[1:])
+    whole = b"".join(payloads)
+    return whole, np.frombuffer(whole, dtype=np.uint8), ends
 
 
 def _integer(data: dict, name: str, low: int = 0) -> int:
@@ -99,40 +104,50 @@ class ReadingsIn:
 
 
 def decode_readings(payloads: list[bytes], dim: int) -> ReadingsIn:
-    """Decode many readings of a `dim`-D run, each on its own merits."""
-    index, ticks, pieces_r, pieces_b, goals, errors = [], [], [], [], [], {}
-    for i, payload in enumerate(payloads):
-        try:
-            tick, r, b, g = _reading(payload, dim)
-        except WireError as exc:
-            errors[i] = exc
-            continue
-        index.append(i)
-        ticks.append(tick)
-        pieces_r.append(r)
-        pieces_b.append(b)
-        goals.append(g)
-    counts = np.fromiter((len(p) // 8 for p in pieces_r), dtype=np.int64, count=len(pieces_r))
+    """Decode many readings of a `dim`-D run, each on its own merits: the compiled scanner reads
+    those in canonical form, `_reading` all others (and gives the reason for each it rejects)."""
+    _, buffer, ends = _joined(payloads)
+    ticks, where = scan.scan_readings(buffer, ends, dim)
+    errors: dict[int, WireError] = {}
+    slow = np.flatnonzero(ticks == scan.SLOW).tolist()
+    if slow:
+        extra, at = [], len(buffer)
+        for i in slow:
+            try:
+                tick, r, b, g = _reading(payloads[i], dim)
+            except WireError as exc:
+                errors[i] = exc
+                continue
+            ticks[i] = tick
+            for column, part in enumerate((r, b, g)):
+                if part is not None:
+                    where[i, 2 * column], where[i, 2 * column + 1] = at, len(part)
+                    extra.append(part)
+                    at += len(part)
+        buffer = np.concatenate([buffer, np.frombuffer(b"".join(extra), dtype=np.uint8)])
+    taken = ticks != scan.SLOW
+    index, rows = np.flatnonzero(taken), where[taken]
+    counts = rows[:, 1] // 8
     offsets = np.zeros(len(counts) + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
-    ranges = np.frombuffer(b"".join(pieces_r), dtype="<f8").astype(float)
-    bearings = np.frombuffer(b"".join(pieces_b), dtype="<f8").astype(float).reshape(len(ranges), dim - 1)
-    leaders = np.array([g is not None for g in goals], dtype=bool)
-    goal_rows = np.zeros((len(goals), dim))
-    for row, goal in enumerate(goals):
-        if goal is not None:
-            goal_rows[row] = np.frombuffer(goal, dtype="<f8")
+    ranges = scan.gather(buffer, rows[:, 0], rows[:, 1]).view("<f8").astype(float)
+    bearings = scan.gather(buffer, rows[:, 2], rows[:, 3]).view("<f8").astype(float).reshape(len(ranges), dim - 1)
+    leaders = rows[:, 4] >= 0
+    goal_rows = np.zeros((len(rows), dim))
+    if leaders.any():
+        goal_rows[leaders] = scan.gather(buffer, rows[leaders, 4], rows[leaders, 5]).view("<f8").reshape(-1, dim)
     found = values.problems(offsets, ranges, bearings, goal_rows)
     keep = np.array([problem is None for problem in found], dtype=bool)
     for row, problem in enumerate(found):
         if problem is not None:
-            errors[index[row]] = WireError(_REASON[problem], f"reading {problem}")
+            errors[int(index[row])] = WireError(_REASON[problem], f"reading {problem}")
     if not keep.all():
-        chosen, rows = keep.tolist(), np.repeat(keep, np.diff(offsets))
-        index, ticks = [i for i, k in zip(index, chosen) if k], [t for t, k in zip(ticks, chosen) if k]
-        offsets = np.concatenate([[0], np.cumsum(np.diff(offsets)[keep])])
-        ranges, bearings, goal_rows, leaders = ranges[rows], bearings[rows], goal_rows[keep], leaders[keep]
-    return ReadingsIn(index, ticks, Readings(dim, offsets, ranges, bearings, goal_rows, leaders), errors)
+        kept_rows = np.repeat(keep, counts)
+        index, counts = index[keep], counts[keep]
+        offsets = np.concatenate([[0], np.cumsum(counts)])
+        ranges, bearings, goal_rows, leaders = ranges[kept_rows], bearings[kept_rows], goal_rows[keep], leaders[keep]
+    readings = Readings.checked(dim, offsets, ranges, bearings, goal_rows, leaders)  # (checked just above)
+    return ReadingsIn(index.tolist(), ticks[index].tolist(), readings, errors)
 
 
 def encode_command(tick: int, step: np.ndarray, agent: str) -> bytes:
@@ -141,6 +156,15 @@ def encode_command(tick: int, step: np.ndarray, agent: str) -> bytes:
         {"v": VERSION, "kind": COMMAND, "tick": tick, "dim": len(step), "step": to_bytes(step), "agent": agent},
         use_bin_type=True,
     )
+
+
+def encode_commands(ticks: list[int], steps: np.ndarray, agent: str) -> list[bytes]:
+    """`encode_command` for each (tick, step) row, written at once (`scan.pack_commands`)."""
+    if any(not 0 <= t <= INT_MAX for t in ticks):
+        raise ValueError("a tick out of [0, 2**63 - 1]")
+    data, ends = scan.pack_commands(np.asarray(ticks, dtype=np.int64), steps, agent)
+    whole, bounds = data.tobytes(), ends.tolist()
+    return [whole[lo:hi] for lo, hi in zip(bounds, bounds[1:])]
 
 
 def _command(payload: bytes, dim: int) -> tuple[int, bytes, str]:
@@ -175,17 +199,30 @@ class CommandsIn:
 
 
 def decode_commands(payloads: list[bytes], dim: int) -> CommandsIn:
-    """Decode many commands of a `dim`-D run, each on its own merits."""
-    index, ticks, pieces, agents, errors = [], [], [], [], {}
-    for i, payload in enumerate(payloads):
+    """Decode many commands of a `dim`-D run, each on its own merits (as `decode_readings`)."""
+    whole, buffer, ends = _joined(payloads)
+    ticks, where, same = scan.scan_commands(buffer, ends, dim)
+    errors: dict[int, WireError] = {}
+    steps = np.zeros((len(payloads), dim))
+    chosen = ticks != scan.SLOW
+    if chosen.any():
+        steps[chosen] = scan.gather(buffer, where[chosen, 0], where[chosen, 1]).view("<f8").reshape(-1, dim)
+    agents = [""] * len(payloads)
+    name = ""  # the previous scanned message's agent, which `same` refers to
+    for i, fast, repeat in zip(range(len(payloads)), chosen.tolist(), same.tolist()):
+        if fast:
+            name = name if repeat else whole[where[i, 2] : where[i, 2] + where[i, 3]].decode("ascii")
+            agents[i] = name
+            continue
         try:
-            tick, step, agent = _command(payload, dim)
+            tick, step, agents[i] = _command(payloads[i], dim)
         except WireError as exc:
             errors[i] = exc
             continue
-        index.append(i)
-        ticks.append(tick)
-        pieces.append(step)
-        agents.append(agent)
-    steps = np.frombuffer(b"".join(pieces), dtype="<f8").astype(float).reshape(len(pieces), dim)
-    return CommandsIn(index, ticks, steps, agents, errors)
+        ticks[i], steps[i] = tick, np.frombuffer(step, dtype="<f8")
+    finite = np.isfinite(steps).all(axis=1)
+    for i in np.flatnonzero(chosen & ~finite).tolist():
+        errors[i] = WireError(Rejection.NON_FINITE, "field 'step' holds NaN or inf")
+    taken = (ticks != scan.SLOW) & finite
+    index = np.flatnonzero(taken)
+    return CommandsIn(index.tolist(), ticks[index].tolist(), steps[index], [agents[i] for i in index.tolist()], errors)

@@ -1,0 +1,56 @@
+"""Load (or compile, the first time) every compiled kernel a process will call, before it joins a
+run: the law in each bound mode, the sensing and the geometry, and the wire's codecs, in 2D and
+3D. Compiled code is cached on disk (numba's `cache=True`): `make` and the Docker image run
+`python -m tether.warm` once, so a process only loads the kernels (well under a second) instead of
+compiling them (seconds) on its first tick, which would miss the tick's deadline."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tether import law
+from tether.params import BOUND_MODES, Params
+from tether.readings import Readings
+from tether.wire import decode_commands, decode_readings, encode_command, encode_commands, encode_readings
+
+
+def _sample(dim: int) -> Readings:
+    rng = np.random.default_rng(0)
+    parts = [
+        Readings.one(rng.uniform(1.0, 9.0, size=count), rng.uniform(0.0, 3.0, size=(count, dim - 1)), dim=dim)
+        for count in (0, 1, 3, 6)
+    ]
+    parts.append(Readings.one([4.0], np.zeros((1, dim - 1)), goal=np.eye(dim)[0], dim=dim))
+    return Readings.concat(parts, dim)
+
+
+def warm() -> None:
+    """Steer, audit, sense and check a small swarm, and round-trip its messages, in 2D and 3D."""
+    from tether.connectivity import check
+    from tether.model import initial, observation, setup, transition
+    from tether.scenario import resolve
+
+    for dim in (2, 3):
+        readings = _sample(dim)
+        for bound in BOUND_MODES:
+            params = Params(bound=bound)
+            law.admissible(params, readings, law.steer(params, readings, corners=True).steps)
+        back = decode_readings(encode_readings(1, readings), dim).readings
+        steps = law.steer(Params(), back).steps
+        decode_commands([encode_command(1, step, "warm") for step in steps], dim)
+        decode_commands(encode_commands([1] * len(steps), steps, "warm"), dim)
+    rng = np.random.default_rng(0)
+    for dim in (2, 3):  # the grid search (more than 128 robots) and a tick's broken links
+        points = rng.uniform(0.0, 60.0, size=(300, dim))
+        before = check(0, points, 13.0, None)
+        check(1, points + rng.normal(0.0, 1.0, size=points.shape), 13.0, before.pairs, with_lambda2=True)
+    for name in ("paper", "paper-3d"):
+        scenario = resolve(name)
+        world = setup(scenario)
+        state = initial(scenario, world)
+        check(0, state.positions, scenario.params.d_max, None)
+        transition(world, state, law.steer(scenario.params, observation(world, state).readings).steps)
+
+
+if __name__ == "__main__":
+    warm()
