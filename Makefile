@@ -7,7 +7,7 @@ RUNS   ?= runs
 DORA   ?= .venv-dora
 ARGS   ?=
 
-.PHONY: help venv run test test-fast lint proto bench bench-dora sim clean
+.PHONY: help venv run test test-fast lint proto bench bench-dora sim clean reliability
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -21,13 +21,15 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP) ## create .venv and install the project with its test tools
 
-run: $(STAMP) ## run the paper scenario in separate processes; writes runs/paper.mcap
-	mkdir -p $(RUNS)
-	$(BIN)/tether run paper --agents 2 --out $(RUNS)/paper.mcap --summary $(RUNS)/paper.json $(ARGS)
+SCENARIO ?= paper-rng
 
-sim: $(STAMP) ## run the paper scenario in-process (no bus); writes runs/paper-sim.json
+run: $(STAMP) ## run the paper's scenario (SCENARIO=paper-rng) in separate processes; writes runs/SCENARIO.mcap
 	mkdir -p $(RUNS)
-	$(BIN)/tether sim paper --summary $(RUNS)/paper-sim.json $(ARGS)
+	$(BIN)/tether run $(SCENARIO) --agents 2 --out $(RUNS)/$(SCENARIO).mcap --summary $(RUNS)/$(SCENARIO).json $(ARGS)
+
+sim: $(STAMP) ## the same scenario in-process (no bus); writes runs/SCENARIO-sim.json
+	mkdir -p $(RUNS)
+	$(BIN)/tether sim $(SCENARIO) --summary $(RUNS)/$(SCENARIO)-sim.json $(ARGS)
 
 lint: $(STAMP) ## ruff, mypy on the core, and the import contracts (core -> wire -> processes)
 	$(BIN)/ruff check .
@@ -44,11 +46,15 @@ test: lint ## lint, then run the whole test suite (unit tests and real-process t
 test-fast: $(STAMP) ## unit tests only
 	$(BIN)/python -m pytest -m "not process and not network and not slow" $(ARGS)
 
+reliability: $(STAMP) ## run the fault and bad-input tests, then write docs/reliability.md from their reports
+	$(BIN)/python tools/reliability.py $(ARGS)
+
 bench: $(STAMP) ## benchmarks; writes bench/results/*.json
 	$(BIN)/python -m bench.steering
 	$(BIN)/python -m bench.micro
 	$(BIN)/python -m bench.live
 	$(BIN)/python -m bench $(ARGS)
+	$(BIN)/python -m bench.plot
 
 $(DORA)/.installed:
 	$(PYTHON) -m venv $(DORA)

@@ -35,6 +35,10 @@ class Controller:
     def add(self, rid: str) -> None:
         self.last[rid] = -1
 
+    def restart(self) -> None:
+        """Forget the last ticks: the world went and came back (its readings start a new sequence)."""
+        self.last = dict.fromkeys(self.last, -1)
+
     def remove(self, rid: str) -> None:
         self.last.pop(rid, None)
 

@@ -238,7 +238,7 @@ def main(
         loop.membership(settled=True)
         log.info("agent %s steers %d robots of run %s%s", agent, len(roster.mine), run, " (adopting)" if adopt else "")
         bus.settle()
-        looked = time.monotonic()
+        looked, returns = time.monotonic(), 0
         try:
             while True:
                 loop.steer(loop.take())
@@ -250,6 +250,10 @@ def main(
                 if world.lost():
                     log.warning("the world of run %s is gone for %g s; leaving", run, orphan_timeout)
                     break
+                if world.returns != returns:  # (a partition healed): its ticks go on from where it is
+                    returns = world.returns
+                    controller.restart()
+                    log.info("the world of run %s is back; its robots' readings are taken from its tick", run)
         except KeyboardInterrupt:
             log.info("agent %s interrupted", agent)
         finally:

@@ -3,7 +3,8 @@
 # lets each role publish only its own keys.
 #
 #   docker/secure/make-certs.sh docker/secure/certs        # a TEST CA and certificates, not committed
-#   docker compose -f docker/compose.secure.yaml up --build
+#   docker compose -f docker/compose.secure.yaml up --build                   # two agents
+#   docker compose -f docker/compose.secure.yaml up --build --scale agent=4   # four
 #
 # The credentials are the TEST-ONLY ones of docker/secure (credentials.example.txt and the
 # passwords in world/agent/monitor.json5). For anything else, point TETHER_SECURE at a folder of
@@ -45,19 +46,15 @@ services:
       - ${TETHER_SECURE:-./secure}/world.json5:/etc/tether/secure/world.json5:ro
       - ${TETHER_CERTS:-./secure/certs}/ca.pem:/etc/tether/secure/certs/ca.pem:ro
 
-  agent-0:
+  agent: # scalable, as in compose.yaml: `--scale agent=N`
     <<: *tether
-    command: ["agent", "--run", "paper", "--robots", "0-15", "--mode", "client",
+    command: ["agent", "--adopt", "--run", "paper", "--mode", "client",
               "--zenoh-config", "/etc/tether/secure/agent.json5"]
-    volumes: &agent-files
+    deploy:
+      replicas: 2
+    volumes:
       - ${TETHER_SECURE:-./secure}/agent.json5:/etc/tether/secure/agent.json5:ro
       - ${TETHER_CERTS:-./secure/certs}/ca.pem:/etc/tether/secure/certs/ca.pem:ro
-
-  agent-1:
-    <<: *tether
-    command: ["agent", "--run", "paper", "--robots", "16-31", "--mode", "client",
-              "--zenoh-config", "/etc/tether/secure/agent.json5"]
-    volumes: *agent-files
 
   monitor:
     <<: *tether

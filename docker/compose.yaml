@@ -1,7 +1,13 @@
-# A multi-host layout on one compose network: a router, the world, two agents and the monitor,
-# every role a zenoh client of the router. On real hosts, run the same commands with
-# --connect tcp/<router-host>:7447.
-#   docker compose -f docker/compose.yaml up --build
+# A multi-host layout on one compose network: a router, the world, the monitor and a scalable
+# agent service, every role a zenoh client of the router. On real hosts, run the same commands
+# with --connect tcp/<router-host>:7447.
+#   docker compose -f docker/compose.yaml up --build                   # two agents
+#   docker compose -f docker/compose.yaml up --build --scale agent=4   # four
+# Each agent replica runs `tether agent --adopt` with no fixed robots and its own id (from its zenoh
+# session): the adopters deal the robots no one steers out among themselves when they join, and an
+# agent's robots among the others when it leaves (docs/reliability.md). Adopters that join within a
+# second of each other share the robots; one that joins after every robot is steered stands by
+# until an agent leaves, and then adopts its share of that agent's robots.
 name: tether
 x-tether: &tether
   build:
@@ -24,13 +30,11 @@ services:
     command: ["world", "paper", "--run", "paper", "--mode", "client", "--connect", "tcp/router:7447",
               "--monitors", "1", "--start-timeout", "120"]
 
-  agent-0:
+  agent: # scalable: no container_name, no host port, no fixed --robots or --id
     <<: *tether
-    command: ["agent", "--run", "paper", "--robots", "0-15", "--mode", "client", "--connect", "tcp/router:7447"]
-
-  agent-1:
-    <<: *tether
-    command: ["agent", "--run", "paper", "--robots", "16-31", "--mode", "client", "--connect", "tcp/router:7447"]
+    command: ["agent", "--adopt", "--run", "paper", "--mode", "client", "--connect", "tcp/router:7447"]
+    deploy:
+      replicas: 2 # `--scale agent=N` overrides it
 
   monitor:
     <<: *tether

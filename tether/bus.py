@@ -244,15 +244,18 @@ def fetch_info(session: zenoh.Session, run: str, timeout: float) -> RunInfo:
 class Watch:
     """Presence of one liveliness token (e.g. the world's): `lost()` is true once the token has
     been seen and then gone for longer than `patience` seconds, or never seen for that long
-    after `first` seconds."""
+    after `first` seconds. `returns` counts the times it came back after it had gone (a partition
+    that healed, say)."""
 
     def __init__(self, session: zenoh.Session, key: str, patience: float, first: float):
         self.sub = session.liveliness().declare_subscriber(key, zenoh.handlers.FifoChannel(64), history=True)
-        self.patience, self.alive = patience, False
+        self.patience, self.alive, self.seen, self.returns = patience, False, False, 0
         self.since = time.monotonic() + first - patience
 
     def lost(self) -> bool:
         for sample in drain(self.sub):
-            self.alive = sample.kind == zenoh.SampleKind.PUT
+            alive = sample.kind == zenoh.SampleKind.PUT
+            self.returns += alive and self.seen and not self.alive
+            self.alive, self.seen = alive, self.seen or alive
             self.since = time.monotonic()
         return not self.alive and time.monotonic() - self.since > self.patience

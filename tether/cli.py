@@ -78,6 +78,13 @@ REPLAY = typer.Option(
     "of this MCAP log applied (a live run's, say): with the same scenario and options, the same "
     "trajectory, bit for bit.",
 )
+RESUME = typer.Option(
+    None,
+    "--resume",
+    help="Continue the run of this MCAP log (a monitor's) from its last complete tick: its name, seed, "
+    "scenario and parameters come from the log, its live targets are applied again. A SCENARIO or "
+    "override given too must agree with the log's.",
+)
 INFO_TIMEOUT = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world.")
 ORPHAN_TIMEOUT = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back.")
 
@@ -302,8 +309,10 @@ def check(
 
 @app.command()
 def world(
-    scenario: str = SCENARIO,
-    run_name: str = RUN,
+    scenario: str | None = typer.Argument(None, help="A built-in scenario name or a TOML file (default: paper)."),
+    run_name: str | None = typer.Option(
+        None, "--run", help="Run name: the second chunk of every key (default: tether, or the --resume log's)."
+    ),
     ticks: int | None = TICKS,
     seed: int | None = SEED,
     noise_seed: int | None = NOISE_SEED,
@@ -312,6 +321,7 @@ def world(
     cost: str | None = COST,
     noise: str | None = NOISE,
     replay_targets: Path | None = REPLAY,
+    resume: Path | None = RESUME,
     listen: list[str] = LISTEN,
     connect: list[str] = CONNECT,
     mode: str | None = MODE,
@@ -330,15 +340,23 @@ def world(
     ),
     verbose: bool = VERBOSE,
 ):
-    """The world alone: true positions, sensing, tick semantics."""
+    """The world alone: true positions, sensing, tick semantics. With --resume, a run taken up
+    again from the last complete tick of its monitor's log."""
     from tether import bus, options
     from tether.world import node
 
     logs(verbose)
     bus.stop_on_signals()
     with clean_errors():
-        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets)
         options.seed(noise_seed, "--noise-seed")
+        start = None
+        if resume is None:
+            loaded = scenario_of(scenario or "paper", ticks, seed, robots, bound, cost, noise, replay_targets)
+        else:
+            overrides = dict(ticks=ticks, seed=seed, robots=robots, bound=bound, cost=cost, noise=noise)
+            loaded, start = resumed(resume, scenario, overrides, replay_targets, noise_seed)
+            run_name, noise_seed = run_name or start.run, start.seed
+        run_name = run_name or "tether"
         options.name(run_name)
         timing = node.Timing(
             options.seconds(deadline, "--deadline"),
@@ -352,21 +370,50 @@ def world(
         def show(tick: int, total: int, rate: float) -> None:
             print(f"progress {tick} {total} {rate:.2f}", flush=True)
 
+        first = 0 if start is None else start.tick
+        extra = {} if start is None else {"resumed": {"tick": first, "log": str(resume), "read_seconds": start.seconds}}
+
         def write(status) -> None:
             if summary is not None:
                 summary.parent.mkdir(parents=True, exist_ok=True)
-                rate = round(status.tick / status.seconds, 2) if status.seconds else None
+                rate = round((status.tick - first) / status.seconds, 2) if status.seconds else None
                 summary.write_text(
-                    json.dumps({"run": run_name, **asdict(status), "ticks_per_second": rate}, indent=2) + "\n"
+                    json.dumps({"run": run_name, **asdict(status), "ticks_per_second": rate, **extra}, indent=2) + "\n"
                 )
 
         try:
-            final = node.main(conf, loaded, run_name, None, noise_seed, timing, show if progress else None)
+            final = node.main(
+                conf,
+                loaded,
+                run_name,
+                None if start is None else start.ticks,
+                noise_seed,
+                timing,
+                show if progress else None,
+                None if start is None else node.Resume(start.state(), start.held, start.held_steps, str(resume)),
+            )
         except Incomplete as exc:
             write(exc.result["status"])
             raise
         write(final)
         logging.getLogger("tether.world").info("run %s done at tick %d", run_name, final.tick)
+
+
+def resumed(path: Path, scenario: str | None, overrides: dict, replay: Path | None, noise_seed: int | None):
+    """(scenario, checkpoint) of the run to resume from the log at `path`, checked against the
+    scenario and options given (OptionError if they disagree)."""
+    from tether.monitor.analysis import resume
+    from tether.monitor.analysis.checkpoint import checkpoint
+
+    start = checkpoint(path)
+    given = None
+    if scenario is not None:
+        given = scenario_of(scenario, **overrides, replay=replay)
+    elif replay is not None or any(v is not None for v in overrides.values()):
+        from tether.monitor.analysis.inspect import targets
+
+        given = resume.overridden(start, **overrides, targets=None if replay is None else targets(replay))
+    return resume.agreed(start, given, overrides["ticks"] is not None, noise_seed), start
 
 
 @app.command()
@@ -423,7 +470,12 @@ def agent(
 @app.command()
 def monitor(
     run_name: str = RUN,
-    out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
+    out: Path = typer.Option(
+        Path("runs/run.mcap"),
+        "--out",
+        help="MCAP log to write; if it holds this run up to a monitor that stopped early, the next segment "
+        "(x.1.mcap, ...) instead.",
+    ),
     summary: Path | None = typer.Option(None, "--summary", help="Summary JSON to write."),
     listen: list[str] = LISTEN,
     connect: list[str] = CONNECT,
@@ -439,8 +491,11 @@ def monitor(
     verbose: bool = VERBOSE,
 ):
     """The monitor alone: checks connectivity of every tick, audits every step, writes the MCAP log.
-    Exits 3 if what it recorded is not the whole run (it started late, or the run did not end)."""
+    A log at --out from a monitor of this run that stopped before the run ended is kept: this one
+    records the next segment (x.1.mcap, x.2.mcap, ...). Exits 3 if what it recorded is not the
+    whole run from where it could start (it started late, after a gap, or the run did not end)."""
     from tether import bus, options
+    from tether.monitor.analysis import segments
     from tether.monitor.live import node
 
     logs(verbose)
@@ -460,12 +515,13 @@ def monitor(
             orphan_timeout=options.seconds(orphan_timeout, "--orphan-timeout"),
             live=None if live is None else options.live(live),
         )
-        typer.echo(summary_text(result, AUDIT))
-        if result["phase"] != "done" or result["first_tick"]:
+        typer.echo(summary_text(result, (*AUDIT, "resumed", "segment")))
+        unseen = segments.unseen(result["first_tick"], result.get("resumed", {}), result.get("segment", {}))
+        if result["phase"] != "done" or unseen:
             raise Incomplete(
-                f"the log {out} holds {result['reason']}"
+                f"the log {result['mcap']} holds {result['reason']}"
                 if result["phase"] != "done"
-                else f"the log {out} starts at tick {result['first_tick']}: the ticks before were not seen"
+                else f"the log {result['mcap']} starts at tick {result['first_tick']}: {unseen}"
             )
 
 
@@ -518,7 +574,9 @@ def sim(
 
 @app.command()
 def inspect(
-    file: Path = typer.Argument(..., help="An MCAP log written by `tether run` or `tether monitor`."),
+    files: list[Path] = typer.Argument(
+        ..., help="An MCAP log written by `tether run` or `tether monitor`, or several logs of one run."
+    ),
     plots: Path | None = typer.Option(None, "--plots", help="Write the paper's figures (PNG) into this folder."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
     compare: list[Path] = typer.Option(
@@ -526,13 +584,26 @@ def inspect(
     ),
 ):
     """Summarise a recorded run and verify its file; optionally plot Figs. 4-6 of the paper. Exits
-    1 for a corrupt file, 3 for a log cut short or of a run that did not finish."""
+    1 for a corrupt file, 3 for a log cut short or of a run that did not finish. Several logs of
+    one run (a restarted monitor's segments, a resumed world's log) are summarised as one run,
+    with the ticks no log recorded; exit 3 unless they hold it whole."""
     from tether import options
     from tether.monitor.analysis import inspect as reader
 
     with clean_errors():
         if compare and plots is None:
             raise TetherError("--compare draws into the --plots folder: give --plots too")
+        if len(files) > 1:
+            if plots is not None:
+                raise TetherError("--plots draws one log: give one file")
+            from tether.monitor.analysis import whole
+
+            run = whole.read(files)
+            typer.echo(json.dumps(run, indent=2) if as_json else whole.text(run))
+            if not run["whole"]:
+                raise Incomplete(f"the logs hold the run with {run['missing_ticks']} ticks missing or unfinished")
+            return
+        file = files[0]
         options.outputs(plots=plots)
         summary, series = reader.read(file)
         if plots is not None:

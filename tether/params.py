@@ -7,7 +7,9 @@ from dataclasses import asdict, dataclass, fields
 
 from tether.errors import ParamsError
 
-BOUND_MODES = ("strict", "corner", "corner-all", "safe")
+BOUND_MODES = ("strict", "corner", "corner-all", "safe", "rng")
+CERTIFICATES = ("joint", "basic", "none")
+STEP_RULES = ("cap", "safe", "eq3")
 COSTS = ("gradient", "exact", "farthest")
 BODY_FRAMES = ("random", "aligned")
 NOISES = ("uniform", "extreme", "none")
@@ -30,6 +32,9 @@ class Params:
     v_max: float | None = None
     leader_speed: float = 0.3
     margin: float = 1e-9
+    certificate: str = "joint"  # mode 'rng': how the leader proves a link redundant (docs/rng-bound.md)
+    follower_certificate: str = "none"  # mode 'rng': the followers' ('none': they keep every link)
+    step_rule: str = "cap"  # mode 'rng': the bound over the kept links
 
     def __post_init__(self) -> None:
         def need(ok: bool, name: str, problem: str) -> None:
@@ -50,6 +55,12 @@ class Params:
         need(self.v_max is None or self.v_max > 0, "v_max", "must be > 0 or absent")
         need(self.leader_speed >= 0, "leader_speed", "must be >= 0")
         need(0 <= self.margin < 1e-3, "margin", "must be in [0, 1e-3)")
+        for name in ("certificate", "follower_certificate"):
+            value = getattr(self, name)
+            need(value in CERTIFICATES, name, f"must be one of {', '.join(CERTIFICATES)}, got {value!r}")
+        need(
+            self.step_rule in STEP_RULES, "step_rule", f"must be one of {', '.join(STEP_RULES)}, got {self.step_rule!r}"
+        )
 
     @property
     def d_m(self) -> float:

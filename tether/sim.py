@@ -27,6 +27,7 @@ class Result:
     corners: list = field(default_factory=list)
     lags: list = field(default_factory=list)  # the leader's distance from the centroid, per tick
     reached: list = field(default_factory=list)  # (tick, target) when the leader first came within reach
+    headings: list = field(default_factory=list)  # the leader's heading in force each tick (world frame)
     positions: np.ndarray | None = None
     tally: Tally = field(default_factory=Tally)
     travel: Travel | None = None
@@ -94,6 +95,8 @@ def simulate(
             on_tick(c)
         if state.tick == ticks:
             break
+        if state.heading is not None:
+            result.headings.append(state.heading)
         decisions = law.steer(world.params, observation(world, state, c.pairs).readings, corners=corners)
         if corners:
             result.corners.append(int(decisions.corners.sum()))

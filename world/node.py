@@ -1,5 +1,6 @@
 """The world process: publishes each robot's reading on its own key, waits for the commands of
-that tick (up to a deadline), applies them all at once and publishes the true state."""
+that tick (up to a deadline), applies them all at once and publishes the true state. It starts at
+tick 0, or at a tick a monitor's log recorded (`Resume`: a world that crashed, taken up again)."""
 
 from __future__ import annotations
 
@@ -35,10 +36,30 @@ class Timing:
     rate: float | None = None  # ticks per second at most (None: as fast as the commands come)
 
 
+@dataclass(frozen=True, eq=False)
+class Resume:
+    """Where a resumed run starts: the model's state at that tick, the robots held in the step
+    that led there and the held steps so far (as the log recorded them), and the log's name."""
+
+    state: WorldState
+    held: np.ndarray
+    held_steps: int
+    log: str
+
+
 class World:
     """The world's I/O around the pure model; one instance per run."""
 
-    def __init__(self, session: zenoh.Session, scenario, run: str, ticks: int, seed: int, timing: Timing):
+    def __init__(
+        self,
+        session: zenoh.Session,
+        scenario,
+        run: str,
+        ticks: int,
+        seed: int,
+        timing: Timing,
+        resumed: dict | None = None,
+    ):
         self.session, self.scenario, self.run, self.ticks, self.timing = session, scenario, run, ticks, timing
         self.setup = setup(scenario, seed)
         n = scenario.robots
@@ -52,6 +73,7 @@ class World:
             scenario.params.to_dict(),
             scenario.to_dict(),
             str(session.zid()),
+            dict(resumed or {}),
         )
         self.claims = Claims(run, n)
         self.rejections = Rejections(log)
@@ -136,7 +158,7 @@ class World:
         self.status_pub.put(status.encode())
         return status
 
-    def wait_for_start(self) -> None:
+    def wait_for_start(self, tick: int = 0) -> None:
         """Until every robot has a live controller and the expected monitors are up, or timeout."""
         idle, until, announced = bus.Idle(high=5e-3), time.monotonic() + self.timing.start_timeout, 0.0
         n = self.scenario.robots
@@ -152,7 +174,7 @@ class World:
                 )
                 return
             if time.monotonic() > announced:
-                self.status("waiting", 0)
+                self.status("waiting", tick)
                 announced = time.monotonic() + 0.5
             idle.busy() if self.service() else idle.wait()
         log.info("all %d robots have a live controller; starting", n)
@@ -221,6 +243,7 @@ class World:
                 self.held_steps,
                 self.rejections.total,
                 state.target,
+                state.heading,
             ).encode()
         )
 
@@ -253,9 +276,10 @@ def main(
     seed: int | None = None,
     timing: Timing = Timing(),
     on_progress: Callable[[int, int, float], None] | None = None,
+    resume: Resume | None = None,
 ) -> Status:
-    """Serve one run to its end; returns the final status (phase 'done'). Raises Incomplete for a
-    run that was aborted, RunError if another world serves `run`."""
+    """Serve one run to its end, from tick 0 or from `resume`; returns the final status (phase
+    'done'). Raises Incomplete for a run that was aborted, RunError if another world serves `run`."""
     keys.check_name(run)
     warm()  # the kernels, before the first tick's deadline
     ticks = scenario.ticks if ticks is None else ticks
@@ -263,24 +287,30 @@ def main(
         others = served_by(session, run)
         if others:
             raise RunError(f"run {run!r} is already served by world {min(others)}: choose another --run name")
-        world = World(session, scenario, run, ticks, seed if seed is not None else scenario.seed, timing)
+        resumed = {} if resume is None else {"tick": resume.state.tick, "log": resume.log}
+        seed = seed if seed is not None else scenario.seed
+        world = World(session, scenario, run, ticks, seed, timing, resumed)
         try:
             world.check_owner()
         except RunError:
             world.commands.close()
             raise
-        state = initial(scenario, world.setup)
-        held = np.zeros(0, dtype=np.int64)
+        if resume is None:
+            state, held = initial(scenario, world.setup), np.zeros(0, dtype=np.int64)
+        else:
+            state, held, world.held_steps = resume.state, resume.held, resume.held_steps
+            log.info("run %s resumes at tick %d of %d from %s", run, state.tick, ticks, resume.log)
+        first = state.tick
         bus.settle()
         started = time.perf_counter()
         try:
-            world.wait_for_start()
-            world.status("running", 0)
+            world.wait_for_start(first)
+            world.status("running", first)
             world.stages.begin()
             started, shown = time.perf_counter(), 0.0
             while True:
-                if timing.rate:  # a paced run: tick k starts no earlier than k / rate s after tick 0
-                    time.sleep(max(0.0, started + state.tick / timing.rate - time.perf_counter()))
+                if timing.rate:  # a paced run: tick k starts no earlier than (k - first) / rate s after the first
+                    time.sleep(max(0.0, started + (state.tick - first) / timing.rate - time.perf_counter()))
                 state = world.retarget(state)
                 with world.stages.stage("publishing"):
                     world.publish(state, held)
@@ -289,7 +319,7 @@ def main(
                 state, held = world.step(state)
                 if on_progress is not None and time.perf_counter() - shown > 0.5:
                     shown = time.perf_counter()
-                    on_progress(state.tick, ticks, state.tick / max(shown - started, 1e-9))
+                    on_progress(state.tick, ticks, (state.tick - first) / max(shown - started, 1e-9))
             final = world.status("done", state.tick, seconds=time.perf_counter() - started)
         except KeyboardInterrupt:
             final = world.status("aborted", state.tick, "interrupted", time.perf_counter() - started)
@@ -301,7 +331,7 @@ def main(
             time.sleep(timing.linger)
             world.commands.close()
         if on_progress is not None:
-            on_progress(state.tick, ticks, final.tick / max(final.seconds, 1e-9))
+            on_progress(state.tick, ticks, (final.tick - first) / max(final.seconds, 1e-9))
         if final.phase != "done":
             raise Incomplete(
                 f"run {run} {final.phase} at tick {final.tick} of {ticks}: {final.reason}", {"status": final}

@@ -9,6 +9,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from tether.monitor.analysis import segments
 from tether.monitor.analysis.logfile import Log, records
 from tether.monitor.log import robots, runinfo, world
 from tether.monitor.log import tether_pb2 as pb
@@ -85,13 +86,21 @@ def read(path: str | Path) -> tuple[dict, Series]:
     if last_state is not None and (not series.frame_ticks or series.frame_ticks[-1] != last_state[0].tick):
         series.frame_ticks.append(last_state[0].tick)
         series.frames.append(last_state[1])
-    return summarize(log, series, last_state[0] if last_state else None, last_conn, violators, agents, final), series
+    summary = summarize(log, series, last_state[0] if last_state else None, last_conn, violators, agents, final)
+    after = segments.successor(log.path, segments.Head(log.path, log.metadata))
+    if after is not None:
+        summary["continued_by"] = {
+            "file": after.path.name,
+            "first_tick": after.first_tick,
+            "gap": segments.gap(after.segment, after.first_tick),
+        }
+    return summary, series
 
 
 def summarize(log: Log, series: Series, state, conn, violators: Counter, agents: dict, final) -> dict:
     run = log.metadata.get(runinfo.RUN, {})
     size = log.path.stat().st_size
-    states = series.states
+    states, first = series.states, series.first_tick
     rejected = (conn.rejected if conn else 0) + sum(sum(a.rejected.values()) for a in agents.values())
     return {
         "file": str(log.path),
@@ -130,6 +139,12 @@ def summarize(log: Log, series: Series, state, conn, violators: Counter, agents:
             for t, c in sorted(log.channels.items())
         },
         "metadata": sorted(log.metadata),
+        **({"resumed": log.metadata[runinfo.RESUME]} if runinfo.RESUME in log.metadata else {}),
+        **(
+            {"segment": {**log.metadata[runinfo.SEGMENT], "gap": segments.gap(log.metadata[runinfo.SEGMENT], first)}}
+            if runinfo.SEGMENT in log.metadata
+            else {}
+        ),
     }
 
 
@@ -165,12 +180,34 @@ def text(summary: dict) -> str:
             f"\n  CUT SHORT: the log has no MCAP summary (its recorder did not close it); read up to tick "
             f"{summary['ticks']} of {summary['ticks_planned']}"
         )
-    rows = [f"  {label:<20} {summary[key]}" for key, label in LINES]
+    rows = [*_place(summary), *(f"  {label:<20} {summary[key]}" for key, label in LINES)]
     if summary["violators"]:
         rows.append("  violators            " + ", ".join(f"{r} ({n})" for r, n in summary["violators"].items()))
     rows.append("  channels:")
     rows += [f"    {t:<24} {c['messages']:>8}  {c['encoding']}  {c['schema']}" for t, c in summary["channels"].items()]
     return "\n".join([head, *rows])
+
+
+def _place(summary: dict) -> list[str]:
+    """Where this log stands in its run: a resumed world's, a segment after a gap, one continued."""
+    rows = []
+    if "resumed" in summary:
+        rows.append(
+            f"  RESUMED: the world took the run up at tick {summary['resumed']['tick']} from "
+            f"{summary['resumed']['log']}"
+        )
+    if "segment" in summary:
+        seg, gap = summary["segment"], summary["segment"]["gap"]
+        missing = f"ticks {gap[0]}..{gap[1]} were not recorded" if gap else "no tick missing"
+        rows.append(
+            f"  SEGMENT {seg['index']}: continues {seg['previous']} (which ends at tick "
+            f"{seg['previous_last_tick']}) from tick {summary['first_tick']}: {missing}"
+        )
+    if "continued_by" in summary:
+        after, gap = summary["continued_by"], summary["continued_by"]["gap"]
+        missing = f"ticks {gap[0]}..{gap[1]} were not recorded" if gap else "no tick missing"
+        rows.append(f"  CONTINUED by {after['file']} from tick {after['first_tick']}: {missing}")
+    return rows
 
 
 def targets(path: str | Path) -> list[list]:

@@ -138,23 +138,31 @@ FIG6_COMPARE = "fig6-compare.png"
 
 
 def compare(runs: list[tuple[str, Series]], out: str | Path, title: str = "links over time") -> Path:
-    """Fig. 6 of several runs on one axis (e.g. one per bound mode); labels name each run."""
+    """Fig. 6 of several runs on one axis (e.g. one per bound mode); labels name each run. Below,
+    the links broken so far and the leader's distance to the group's centroid (how well the
+    group keeps up with it)."""
     plt = _pyplot()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    fig, (top, bottom) = plt.subplots(
-        2, 1, figsize=(8, 6), dpi=130, sharex=True, gridspec_kw={"height_ratios": [3, 1.2]}
+    fig, (top, middle, bottom) = plt.subplots(
+        3, 1, figsize=(8, 7.5), dpi=130, sharex=True, gridspec_kw={"height_ratios": [3, 1.2, 1.2]}
     )
     for label, series in runs:
         ticks = np.asarray(series.ticks)
         top.plot(ticks, series.links, linewidth=1.0, label=label)
-        bottom.plot(ticks, np.cumsum(series.breaks), linewidth=1.0, label=label)
+        middle.plot(ticks, np.cumsum(series.breaks), linewidth=1.0, label=label)
+        if series.leader >= 0 and series.frames:
+            frames = np.stack(series.frames)
+            lag = np.linalg.norm(frames[:, series.leader] - frames.mean(axis=1), axis=1)
+            bottom.plot(series.frame_ticks, lag, linewidth=1.0, label=label)
     top.set_ylabel("links")
     top.set_title(title, fontsize=11)
     top.legend(loc="lower right", fontsize=8)
-    bottom.set_ylabel("links broken (cumulative)")
+    middle.set_ylabel("links broken\n(cumulative)")
+    bottom.set_ylabel("leader to\ncentroid (units)")
+    bottom.set_ylim(bottom=0)
     bottom.set_xlabel("iteration")
-    for ax in (top, bottom):
+    for ax in (top, middle, bottom):
         ax.grid(True, linewidth=0.3, alpha=0.5)
     fig.tight_layout()
     path = out / FIG6_COMPARE

@@ -1,6 +1,8 @@
 """The monitor process: subscribes to all of a run's traffic, hands it to the handler (the audit
 of every step, the connectivity of every state) and writes what it answers to the log, and to
-live viewers if it serves them (whose new targets it forwards to the world). It steers nothing."""
+live viewers if it serves them (whose new targets it forwards to the world). It steers nothing.
+A monitor that finds at its --out the log of a monitor of this run that stopped before the run
+ended writes the next segment of it instead (`tether.monitor.analysis.segments`)."""
 
 from __future__ import annotations
 
@@ -14,7 +16,9 @@ import numpy as np
 import zenoh
 
 from tether import bus
+from tether.monitor.analysis import segments
 from tether.monitor.live.handler import Monitor, Recording
+from tether.monitor.log import records as r
 from tether.monitor.log.live import LiveView
 from tether.monitor.log.recorder import Recorder
 from tether.monitor.log.runinfo import SUMMARY, metadata
@@ -32,6 +36,47 @@ def backlog(robots: int, ticks: int = BACKLOG_TICKS) -> int:
     """FIFO capacity for about `ticks` ticks of traffic (2N + a few messages each), at most 2^20
     samples. A monitor that falls that far behind holds the run back (BLOCK congestion control)."""
     return min(max(1024, ticks * (2 * robots + 8)), 1 << 20)
+
+
+def segment_of(out: Path, info) -> tuple[Path, dict]:
+    """Where to record, and the `segment` metadata if that is the next segment of `out`'s chain."""
+    before = segments.previous(out, info)
+    if before is None:
+        return out, {}
+    path = segments.path_of(out, before.index + 1)
+    log.warning(
+        "%s holds run %s up to tick %d, from a monitor that stopped before the run ended: recording into %s",
+        before.path,
+        info.run,
+        before.last_tick,
+        path,
+    )
+    first = str(before.segment.get("first") or out.name)
+    return path, {
+        "index": before.index + 1,
+        "previous": before.path.name,
+        "previous_last_tick": before.last_tick,
+        "first": first,
+    }
+
+
+def opening(monitor: Monitor, info, segment: dict) -> list[r.Entry]:
+    """The events of a log's first state: where a resumed world took the run up, and the gap since
+    the segment before."""
+    tick, out = monitor.first_tick, []
+    if info.resumed:
+        text = f"the world resumed the run at tick {info.resumed['tick']} from {info.resumed['log']}"
+        out.append(r.Event(r.INFO, text, "world/resume"))
+    if segment:
+        gap, last = segments.gap(segment, tick), segment["previous_last_tick"]
+        text = (
+            f"recording resumed at tick {tick} after a gap since tick {last}: ticks {gap[0]}..{gap[1]} were not"
+            f" recorded (the ticks before are in {segment['previous']})"
+            if gap
+            else f"recording resumed at tick {tick}, continuing {segment['previous']} (to tick {last}): no tick missing"
+        )
+        out.append(r.Event(r.WARNING if gap else r.INFO, text, "monitor/segment"))
+    return [r.Entry(monitor.clock(), e) for e in out]
 
 
 def main(
@@ -55,9 +100,10 @@ def main(
         info = bus.fetch_info(session, run, info_timeout)
         monitor = Monitor(info, recording)
         me = name or f"m{session.zid()}"
+        out, segment = segment_of(Path(out), info)
         view = None if live is None else LiveView(info.dim, *live, name=f"tether {run}")
         recorder = Recorder(out, Scene(monitor.params.d_max, monitor.rids, recording.ranges), FLUSH_EVERY, view)
-        for record, data in metadata(info, asdict(recording)).items():
+        for record, data in metadata(info, asdict(recording), segment).items():
             recorder.metadata(record, data)
         declared = bus.declare_keys(session, monitor.routes)  # noqa: F841 (kept alive)
         depth = backlog(info.robots)
@@ -70,7 +116,7 @@ def main(
         token = session.liveliness().declare_token(keys.monitor(run, me))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         bus.settle()
-        until, cpu_from, cpu_to = None, None, None
+        until, cpu_from, cpu_to, opened = None, None, None, False
         try:
             while until is None or time.monotonic() < until:
                 samples = traffic.take(timeout=WAKE, limit=4096)
@@ -81,6 +127,8 @@ def main(
                     monitor.on_claims(changes) if changes else []
                 )  # first: a new owner's commands follow its token
                 entries += monitor.on_samples([(str(s.key_expr), s.payload.to_bytes()) for s in samples])
+                if not opened and monitor.first_tick is not None:
+                    entries, opened = entries + opening(monitor, info, segment), True
                 if view is not None and forward is not None:
                     for source, point in view.wanted():
                         forward.put(Target(np.array(point), f"{me} {source}").encode())
@@ -104,6 +152,14 @@ def main(
             token.undeclare()
             recorder.write(monitor.close())
             result = monitor.summary(str(out))
+            if info.resumed:  # the world's seconds and rates count from the tick it resumed at
+                result["resumed"] = dict(info.resumed)
+                done, seconds = result["ticks"] - int(info.resumed["tick"]), result["world_seconds"]
+                result["ticks_per_second"] = round(done / seconds, 2) if seconds else None
+                rate = max(seconds, result["monitor_seconds"])
+                result["recorded_ticks_per_second"] = round(done / rate, 2) if seconds else None
+            if segment:
+                result["segment"] = {**segment, "gap": segments.gap(segment, monitor.first_tick)}
             now = time.process_time()
             result["profile"]["monitor"]["cpu_seconds"] = round((cpu_to or now) - (cpu_from or now), 6)
             recorder.metadata(SUMMARY, result)
@@ -112,7 +168,8 @@ def main(
                 view.stop()
         size = Path(out).stat().st_size
         result.update(mcap_bytes=size, bytes_per_tick=round(size / max(monitor.tally.ticks_seen, 1)))
-        if summary is not None:
-            Path(summary).parent.mkdir(parents=True, exist_ok=True)
-            Path(summary).write_text(json.dumps(result, indent=2) + "\n")
+        if summary is not None:  # a segment's summary is the segment's too: x.1.json beside x.1.mcap
+            summary = segments.path_of(Path(summary), segment.get("index", 0))
+            summary.parent.mkdir(parents=True, exist_ok=True)
+            summary.write_text(json.dumps(result, indent=2) + "\n")
         return result

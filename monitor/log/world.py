@@ -22,6 +22,7 @@ def state(s: State) -> pb.WorldState:
         held_steps=s.held_steps,
         rejected=s.rejected,
         target=[] if s.target is None else s.target.tolist(),
+        heading=[] if s.heading is None else s.heading.tolist(),
     )
 
 
@@ -32,6 +33,16 @@ def target(t: TargetChange) -> pb.TargetChange:
 def positions(m: pb.WorldState) -> np.ndarray:
     """The (N, dim) positions of a decoded /world/state."""
     return np.array(m.positions, dtype=float).reshape(-1, m.dim)
+
+
+def heading(m: pb.WorldState) -> np.ndarray | None:
+    """The leader's heading of a decoded /world/state (None: not recorded)."""
+    return np.array(m.heading, dtype=float) if len(m.heading) else None
+
+
+def target_of(m: pb.WorldState) -> np.ndarray | None:
+    """The leader's target of a decoded /world/state (None: it follows a heading)."""
+    return np.array(m.target, dtype=float) if len(m.target) else None
 
 
 def status(s: Status) -> pb.WorldStatus:

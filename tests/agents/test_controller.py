@@ -72,3 +72,17 @@ def test_the_law_is_the_controller_s_to_replace():
     item = [(keys.rid(0, scenario.robots), payloads[0])]
     step = decode_commands(plain.handle(item), 2).steps[0]
     np.testing.assert_array_equal(decode_commands(doubled.handle(item), 2).steps[0], 2.0 * step)
+
+
+def test_after_a_gap_only_a_restart_takes_the_world_s_tick_again():
+    """A world that went and came back (a healed partition) goes on from its own tick: the gap is
+    refused until the agent restarts its controllers, then steered, and a repeat is refused again."""
+    scenario, first = tick_payloads(tick=10)
+    _, later = tick_payloads(tick=60)
+    c = controller_of(scenario, robots=[0])
+    rid = keys.rid(0, scenario.robots)
+    assert isinstance(c.handle([(rid, first[0])])[0], bytes)
+    assert c.handle([(rid, later[0])])[0].reason == Rejection.WRONG_TICK
+    c.restart()
+    assert decode_commands(c.handle([(rid, later[0])]), 2).ticks == [60]
+    assert c.handle([(rid, later[0])])[0].reason == Rejection.WRONG_TICK

@@ -14,6 +14,9 @@ range r̂_k along the measured unit direction û_k, x̂_k = r̂_k·û_k):
   < 180° − Δθ; 3D, the apex 2α of the narrowest cone about the directions, cos α = the distance
   from the origin to the convex hull of the û_k when the origin is outside it (brute force over
   the hull's faces of ≤ 3 directions), < 180° − Δθ. No neighbour: no corner.
+- 'rng' (the cap rule, docs/rng-bound.md): the rows no other row certifies redundant are kept
+  (the leader by params.certificate, the others by params.follower_certificate), and the step is
+  the longest along v that every kept row's cap admits; as 'safe', alone d_m/2 (leader) or 0.
 - bound: eq. 3, max(0, (d_m − max r̂)/2 − margin), d_m/2 with nothing in range; a follower with
   nothing in range is held at 0; 'corner' frees corner followers (eq. 10), 'corner-all' every
   corner; then v_max. 'safe': v capped at v_max, then the largest admissible length along it among
@@ -302,6 +305,108 @@ def safe(params: Params, reading: Reading, v) -> tuple[tuple, float]:
     return (tuple(v) if best == full else scale(v, best / full)), best
 
 
+# ---------------------------------------------------------------- mode 'rng' (docs/rng-bound.md)
+
+
+def direction_error(dim: int, angle_error: float) -> float:
+    """δ: the largest angle between a measured and a true direction, 2 asin(χ/2)."""
+    return 2.0 * math.asin(chord(dim, angle_error) / 2.0)
+
+
+def angle_between(a, b) -> float:
+    """The angle between unit vectors a and b, from the cross product's length and the dot product."""
+    if len(a) == 2:
+        cross = abs(a[0] * b[1] - a[1] * b[0])
+    else:
+        cross = length((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))
+    return math.atan2(cross, dot(a, b))
+
+
+def certified(params: Params, reading: Reading, j: int, k: int, certificate: str) -> bool:
+    """Whether row j proves row k's link redundant (Theorem R1): the true j is then strictly closer
+    to both the robot and k than k is to the robot."""
+    dr, m = params.range_error, params.margin
+    rj, rk = reading.ranges[j], reading.ranges[k]
+    if certificate == "none" or j == k or not rj + dr < rk - dr - m:
+        return False
+    if certificate == "joint":
+        wide = min(
+            math.pi,
+            angle_between(reading.units[j], reading.units[k]) + 2.0 * direction_error(reading.dim, params.angle_error),
+        )
+        return rj - dr > m and rj + dr + m < 2.0 * (rk - dr) * math.cos(wide)
+    chi = chord(reading.dim, params.angle_error)
+    e_j, e_k = dr + (rj + dr) * chi, dr + (rk + dr) * chi
+    return length(minus(reading.positions[k], reading.positions[j])) + e_j + e_k < rk - dr - m
+
+
+def kept(params: Params, reading: Reading) -> list[bool]:
+    certificate = params.certificate if reading.leader else params.follower_certificate
+    rows = range(len(reading.ranges))
+    return [not any(certified(params, reading, j, k, certificate) for j in rows) for k in rows]
+
+
+def cap_q(params: Params, dim: int, step, unit, r: float) -> float:
+    """max over the true ranges r ∈ [r̂ − Δr, r̂ + Δr] ∩ [0, d_max] (its ends) of |step − x/2|² at
+    the worst direction x/|x| within δ of û, the farthest from the step (Lemma R4)."""
+    size = length(step)
+    c = math.cos(
+        min(
+            math.pi,
+            (angle_between(scale(step, 1.0 / size), unit) if size else 0.0) + direction_error(dim, params.angle_error),
+        )
+    )
+    ends = (max(0.0, r - params.range_error), min(params.d_max, r + params.range_error))
+    return max(size * size - t * size * c + t * t / 4.0 for t in ends)
+
+
+def rng_admits(params: Params, reading: Reading, step, tolerance: float) -> bool:
+    size = length(step)
+    if not reading.ranges:
+        return size <= (params.d_m / 2.0 if reading.leader else 0.0) + tolerance
+    radius = params.d_max / 2.0 - params.margin
+    return size == 0.0 or all(
+        math.sqrt(max(0.0, cap_q(params, reading.dim, step, u, r))) <= radius + tolerance
+        for u, r, keep in zip(reading.units, reading.ranges, kept(params, reading))
+        if keep
+    )
+
+
+def rng(params: Params, reading: Reading, v) -> tuple[tuple, float]:
+    """(step, allowed length) of mode 'rng' with the cap rule: v capped at v_max, then the largest
+    length s ≤ |v| whose step s·v̂ every kept neighbour's cap admits, among |v| and each kept
+    neighbour's far roots of q_r(s) = R²; 0 if none."""
+    if params.v_max is not None:
+        v = limit(v, params.v_max)
+    full = length(v)
+    if not reading.ranges:
+        cap = params.d_m / 2.0 if reading.leader else 0.0
+        return limit(v, cap), min(cap, full)
+    if full == 0.0:
+        return tuple(v), 0.0
+    w, radius = scale(v, 1.0 / full), params.d_max / 2.0 - params.margin
+    mine = [(u, r) for u, r, keep in zip(reading.units, reading.ranges, kept(params, reading)) if keep]
+    delta = direction_error(reading.dim, params.angle_error)
+    candidates = [full]
+    for u, r in mine:
+        beta = min(math.pi, angle_between(w, u) + delta)
+        for t in (max(0.0, r - params.range_error), min(params.d_max, r + params.range_error)):
+            disc = 4.0 * radius * radius - t * t * math.sin(beta) ** 2
+            if disc >= 0.0:
+                candidates.append((t * math.cos(beta) + math.sqrt(disc)) / 2.0)
+    best = 0.0
+    for s in candidates:
+        if (
+            0.0 < s <= full
+            and s > best
+            and all(
+                math.sqrt(max(0.0, cap_q(params, reading.dim, scale(w, s), u, r))) <= radius + SLACK for u, r in mine
+            )
+        ):
+            best = s
+    return (tuple(v) if best == full else scale(v, best / full)), best
+
+
 # ---------------------------------------------------------------- the strategy
 
 
@@ -320,6 +425,8 @@ def steer_one(params: Params, reading: Reading) -> Decision:
     wish = desired(params, reading)
     if params.bound == "safe":
         step, allowed = safe(params, reading, wish)
+    elif params.bound == "rng":
+        step, allowed = rng(params, reading, wish)
     else:
         allowed = bound(params, reading, corner)
         step = limit(wish, allowed)
@@ -335,6 +442,8 @@ def steer(params: Params, readings: Readings) -> list[Decision]:
 def admissible_one(params: Params, reading: Reading, step, tolerance: float) -> bool:
     if params.bound == "safe":
         return safe_admits(params, reading, step, tolerance)
+    if params.bound == "rng":
+        return rng_admits(params, reading, step, tolerance)
     return length(step) <= bound(params, reading, is_corner(params, reading)) + tolerance
 
 
@@ -350,6 +459,15 @@ def audit_margin(params: Params, reading: Reading, step, tolerance: float = 0.0)
     (|step| against the bound, or against a ball's radius, |step − x̂_k/2| against a disk's
     radius, each plus the tolerance): a verdict this close to an edge may flip with rounding alone."""
     size = length(step)
+    if params.bound == "rng":
+        if not reading.ranges or size == 0.0:
+            return abs(size - (params.d_m / 2.0 if reading.leader and not reading.ranges else 0.0) - tolerance)
+        radius = params.d_max / 2.0 - params.margin
+        return min(
+            abs(math.sqrt(max(0.0, cap_q(params, reading.dim, step, u, r))) - radius - tolerance)
+            for u, r, keep in zip(reading.units, reading.ranges, kept(params, reading))
+            if keep
+        )
     if params.bound != "safe":
         return abs(size - bound(params, reading, is_corner(params, reading)) - tolerance)
     if not reading.ranges:

@@ -71,10 +71,19 @@ def batches(
 
 
 def params(bounds=BOUND_MODES, costs=COSTS, gains=(0.07, 0.5, 3.0), angles=(0.0, 12.0, 45.0), speeds=(0.3, 3.0, 30.0)):
-    """Params over the modes, costs, gains, angle errors, v_max and leader speeds."""
+    """Params over the modes, costs, gains, angle errors, v_max, leader speeds and, in mode 'rng',
+    the leader's and the followers' certificates."""
     return st.builds(
-        lambda bound, cost, v_max, gain, angle, speed, margin: Params(
-            bound=bound, cost=cost, v_max=v_max, gain=gain, angle_error_deg=angle, leader_speed=speed, margin=margin
+        lambda bound, cost, v_max, gain, angle, speed, margin, certificates: Params(
+            bound=bound,
+            cost=cost,
+            v_max=v_max,
+            gain=gain,
+            angle_error_deg=angle,
+            leader_speed=speed,
+            margin=margin,
+            certificate=certificates[0],
+            follower_certificate=certificates[1],
         ),
         st.sampled_from(bounds),
         st.sampled_from(costs),
@@ -83,6 +92,9 @@ def params(bounds=BOUND_MODES, costs=COSTS, gains=(0.07, 0.5, 3.0), angles=(0.0,
         st.sampled_from(angles),
         st.sampled_from(speeds),
         st.sampled_from([1e-9, 1e-9, 0.0]),
+        st.sampled_from(
+            [("joint", "none"), ("joint", "joint"), ("basic", "basic"), ("none", "none"), ("basic", "joint")]
+        ),
     )
 
 

@@ -22,14 +22,17 @@ P = Params()
 
 
 def holder(sets: list[np.ndarray], dim: int) -> Readings:
-    """A batch whose readings own the rows of `sets` (their directions are passed to corners())."""
+    """A batch whose readings own the rows of `sets`: in 2D their bearings are the rows' angles
+    atan2(y, x) (corners() reads 2D bearings); in 3D the rows are passed to corners() as directions."""
     counts = [len(s) for s in sets]
     total = sum(counts)
+    rows = np.vstack(sets) if sets else np.zeros((0, dim))
+    bearings = np.arctan2(rows[:, 1], rows[:, 0])[:, None] if dim == 2 else np.zeros((total, 2))
     return Readings(
         dim,
         np.concatenate([[0], np.cumsum(counts)]),
         np.zeros(total),
-        np.zeros((total, dim - 1)),
+        bearings,
         np.zeros((len(sets), dim)),
         np.zeros(len(sets), dtype=bool),
     )
@@ -46,7 +49,7 @@ def is_corner(x: np.ndarray, params: Params = P) -> bool:
 
 
 def apex2(x: np.ndarray) -> float:
-    return float(corner.apex_2d(holder([x], 2), np.asarray(x, float))[0])
+    return float(corner.apex_2d(holder([x], 2), np.arctan2(x[:, 1], x[:, 0])[:, None])[0])
 
 
 def test_threshold_is_180_minus_the_angle_error_less_the_slack():
@@ -78,9 +81,11 @@ def test_corner_2d_threshold():
     assert law.steer(P, reading2([10.0, 10.0], [0.0, threshold - 1e-6]), corners=True).corners[0]
 
 
-def test_apex_2d_of_a_zero_row_and_of_no_rows():
-    assert apex2(np.array([[0.0, 0.0], [1.0, 0.0]])) == math.pi
-    assert corner.apex_2d(holder([np.zeros((0, 2))], 2), np.zeros((0, 2))).tolist() == [0.0]
+def test_apex_2d_of_equal_bearings_and_of_no_rows():
+    assert apex2(np.array([[0.0, 0.0], [1.0, 0.0]])) == 0.0  # (a row of range 0 has its bearing's direction)
+    assert corner.apex_2d(holder([np.zeros((0, 2))], 2), np.zeros((0, 1))).tolist() == [0.0]
+    bearings = np.array([[-3.0], [3.0], [3.0 + 2 * math.pi]])  # 3 and 3 + 2π: one direction; -3 across π
+    assert corner.apex_2d(holder([np.ones((3, 2))], 2), bearings)[0] == pytest.approx(2 * math.pi - 6.0)
 
 
 def test_corner_single_and_none():

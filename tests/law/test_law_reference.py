@@ -93,11 +93,13 @@ def test_the_reference_on_known_cases():
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(-math.pi, math.pi), min_size=1, max_size=6))
 def test_the_reference_3d_cone_agrees_with_its_2d_gap_in_a_plane(angles):
-    """(Compared as cosines of the half-apex: acos near 1 loses half the digits of a tiny apex.)"""
+    """(Compared as cosines of the half-apex: acos near 1 loses half the digits of a tiny apex; near
+    an apex of π the hull's nearest point, a difference of unit vectors, carries ~1e-12 of rounding:
+    [0, 3.14152639] gave 3.3130948e-05 against 3.3130949e-05.)"""
     flat = [(math.cos(a), math.sin(a), 0.0) for a in angles]
     apex2 = ref.apex_2d([(a,) for a in angles])
     if apex2 < math.pi - 1e-9:
-        assert ref.cone_cosine(flat) == pytest.approx(math.cos(apex2 / 2), abs=1e-12)
+        assert ref.cone_cosine(flat) == pytest.approx(math.cos(apex2 / 2), abs=1e-10)
     else:
         assert ref.cone_cosine(flat) <= 1e-9
 

@@ -82,3 +82,20 @@ def test_noisy_distributed_runs_reproduce_the_library_run_exactly(tmp_path):
         np.testing.assert_array_equal(logged, reference.positions)
     scatter = resolve("paper").positions
     assert not np.array_equal(resolve("paper", seed=5).positions, scatter)
+
+
+@pytest.mark.parametrize("name", ["paper-rng", "paper-3d-rng"])
+def test_the_travel_scenario_over_the_bus_is_the_library_s_and_travels(tmp_path, name):
+    """Mode 'rng' over the bus: the same trajectory as in process, bit for bit, every step audited
+    by the rng rule, and the leader at its full speed with the group around it."""
+    out, summary = tmp_path / f"{name}.mcap", tmp_path / f"{name}.json"
+    tether(
+        "run", name, "--agents", 2, "--ticks", 200, "--run", f"bus{name}", "--out", out, "--summary", summary, "--quiet"
+    )
+    logged, _ = positions(out)
+    reference = simulate(resolve(name), ticks=200, keep_positions=True)
+    np.testing.assert_array_equal(logged, reference.positions)
+    result = json.loads(summary.read_text())
+    assert result["violations"] == 0 and result["audited"] == 32 * 200 and result["disconnected_ticks"] == 0
+    assert result["leader_path"] == pytest.approx(0.05 * 200, rel=1e-6)  # every step a full one
+    assert result["max_leader_lag"] < 2 * 13.0

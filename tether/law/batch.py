@@ -14,6 +14,9 @@ from tether.law import corner, costs, kernel
 from tether.params import Params
 from tether.readings import Readings
 
+SCALAR = {"strict": kernel.STRICT, "corner": kernel.CORNER, "corner-all": kernel.CORNER_ALL}
+"""The modes whose bound is one length per reading (all but 'safe')."""
+
 TOLERANCE = 1e-9
 """Slack of `admissible` on every bound it checks."""
 
@@ -41,9 +44,7 @@ class _Neighbours:
 
 
 def _neighbours(readings: Readings) -> _Neighbours:
-    ordered = kernel.canonical(readings)
-    units = kernel.unit_directions(ordered.bearings)
-    return _Neighbours(ordered, units, ordered.ranges[:, None] * units)
+    return _Neighbours(*kernel.ordered(readings))
 
 
 def _corners(params: Params, n: _Neighbours, wanted: bool) -> np.ndarray:
@@ -81,6 +82,12 @@ def _bounds(params: Params, readings: Readings, corners: np.ndarray) -> np.ndarr
     return applied
 
 
+def _alone(params: Params, readings: Readings, bounds: np.ndarray) -> np.ndarray:
+    """`bounds` with a follower that senses no one held still (its eq. 3 is d_m/2 with no row)."""
+    bounds[~readings.leaders & ~readings.filled] = 0.0
+    return bounds
+
+
 def _safe(params: Params, n: _Neighbours, desired: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mode 'safe' (docs/safe-bound.md): v = desired capped at v_max first (a disk is not
     star-shaped about 0, so capping after α could leave it), then α·v with α = safe_length / |v|;
@@ -102,14 +109,42 @@ def _safe(params: Params, n: _Neighbours, desired: np.ndarray) -> tuple[np.ndarr
     return steps, bounds
 
 
+def _rng(params: Params, n: _Neighbours, desired: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mode 'rng' (docs/rng-bound.md): each robot keeps the links it cannot certify redundant in
+    the relative neighbourhood graph, and bounds its step over those alone by params.step_rule
+    (`cap`, `safe` or eq. 3); as in 'safe', the desired step is capped at v_max first. With no
+    neighbour: the leader's step limited to d_m/2 (eq. 3), a follower's to 0."""
+    readings = n.readings
+    kept = kernel.certify(readings, n.units, n.x, params)
+    capped = desired if params.v_max is None else kernel.limit(desired, params.v_max)
+    full = kernel.norms(capped)
+    if params.step_rule == "eq3":
+        bounds = np.minimum(kernel.eq3(readings, params, kept), full)
+    elif params.step_rule == "safe":
+        bounds = kernel.safe_lengths(readings, capped, n.x, params, kept)
+    else:
+        bounds = kernel.cap_lengths(readings, capped, n.units, kept, params)
+    empty = ~readings.filled
+    bounds[empty] = np.minimum(np.where(readings.leaders[empty], params.d_m / 2.0, 0.0), full[empty])
+    steps = capped.copy()
+    scaled = bounds != full  # full == 0 → bound == 0: never scaled
+    steps[scaled] = capped[scaled] * (bounds[scaled] / full[scaled])[:, None]
+    return steps, bounds
+
+
 def steer(params: Params, readings: Readings, corners: bool = False) -> Decisions:
     """Steer every reading: desired step, bound (eq. 3 / eq. 10, or 'safe'), v_max. With
     `corners`, the corner flags (eq. 9) are computed in every mode."""
     n = _neighbours(readings)
     flags = _corners(params, n, corners)
+    if params.cost == "gradient" and params.bound in SCALAR:
+        steps, desired, bounds = kernel.decide(n.readings, n.units, flags, params, SCALAR[params.bound])
+        return Decisions(steps, desired, bounds, flags)
     desired = _desired(params, n)
     if params.bound == "safe":
         steps, bounds = _safe(params, n, desired)
+    elif params.bound == "rng":
+        steps, bounds = _rng(params, n, desired)
     else:
         bounds = _bounds(params, n.readings, flags)
         steps = kernel.limit(desired, bounds)
@@ -128,4 +163,11 @@ def admissible(params: Params, readings: Readings, steps: np.ndarray, tolerance:
     n = _neighbours(readings)
     if params.bound == "safe":
         return kernel.safe_admits(n.readings, n.x, steps, params, tolerance)
+    if params.bound == "rng":
+        kept = kernel.certify(n.readings, n.units, n.x, params)
+        if params.step_rule == "cap":
+            return kernel.cap_admits(n.readings, n.units, kept, steps, params, tolerance)
+        if params.step_rule == "safe":
+            return kernel.safe_admits(n.readings, n.x, steps, params, tolerance, kept)
+        return kernel.norms(steps) <= _alone(params, n.readings, kernel.eq3(n.readings, params, kept)) + tolerance
     return kernel.norms(steps) <= _bounds(params, n.readings, _corners(params, n, False)) + tolerance

@@ -1,6 +1,7 @@
 """The corner test (Definition 4, eq. 9) per reading: every neighbour direction within a sector
 (2D) or cone (3D) of apex angle < 180° − Δθ. In 2D the apex is 2π minus the largest circular gap
-of the sorted bearings (the exact form of max θ − min θ); in 3D (our generalisation of eq. 9) it
+of the sorted bearings (the exact form of max θ − min θ; a row of range 0 still has its bearing's
+direction, as in eq. 14); in 3D (our generalisation of eq. 9) it
 is 2α with cos α = max_{|c|=1} min_k c·û_k, from a least-distance program, after a screen that
 proves clear non-corners without it."""
 
@@ -9,7 +10,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import nnls
 
 from tether.compiled import compiled
 from tether.law.kernel import norms
@@ -33,50 +33,163 @@ sensor with Δθ below this sees the difference, and it errs on the safe side (e
 
 
 @compiled
-def _apex_2d(offsets, rows):
+def _apex_2d(offsets, bearings):
     apex = np.zeros(len(offsets) - 1)
+    width = 0
+    for s in range(len(offsets) - 1):
+        width = max(width, offsets[s + 1] - offsets[s])
+    angles = np.empty(width)
+    full = 2.0 * math.pi
     for s in range(len(offsets) - 1):
         lo, hi = offsets[s], offsets[s + 1]
         if lo == hi:
             continue
-        angles = np.empty(hi - lo)
-        pointless = False
-        for i in range(lo, hi):
-            pointless = pointless or (rows[i, 0] == 0.0 and rows[i, 1] == 0.0)
-            angles[i - lo] = math.atan2(rows[i, 1], rows[i, 0])
-        if pointless:
-            apex[s] = math.pi
-            continue
-        angles.sort()  # equal angles in any order: the gaps are the same
-        gap = 2.0 * math.pi - (angles[-1] - angles[0])
-        for i in range(1, len(angles)):
+        for n in range(hi - lo):  # insertion: a reading has tens of rows
+            value = bearings[lo + n, 0] % full
+            j = n - 1
+            while j >= 0 and angles[j] > value:
+                angles[j + 1] = angles[j]
+                j -= 1
+            angles[j + 1] = value
+        count = hi - lo
+        gap = full - (angles[count - 1] - angles[0])
+        for i in range(1, count):
             gap = max(gap, angles[i] - angles[i - 1])
-        apex[s] = 2.0 * math.pi - gap
+        apex[s] = full - gap
     return apex
 
 
-def apex_2d(readings: Readings, rows: np.ndarray) -> np.ndarray:
-    """Per reading, 2π minus the largest circular gap of the sorted angles of its rows (π if a
-    row has length 0; 0 for a reading with no rows). The angle of a row (x, y) is atan2(y, x)."""
-    return _apex_2d(readings.offsets, np.ascontiguousarray(rows, dtype=np.float64))
+def apex_2d(readings: Readings, bearings: np.ndarray) -> np.ndarray:
+    """Per reading, 2π minus the largest circular gap of its rows' bearings θ mod 2π, sorted (0
+    for a reading with no rows): the exact form of max θ − min θ in eq. 9."""
+    return _apex_2d(readings.offsets, np.ascontiguousarray(bearings, dtype=np.float64).reshape(-1, 1))
 
 
-def _ldp_cone(units: np.ndarray) -> float:
+@compiled
+def _lexsorted(units):
+    """The rows sorted by x, then y, then z (so the program never depends on their order)."""
+    order = np.arange(units.shape[0])
+    for i in range(1, len(order)):
+        row, j = order[i], i - 1
+        while j >= 0:
+            a, b, before = units[row], units[order[j]], False
+            for k in range(units.shape[1]):
+                if a[k] != b[k]:
+                    before = a[k] < b[k]
+                    break
+            if not before:
+                break
+            order[j + 1] = order[j]
+            j -= 1
+        order[j + 1] = row
+    return np.ascontiguousarray(units[order])
+
+
+@compiled
+def _least_squares(a, columns, b):
+    """min ‖a[:, columns] z − b‖ by Householder QR (a has a handful of rows: LAPACK's call costs
+    more than the arithmetic)."""
+    m, k = a.shape[0], len(columns)
+    r = np.empty((m, k))
+    for j in range(k):
+        r[:, j] = a[:, columns[j]]
+    y = b.copy()
+    rank = min(m, k)
+    for j in range(rank):
+        norm = 0.0
+        for i in range(j, m):
+            norm += r[i, j] * r[i, j]
+        norm = math.sqrt(norm)
+        if norm == 0.0:
+            continue
+        alpha = -norm if r[j, j] > 0 else norm
+        v = r[j:, j].copy()
+        v[0] -= alpha
+        vv = 0.0
+        for i in range(len(v)):
+            vv += v[i] * v[i]
+        if vv == 0.0:
+            continue
+        for c in range(j, k):
+            d = 0.0
+            for i in range(len(v)):
+                d += v[i] * r[j + i, c]
+            f = 2.0 * d / vv
+            for i in range(len(v)):
+                r[j + i, c] -= f * v[i]
+        d = 0.0
+        for i in range(len(v)):
+            d += v[i] * y[j + i]
+        f = 2.0 * d / vv
+        for i in range(len(v)):
+            y[j + i] -= f * v[i]
+    z = np.zeros(k)
+    for j in range(rank - 1, -1, -1):
+        total = y[j]
+        for c in range(j + 1, rank):
+            total -= r[j, c] * z[c]
+        z[j] = total / r[j, j] if r[j, j] != 0.0 else 0.0
+    return z
+
+
+@compiled
+def _nnls(a, b):
+    """min ‖a x − b‖ over x ≥ 0 (Lawson and Hanson's active-set algorithm, as scipy.optimize.nnls)."""
+    m, n = a.shape
+    x, passive = np.zeros(n), np.zeros(n, dtype=np.bool_)
+    scale = 0.0
+    for i in range(m):
+        for j in range(n):
+            scale = max(scale, abs(a[i, j]))
+    tol = 10.0 * max(m, n) * 2.220446049250313e-16 * max(scale, 1.0)
+    for _ in range(3 * n):
+        w = a.T @ (b - a @ x)
+        best, t = tol, -1
+        for j in range(n):
+            if not passive[j] and w[j] > best:
+                best, t = w[j], j
+        if t < 0:
+            break
+        passive[t] = True
+        for _ in range(3 * n):
+            columns = np.flatnonzero(passive)
+            z = np.zeros(n)
+            if len(columns) > a.shape[0]:  # more columns than rows: LAPACK's minimum-norm solution
+                z[columns] = np.linalg.lstsq(np.ascontiguousarray(a[:, columns]), b)[0]
+            else:
+                z[columns] = _least_squares(a, columns, b)
+            if (z[columns] > tol).all():
+                x = z
+                break
+            alpha = math.inf
+            for c in columns:
+                if z[c] <= tol:
+                    alpha = min(alpha, x[c] / (x[c] - z[c]))
+            x = x + alpha * (z - x)
+            for c in columns:
+                if x[c] <= tol:
+                    passive[c], x[c] = False, 0.0
+    return x
+
+
+@compiled
+def _ldp_cone(units):
     """cos α of the narrowest cone holding unit rows: max_{|c|=1} min_k c·u_k, via least-distance
-    programming min ‖w‖ s.t. U w ≥ 1 (Lawson–Hanson, through NNLS); −1 if no open hemisphere holds them."""
-    dim = units.shape[1]
-    system = np.vstack([units.T, np.ones((1, len(units)))])
+    programming min ‖w‖ s.t. U w ≥ 1 (through NNLS); −1 if no open hemisphere holds them."""
+    units = _lexsorted(units)
+    count, dim = units.shape
+    system = np.ones((dim + 1, count))
+    system[:dim] = units.T
     target = np.zeros(dim + 1)
-    target[-1] = 1.0
-    weights, _ = nnls(system, target)
-    residual = system @ weights - target
-    if residual[-1] > -1e-12:
+    target[dim] = 1.0
+    residual = system @ _nnls(system, target) - target
+    if residual[dim] > -1e-12:
         return -1.0
-    w = -residual[:dim] / residual[-1]
-    length = float(np.linalg.norm(w))
+    w = -residual[:dim] / residual[dim]
+    length = math.sqrt(np.sum(w * w))
     if not math.isfinite(length) or length == 0.0:
         return -1.0
-    return float(np.min(units @ (w / length)))
+    return np.min(units @ (w / length))
 
 
 def cone_apex(rows: np.ndarray) -> float:
@@ -85,11 +198,21 @@ def cone_apex(rows: np.ndarray) -> float:
     lengths = norms(rows)
     if (lengths == 0).any():
         return math.pi
-    units = rows / lengths[:, None]
-    cosine = _ldp_cone(units[np.lexsort(units.T[::-1])])
+    cosine = float(_ldp_cone(np.ascontiguousarray(rows / lengths[:, None])))
     if cosine <= 0.0:
         return math.pi
     return 2.0 * math.acos(min(cosine, 1.0))
+
+
+@compiled
+def _cones(offsets, units, which, threshold):
+    """Per reading in `which`, whether its cone's apex (cone_apex) is below `threshold`."""
+    out = np.zeros(len(which), dtype=np.bool_)
+    for n in range(len(which)):
+        lo, hi = offsets[which[n]], offsets[which[n] + 1]
+        cosine = _ldp_cone(np.ascontiguousarray(units[lo:hi]))
+        out[n] = cosine > 0.0 and 2.0 * math.acos(min(cosine, 1.0)) < threshold
+    return out
 
 
 @compiled
@@ -145,9 +268,9 @@ def _corners_3d(readings: Readings, rows: np.ndarray, threshold: float) -> np.nd
     live = readings.filled & ~pointless
     corner[live & (readings.counts == 1)] = True
     wide = _screen(readings.offsets, units, math.cos(threshold / 2.0) - SCREEN_MARGIN, WIDE_ITERATIONS)
-    for b in np.flatnonzero(live & (readings.counts >= 2) & ~wide):
-        lo = readings.starts[b]
-        corner[b] = cone_apex(rows[lo : lo + readings.counts[b]]) < threshold
+    undecided = np.flatnonzero(live & (readings.counts >= 2) & ~wide)
+    if len(undecided):
+        corner[undecided] = _cones(readings.offsets, np.ascontiguousarray(units), undecided, threshold)
     return corner
 
 
@@ -157,8 +280,8 @@ def threshold(params: Params) -> float:
 
 
 def corners(readings: Readings, rows: np.ndarray, params: Params) -> np.ndarray:
-    """Definition 4 / eq. 9 per reading, from its rows' directions `rows` (T, dim): every
-    direction within a sector (2D) / cone (3D) of apex angle < 180° − Δθ; no rows is no corner."""
+    """Definition 4 / eq. 9 per reading: every direction within a sector (2D, the rows' bearings)
+    or cone (3D, the directions `rows` (T, 3)) of apex angle < 180° − Δθ; no rows is no corner."""
     if readings.dim == 2:
-        return readings.filled & (apex_2d(readings, rows) < threshold(params))
+        return readings.filled & (apex_2d(readings, readings.bearings) < threshold(params))
     return _corners_3d(readings, rows, threshold(params))

@@ -188,6 +188,7 @@ def observe(
     bearings[:, 0] += np.arctan2(values[2], values[1])
     if dim == 3:
         bearings[:, 1] += np.arccos(values[3])
-    goals = np.zeros((robots, dim)) if goals is None else goals
-    leaders = np.zeros(robots, dtype=bool) if leaders is None else leaders
-    return Observation(Readings(dim, offsets, values[0], bearings, goals, leaders), pairs)
+    goals = np.zeros((robots, dim)) if goals is None else np.asarray(goals, dtype=np.float64)
+    leaders = np.zeros(robots, dtype=bool) if leaders is None else np.asarray(leaders, dtype=bool)
+    # (finite positions give finite rows: nothing here to check again)
+    return Observation(Readings.checked(dim, offsets, values[0], bearings, goals, leaders), pairs)

@@ -61,6 +61,21 @@ PAPER_3D: dict[str, Any] = {
     },
 }
 
+RNG_SPEED = 0.05
+"""The leader's speed in the travel scenarios: in 10 seeds of the 4633-tick course it keeps its
+full path (docs/results.md; at 0.1 units per tick one 2D seed kept only 0.86 of it)."""
+
+
+def travel(base: dict, name: str) -> dict:
+    """`base`'s layout, course and arena in mode 'rng' (docs/rng-bound.md) at RNG_SPEED."""
+    data = copy.deepcopy(base)
+    data["name"] = name
+    data["params"] = {"bound": "rng", "leader_speed": RNG_SPEED}
+    return data
+
+
+PAPER_RNG, PAPER_3D_RNG = travel(PAPER, "paper-rng"), travel(PAPER_3D, "paper-3d-rng")
+
 LARGE_ROBOTS = 1024
 MEAN_DEGREE = 2 * 167 / 32  # the paper's initial group: 167 links among 32 robots
 
@@ -79,8 +94,14 @@ def large(robots: int = LARGE_ROBOTS) -> dict:
     return data
 
 
-TABLES = {"paper": PAPER, "deadlock": DEADLOCK, "paper-3d": PAPER_3D}
-BUILTINS = ("paper", "deadlock", "paper-3d", "large")
+TABLES = {
+    "paper": PAPER,
+    "deadlock": DEADLOCK,
+    "paper-3d": PAPER_3D,
+    "paper-rng": PAPER_RNG,
+    "paper-3d-rng": PAPER_3D_RNG,
+}
+BUILTINS = ("paper", "paper-rng", "deadlock", "paper-3d", "paper-3d-rng", "large")
 
 
 def builtin(name: str, **overrides) -> Scenario:

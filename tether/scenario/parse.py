@@ -19,7 +19,7 @@ GENERATORS = {
     "scatter": ("kind", "robots", "links", "box", "center"),
     "lattice": ("kind", "rows", "cols", "spacing", "layers"),
 }
-PARAM_TEXT = ("bound", "cost")
+PARAM_TEXT = ("bound", "cost", "certificate", "follower_certificate", "step_rule")
 MAX_ROBOTS = 1_000_000
 PARAM_FIELDS = tuple(f.name for f in fields(Params))
 

@@ -33,7 +33,9 @@ def _tick(data: dict) -> int:
 class State:
     """True state before the step of `tick`, for the monitor: positions (N, dim) in robot order,
     the leader's index (-1: none), the robots held still in the step that led here, the world's
-    running totals, and the leader's target location (None: it follows a heading)."""
+    running totals, the leader's target location (None: it follows a heading) and its world-frame
+    heading in force during `tick` (None: no leader, or a sender that does not say; a world
+    resumes from it, docs/protocol.md)."""
 
     tick: int
     positions: np.ndarray
@@ -42,6 +44,7 @@ class State:
     held_steps: int = 0
     rejected: int = 0
     target: np.ndarray | None = None
+    heading: np.ndarray | None = None
 
     def encode(self) -> bytes:
         return pack(
@@ -55,6 +58,7 @@ class State:
                 "held_steps": self.held_steps,
                 "rejected": self.rejected,
                 "target": b"" if self.target is None else to_bytes(self.target),
+                "heading": b"" if self.heading is None else to_bytes(self.heading),
             },
         )
 
@@ -71,6 +75,9 @@ class State:
         target = array(data, "target", dim) if data.get("target") else np.zeros((0, dim))
         if len(target) > 1:
             raise WireError(Rejection.SCHEMA, f"field 'target' holds {len(target)} points")
+        heading = array(data, "heading", dim) if data.get("heading") else np.zeros((0, dim))  # optional
+        if len(heading) > 1:
+            raise WireError(Rejection.SCHEMA, f"field 'heading' holds {len(heading)} vectors")
         return cls(
             _tick(data),
             array(data, "positions", dim),
@@ -79,6 +86,7 @@ class State:
             count(data, "held_steps"),
             count(data, "rejected"),
             target[0] if len(target) else None,
+            heading[0] if len(heading) else None,
         )
 
 
@@ -146,8 +154,9 @@ class Status:
 
 @dataclass(frozen=True)
 class RunInfo:
-    """The world's answer on `world/info`: what agents and monitor need to join the run, and which
-    world serves it (`world`: its zenoh session id)."""
+    """The world's answer on `world/info`: what agents and monitor need to join the run, which
+    world serves it (`world`: its zenoh session id) and, for a world that resumed the run from a
+    log, from which tick and log (`resumed`: {"tick": T, "log": name}; empty otherwise)."""
 
     run: str
     robots: int
@@ -157,6 +166,7 @@ class RunInfo:
     params: dict
     scenario: dict
     world: str = ""
+    resumed: dict = dc_field(default_factory=dict)
 
     def encode(self) -> bytes:
         return pack(
@@ -170,6 +180,7 @@ class RunInfo:
                 "params": self.params,
                 "scenario": self.scenario,
                 "world": self.world,
+                "resumed": dict(self.resumed),
             },
         )
 
@@ -192,7 +203,18 @@ class RunInfo:
             data["params"],
             field(data, "scenario", dict),
             field(data, "world", str) if "world" in data else "",
+            _resumed(data),
         )
+
+
+def _resumed(data: dict) -> dict:
+    """Optional field `resumed` of an info: {} or {"tick": T >= 0, "log": name}."""
+    value = data.get("resumed", {})
+    if not isinstance(value, dict) or (value and (set(value) != {"tick", "log"} or not isinstance(value["log"], str))):
+        raise WireError(Rejection.SCHEMA, "field 'resumed' must be {} or {tick, log}")
+    if value:
+        count(value, "tick")
+    return value
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,104 @@
+"""Logs of a run as its world and a monitor would write them, built with the real model, law,
+wire and recorder (no zenoh): live targets applied at chosen ticks, the leader's heading in every
+state (or not: a log from before it was recorded), and only the ticks a monitor saw."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from tether import law
+from tether.model import initial, observation, retarget, setup, transition
+from tether.monitor.live.handler import Monitor
+from tether.monitor.log.recorder import Recorder
+from tether.monitor.log.runinfo import SUMMARY, metadata
+from tether.monitor.log.scene import Scene
+from tether.wire import RunInfo, State, Status, TargetChange, encode_command, encode_readings, keys
+
+RUN = "unit"
+
+
+def info_of(scenario, ticks: int, world: str = "w1", resumed: dict | None = None, seed: int | None = None) -> RunInfo:
+    return RunInfo(
+        RUN,
+        scenario.robots,
+        scenario.dim,
+        ticks,
+        scenario.seed if seed is None else seed,
+        scenario.params.to_dict(),
+        scenario.to_dict(),
+        world,
+        resumed or {},
+    )
+
+
+def run(scenario, ticks: int, live: dict | None = None, start=None, seed: int | None = None):
+    """(tick, key, payload) of a run as its world publishes them, and the model's state of every
+    tick (after that tick's live targets, as the world publishes it). `live`: tick -> target
+    applied at its start; `start`: the state to begin from (a resumed run)."""
+    world = setup(scenario, seed)
+    state = initial(scenario, world) if start is None else start
+    n, live = scenario.robots, live or {}
+    rids = [keys.rid(i, n) for i in range(n)]
+    messages, states = [(state.tick, keys.status(RUN), Status("running", state.tick, ticks, n).encode())], {}
+    while True:
+        if state.tick in live:
+            state = retarget(world, state, np.asarray(live[state.tick], dtype=float))
+            change = TargetChange(state.tick, state.target, True, "", "unit viewer")
+            messages.append((state.tick, keys.retargeted(RUN), change.encode()))
+        states[state.tick] = state
+        leader = -1 if world.leader is None else world.leader
+        payload = State(state.tick, state.positions, leader, target=state.target, heading=state.heading).encode()
+        messages.append((state.tick, keys.state(RUN), payload))
+        if state.tick >= ticks:
+            break
+        readings = observation(world, state).readings
+        steps = law.steer(world.params, readings).steps
+        for robot, payload in enumerate(encode_readings(state.tick, readings)):
+            messages.append((state.tick, keys.reading(RUN, rids[robot]), payload))
+            messages.append((state.tick, keys.command(RUN, rids[robot]), encode_command(state.tick, steps[robot], "a")))
+        state = transition(world, state, steps)
+    messages.append((state.tick, keys.status(RUN), Status("done", state.tick, ticks, n, 0, {}, "", 1.0).encode()))
+    return messages, states
+
+
+def without_headings(messages):
+    """The same traffic with states that do not carry the leader's heading (an older world's)."""
+    out = []
+    for tick, key, payload in messages:
+        if key == keys.state(RUN):
+            payload = replace(State.decode(payload), heading=None).encode()
+        out.append((tick, key, payload))
+    return out
+
+
+def write(path, info: RunInfo, messages, segment: dict | None = None, closed: bool = True) -> Monitor:
+    """Record `messages` ((tick, key, payload)) as a monitor of `info` would; `closed`: with the
+    MCAP summary and the monitor's own summary record (else as a killed monitor leaves it)."""
+    monitor = Monitor(info)
+    recorder = Recorder(path, Scene(monitor.params.d_max, monitor.rids))
+    for name, data in metadata(info, {}, segment).items():
+        recorder.metadata(name, data)
+    for _, key, payload in messages:
+        recorder.write(monitor.on_samples([(key, payload)]))
+    recorder.write(monitor.close())
+    if closed:
+        recorder.metadata(SUMMARY, monitor.summary(str(path)))
+        recorder.close()
+    else:  # what a SIGKILL leaves: every chunk flushed so far, and no MCAP summary
+        recorder.flush()
+        cut = Path(path).read_bytes()
+        recorder.close()
+        Path(path).write_bytes(cut)
+    return monitor
+
+
+def before(messages, tick: int):
+    """The messages before the state of `tick` (a world killed just before it published it: its
+    target changes of `tick`, if any, are out already)."""
+    return messages[: next(i for i, (t, key, _) in enumerate(messages) if key == keys.state(RUN) and t == tick)]
+
+
+def ticks(messages, first: int, last: int):
+    """The messages of the ticks `first`..`last` (what a monitor that saw only those recorded)."""
+    return [m for m in messages if first <= m[0] <= last]
