@@ -37,6 +37,7 @@ class Bus:
     def __init__(self, session: zenoh.Session, run: str, robots: int, agent: str):
         self.session, self.run, self.robots, self.agent = session, run, robots, agent
         self.groups: dict[str, object] = {}
+        self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
         self.publishers: dict[int, zenoh.Publisher] = {}
         self.tokens: dict[int, object] = {}
         self.rids = [keys.rid(i, robots) for i in range(robots)]
@@ -58,14 +59,19 @@ class Bus:
                     entity.undeclare()
         used = {keys.group(self.rids[r]) for r in self.publishers}
         for name in [g for g in self.groups if g not in used]:
+            self.declared.pop(name, None)
             try:
                 self.groups.pop(name).undeclare()
             except zenoh.ZError:  # the bell's, undeclared with it already
                 pass
 
     def resubscribe(self) -> None:
-        """A readings subscriber on every key group with a robot steered here."""
+        """A readings subscriber on every key group with a robot steered here, and the group's
+        reading keys declared, so that zenoh resolves each one's route once, not per message."""
         for name in sorted({keys.group(self.rids[r]) for r in self.publishers} - set(self.groups)):
+            if name not in self.declared:
+                members = [keys.reading(self.run, rid) for rid in self.rids if keys.group(rid) == name]
+                self.declared[name] = bus.declare_keys(self.session, members)
             self.groups[name] = bus.subscriber(self.session, keys.group_readings(self.run, name), 4 * keys.GROUP)
 
     def highest(self) -> int | None:

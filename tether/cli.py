@@ -181,24 +181,12 @@ TRAVEL = ("leader_path", "centroid_path", "max_leader_lag")
 def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
     recorded = ("recorded_ticks_per_second",) if "recorded_ticks_per_second" in result else ()  # the monitor's
     first = ("first_tick",) if result.get("first_tick") else ()  # only when it recorded late
-    keys = (
-        "robots",
-        *first,
-        "ticks",
-        "links_initial",
-        "links_final",
-        "link_breaks",
-        "disconnected_ticks",
-        *TRAVEL,
-        "held_steps",
-        "rejected_messages",
-        *extra,
-        "wall_seconds",
-        "ticks_per_second",
-        *recorded,
-        "mcap",
-    )
-    return "\n".join(f"  {k:<25} {result.get(k)}" for k in keys if k in result)
+    travel = ("robots", *first, "ticks", "links_initial", "links_final", "link_breaks", "disconnected_ticks", *TRAVEL)
+    rest = ("held_steps", "rejected_messages", *extra, "wall_seconds", "ticks_per_second", *recorded, "mcap")
+    reached = [f"tick {r['tick']}: target {r['target']}" for r in result.get("reached") or ()]  # a target's arrivals
+    rows = [(k, result[k]) for k in travel if k in result] + [("reached", r) for r in reached]
+    rows += [(k, result[k]) for k in rest if k in result]
+    return "\n".join(f"  {k:<25} {v}" for k, v in rows)
 
 
 @app.command()

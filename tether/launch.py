@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import json
 import os
+import random
 import re
 import signal
 import socket
@@ -43,7 +44,32 @@ class Plan:
     monitor_args: tuple[str, ...] = field(default_factory=tuple)  # record options (see `tether monitor --help`)
 
 
+_GIVEN: set[int] = set()
+
+
+def _ephemeral_floor() -> int:
+    try:
+        return int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 32768
+
+
 def free_port() -> int:
+    """A loopback TCP port free now, below the kernel's ephemeral range where one exists: a port
+    the kernel hands out would be free to bind now and taken a moment later by some process's
+    outgoing connection (a zenoh session connecting elsewhere), before the listener binds it."""
+    rng, top = random.SystemRandom(), _ephemeral_floor()
+    for _ in range(64 if top > 20000 else 0):
+        port = rng.randrange(20000, top)
+        if port in _GIVEN:  # (a port given out already may not be bound yet)
+            continue
+        with socket.socket() as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+            _GIVEN.add(port)
+            return port
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]

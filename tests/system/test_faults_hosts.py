@@ -238,9 +238,12 @@ TICKS_CUT, RATE_CUT, DEADLINE_CUT, CUT_AT = 900, 25, 0.25, 50
 the world then runs as fast as it can until it is back on the rate's schedule."""
 
 
-CUT_BOUNDS = [*GUARANTEED, "default"] if os.environ.get("TETHER_RELIABILITY") else list(GUARANTEED)
-"""The paper's own mode (`default`: corner) is measured for `make reliability` only: it is reported,
-not judged, and the suite keeps its time for the modes that promise something."""
+FULL = bool(os.environ.get("TETHER_RELIABILITY"))
+CUT_BOUNDS = [*GUARANTEED, "default"] if FULL else ["strict"]
+"""`make reliability` (TETHER_RELIABILITY set) runs each fault in both guaranteed modes and the cut
+in the paper's own mode too (`default`: corner; reported, not judged); `make test` keeps to its
+time budget with one guaranteed mode per fault: the cut in `strict`, the lossy link in `safe`."""
+NETEM_BOUNDS = list(GUARANTEED) if FULL else ["safe"]
 
 
 @pytest.mark.parametrize("bound", CUT_BOUNDS)
@@ -376,7 +379,7 @@ PHASES = [  # (from tick, netem on host 1's link, both ways); the last one: a cl
 ]
 
 
-@pytest.mark.parametrize("bound", GUARANTEED)
+@pytest.mark.parametrize("bound", NETEM_BOUNDS)
 def test_a_lossy_slow_link_holds_its_hosts_robots_and_breaks_no_link(hosts, tmp_path, bound):
     layout, started = Layout(hosts, tmp_path, f"netem-{bound}"), time.monotonic()
     hosts.netem(1)  # a clean link to begin with (with no netem in the kernel: through the shaper already)

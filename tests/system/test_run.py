@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import messages, positions, processes_of, tether
+from conftest import ROOT, messages, positions, processes_of, tether
 
 from tether.scenario import resolve
 from tether.sim import simulate
@@ -99,3 +99,18 @@ def test_the_travel_scenario_over_the_bus_is_the_library_s_and_travels(tmp_path,
     assert result["violations"] == 0 and result["audited"] == 32 * 200 and result["disconnected_ticks"] == 0
     assert result["leader_path"] == pytest.approx(0.05 * 200, rel=1e-6)  # every step a full one
     assert result["max_leader_lag"] < 2 * 13.0
+
+
+def test_a_target_scenario_reaches_its_target_and_the_run_reports_the_tick(tmp_path):
+    """examples/scenarios/target.toml: the leader heads for (40, 30) and holds still within reach;
+    the run reports the tick it arrived (the library's), and the log's events say so."""
+    scenario = ROOT / "examples" / "scenarios" / "target.toml"
+    library = simulate(resolve(str(scenario)), ticks=1000).summary()["reached"]
+    assert [r["target"] for r in library] == [[40.0, 30.0]] and 0 < library[0]["tick"] < 1000
+    out, summary = tmp_path / "target.mcap", tmp_path / "target.json"
+    shown = tether("run", scenario, "--ticks", 1000, "--run", "target1", "--out", out, "--summary", summary)
+    result = json.loads(summary.read_text())
+    assert result["reached"] == library and result["disconnected_ticks"] == 0
+    assert f"reached                   tick {library[0]['tick']}: target [40.0, 30.0]" in shown.stdout
+    events = [m.message for m in messages(out, "/monitor/events")]
+    assert any(f"tick {library[0]['tick']}: the leader reached its target [40.0, 30.0]" in e for e in events), events
