@@ -63,6 +63,7 @@ $(DORA)/.installed:
 
 bench-dora: $(STAMP) $(DORA)/.installed ## the ceiling's exchange on dora-rs 1.1 (its own venv); writes bench/results/dora.json
 	$(BIN)/python -m bench.dora --dora $(DORA)/bin/dora $(ARGS)
+	$(BIN)/python -m bench.plot
 
 clean: ## remove the venvs, runs and caches
 	rm -rf $(VENV) $(DORA) $(RUNS) .pytest_cache .hypothesis build *.egg-info
