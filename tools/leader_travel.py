@@ -117,6 +117,7 @@ def write(runs: list[dict], args) -> None:
             r["arena"],
             ["strict", "corner", "corner-all", "safe", "rng"].index(r["bound"]),
             r["speed"],
+            r.get("variant", ""),
             r["seed"],
         )
     )
