@@ -87,7 +87,7 @@ def tether_run(robots: int, agents: int, ticks: int, recording: list[str] = ()) 
             and result["ticks"] == ticks
         )
         result["complete"] = complete
-        result["startup_seconds"] = result["wall_seconds"] - result["world_seconds"]
+        result["startup_seconds"] = result.get("startup_seconds") or result["wall_seconds"] - result["world_seconds"]
         if not complete:
             print(
                 f"warning: incomplete run (phase {result['phase']}, {result['agents']} agents, "

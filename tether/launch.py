@@ -173,14 +173,18 @@ def signals_raise() -> Iterator[None]:
             signal.signal(s, h)
 
 
-def follow(stream, on_progress: Callable[[int, int, float], None] | None) -> threading.Thread:
-    """Read the world's progress lines as they come (always: a pipe nobody reads fills and stalls it)."""
+def follow(stream, on_progress: Callable[[int, int, float], None] | None, first: list) -> threading.Thread:
+    """Read the world's progress lines as they come (always: a pipe nobody reads fills and stalls it);
+    `first` gets the perf_counter time of the first one (the world's first tick begins)."""
 
     def pump():
         for line in stream:
             parts = line.split()
-            if on_progress is not None and len(parts) == 4 and parts[0] == b"progress":
-                on_progress(int(parts[1]), int(parts[2]), float(parts[3]))
+            if len(parts) == 4 and parts[0] == b"progress":
+                if not first:
+                    first.append(time.perf_counter())
+                if on_progress is not None:
+                    on_progress(int(parts[1]), int(parts[2]), float(parts[3]))
 
     thread = threading.Thread(target=pump, daemon=True, name="tether-progress")
     thread.start()
@@ -237,7 +241,8 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
                 ],
                 stdout=subprocess.PIPE,
             )
-            follow(world.stdout, on_progress)
+            ticking: list[float] = []
+            follow(world.stdout, on_progress, ticking)
             procs.start(
                 "monitor",
                 [
@@ -286,6 +291,7 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
     result = json.loads(summary.read_text())
     result.update(
         wall_seconds=round(time.perf_counter() - started, 3),
+        startup_seconds=round(ticking[0] - started, 3) if ticking else None,  # launch to the first tick
         agent_processes=plan.agents,
         exit_codes=codes,
         logs=str(logs),

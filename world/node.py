@@ -306,6 +306,8 @@ def main(
         try:
             world.wait_for_start(first)
             world.status("running", first)
+            if on_progress is not None:  # tick `first` begins: the end of start-up
+                on_progress(first, ticks, 0.0)
             world.stages.begin()
             started, shown = time.perf_counter(), 0.0
             while True:

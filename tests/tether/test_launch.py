@@ -26,11 +26,12 @@ def test_the_progress_pipe_is_read_to_its_end_even_when_nothing_shows_it():
     """With -q nothing shows progress, but a pipe nobody reads fills (64 kB) and stalls the world."""
     lines = b"".join(b"progress %d 100000 250.0\n" % t for t in range(50_000))  # 1.2 MB of lines
     stream = io.BytesIO(lines)
-    follow(stream, None).join(10)
-    assert stream.tell() == len(lines)
-    seen = []
-    follow(io.BytesIO(b"progress 7 10 3.5\nnoise\n"), lambda *args: seen.append(args)).join(10)
-    assert seen == [(7, 10, 3.5)]
+    first: list = []
+    follow(stream, None, first).join(10)
+    assert stream.tell() == len(lines) and len(first) == 1  # the time of the first line (start-up's end)
+    seen: list = []
+    follow(io.BytesIO(b"noise\nprogress 7 10 3.5\n"), lambda *args: seen.append(args), first := []).join(10)
+    assert seen == [(7, 10, 3.5)] and len(first) == 1
 
 
 def test_config_is_hermetic_by_default():
