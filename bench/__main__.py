@@ -25,8 +25,8 @@ from bench import bare, ceiling, scenario_args, work
 from bench.rss import Sampler
 
 RESULTS = Path(__file__).resolve().parent / "results"
-TICKS = {32: 400, 256: 100, 1024: 30, 10000: 20}
-TARGETS = {32: 0.6, 1024: 0.5, 10000: 0.5}  # the tether ÷ ceiling targets
+TICKS = {32: 400, 256: 300, 1024: 300, 10000: 50}  # long enough that the first ticks do not weigh
+TARGETS = {32: 0.6, 256: 0.5, 1024: 0.5, 10000: 0.5}  # tether ÷ ceiling targets (docs/performance.md)
 DECIMATE_FROM = 5000  # from this size on, the per-robot mirror and /scene are recorded every 10th tick
 
 

@@ -27,7 +27,13 @@ class Hosts:
 
     def __init__(self, count: int):
         Hosts.made += 1
-        tag = self.tag = (os.getpid() * 7 + Hosts.made) % 10000
+        tag = (os.getpid() * 7 + Hosts.made) % 10000
+        while (
+            any(Path(f"/sys/class/net/tt{tag}{end}").exists() for end in ("br", "v0"))
+            or Path(f"/run/netns/tt{tag}h0").exists()
+        ):  # names another set holds (another process's, or one left behind): the next tag
+            tag = (tag + 1) % 10000
+        self.tag = tag
         self.names = [f"tt{tag}h{i}" for i in range(count)]
         self.bridge, self.net = f"tt{tag}br", tag % 250
         self.procs: list[subprocess.Popen] = []

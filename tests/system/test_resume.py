@@ -39,6 +39,7 @@ from tether.wire import RunInfo, Target, keys
 
 pytestmark = pytest.mark.process
 TICKS, KILL_AT = 400, 150
+RATE = 100  # ticks per second of the run to crash: its progress lines (every 0.5 s) land well before the end
 
 
 def report(row: dict) -> None:
@@ -128,6 +129,8 @@ def crash(folder: Path, target: list | None = None) -> tuple[Path, str, int]:
         world_at,
         "--monitors",
         1,
+        "--rate",
+        RATE,
         "--progress",
         stdout=subprocess.PIPE,
     )

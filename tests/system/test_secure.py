@@ -6,7 +6,6 @@ folder. Needs root."""
 
 import functools
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -118,26 +117,6 @@ class Profile:
         done = self.on(host, sys.executable, CLIENTS, "connect", self.endpoint, *configs)
         assert done.returncode == 0, done.stderr[-2000:]
         return {entry["config"]: entry for entry in json.loads(done.stdout)}
-
-
-def links_gone(timeout: float = 15.0) -> None:
-    """Wait until the links of an earlier Hosts of this process are gone: the kernel tears a
-    deleted namespace down (with its veth pair) in the background, and a new Hosts of the same
-    process takes the same names."""
-    tag, until = f"tt{os.getpid() % 10000}", time.monotonic() + timeout
-    while time.monotonic() < until:
-        links = subprocess.run(["ip", "-o", "link", "show"], capture_output=True, text=True).stdout
-        if not re.search(rf"^\d+: {tag}[a-z]", links, re.MULTILINE):
-            return
-        time.sleep(0.05)
-
-
-@pytest.fixture(autouse=True)
-def fresh_links():
-    """Before this test's hosts are built and after they are taken down (it is set up first)."""
-    links_gone()
-    yield
-    links_gone()
 
 
 @pytest.fixture
