@@ -9,7 +9,7 @@ import math
 import law_reference as ref
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from law_strategies import reading2, reading3, unit
 
@@ -140,12 +140,16 @@ def test_corner_3d_cone():
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(-math.pi, math.pi), min_size=1, max_size=6))
+@example(angles=[0.0, 1.192092896e-07])  # found by hypothesis: 2.38e-7 against 1.19e-7
 def test_corner_3d_agrees_with_2d_in_a_plane(angles):
+    """The 3D apex is 2·acos of the cone's cosine, which near an apex of 0 is ill-conditioned: k
+    ulps of error in the cosine are √(2k·1.1e-16) in the half-angle (16 ulps: 6e-8). Corner
+    decisions compare the apex with thresholds near π, where acos is well conditioned."""
     flat = kernel.unit_directions(np.array(angles)[:, None])
     apex_flat = apex2(flat)
     apex_3d = corner.cone_apex(np.hstack([flat, np.zeros((len(flat), 1))]))
     if apex_flat < math.pi - 1e-5:
-        assert apex_3d == pytest.approx(apex_flat, abs=1e-7)
+        assert apex_3d == pytest.approx(apex_flat, abs=1e-6 if apex_flat < 1e-3 else 1e-7)
     else:
         assert apex_3d >= math.pi - 1e-5
 
