@@ -23,6 +23,29 @@ def tether(*args, timeout=300, check=True):
     return proc
 
 
+def spawn(*args, log: Path | None = None, **popen) -> subprocess.Popen:
+    """A `tether` process in a fresh interpreter, stdin closed; its stderr goes to `log` if given,
+    else nowhere. `popen` (stdout, text, ...) goes to Popen."""
+    command = [sys.executable, "-m", "tether", *map(str, args)]
+    if log is None:
+        return subprocess.Popen(command, cwd=ROOT, stdin=subprocess.DEVNULL, stderr=subprocess.DEVNULL, **popen)
+    with open(log, "w") as err:
+        return subprocess.Popen(command, cwd=ROOT, stdin=subprocess.DEVNULL, stderr=err, **popen)
+
+
+def logged(log: Path, *args, stdout=subprocess.DEVNULL) -> subprocess.Popen:
+    """A `tether` process whose stderr (its log) goes to `log`, its stdout to `stdout` (text)."""
+    return spawn(*args, log=log, stdout=stdout, text=True)
+
+
+def reap(*procs) -> None:
+    """Kill what still runs, and wait for every one."""
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+        p.wait()
+
+
 def decoder(schema):
     """A message class built from a protobuf schema record alone, as Foxglove builds one."""
     pool = descriptor_pool.DescriptorPool()

@@ -3,25 +3,15 @@
 import json
 import signal
 import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, positions, processes_of
+from conftest import positions, processes_of
+from conftest import spawn as start
 
 from tether.launch import free_port
 
 pytestmark = pytest.mark.process
-
-
-def start(*args, **kwargs):
-    return subprocess.Popen(
-        [sys.executable, "-m", "tether", *map(str, args)],
-        cwd=ROOT,
-        stdin=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        **kwargs,
-    )
 
 
 def test_killing_an_agent_mid_run_holds_its_robots_and_keeps_connectivity(tmp_path):

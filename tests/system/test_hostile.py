@@ -28,6 +28,7 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT, messages, positions, processes_of, tether
+from conftest import logged as start
 
 from tether.launch import free_port
 from tether.scenario import resolve
@@ -39,18 +40,6 @@ TICKS, GATE = 100, 30
 REAL = {"m-agent0": "0-15", "m-agent1": "16-31"}
 ROGUES = {"a-rogue": ("16-19", 1.0), "z-rogue": ("0-3", 3.0)}  # a- sorts before m-agent1, z- after m-agent0
 FORGED_ON = [*range(8, 16), *range(24, 32)]  # robots whose readings only the real agents take
-
-
-def start(log: Path, *args):
-    """A tether process; its log (stderr) goes to `log`."""
-    with open(log, "w") as err:
-        return subprocess.Popen(
-            [sys.executable, "-m", "tether", *map(str, args)],
-            cwd=ROOT,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=err,
-        )
 
 
 def hostile(log: Path, *args, stdin=subprocess.DEVNULL):

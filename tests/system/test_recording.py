@@ -8,29 +8,13 @@ import sys
 import time
 
 import pytest
-from conftest import ROOT, decoder, processes_of, tether
+from conftest import ROOT, decoder, processes_of, reap, tether
+from conftest import spawn as start
 from mcap.reader import NonSeekingReader, make_reader
 
 from tether.launch import free_port
 
 pytestmark = pytest.mark.process
-
-
-def start(*args, **kwargs):
-    return subprocess.Popen(
-        [sys.executable, "-m", "tether", *map(str, args)],
-        cwd=ROOT,
-        stdin=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        **kwargs,
-    )
-
-
-def reap(*procs):
-    for p in procs:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
 
 
 def test_a_recorded_run_opens_in_foxglove_and_decodes(tmp_path):

@@ -15,14 +15,14 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, messages, processes_of, tether
+from conftest import logged as start
+from conftest import messages, processes_of, reap, tether
 
 from tether import bus
 from tether.launch import free_port
@@ -47,25 +47,6 @@ def report(row: dict) -> None:
     if path:
         with open(path, "a") as f:
             f.write(json.dumps({"test": "test_resume", **row}) + "\n")
-
-
-def start(log: Path, *args, stdout=subprocess.DEVNULL):
-    with open(log, "w") as err:
-        return subprocess.Popen(
-            [sys.executable, "-m", "tether", *map(str, args)],
-            cwd=ROOT,
-            stdin=subprocess.DEVNULL,
-            stdout=stdout,
-            stderr=err,
-            text=True,
-        )
-
-
-def reap(*procs) -> None:
-    for p in procs:
-        if p.poll() is None:
-            p.kill()
-        p.wait()
 
 
 def states(path) -> tuple[list[int], np.ndarray]:

@@ -553,13 +553,15 @@ def cap_lengths(readings: Readings, v: np.ndarray, units: np.ndarray, kept: np.n
     """Per reading, the longest admissible step along v under the `cap` rule over its kept rows: for
     each kept k, |s·ŵ − x/2| ≤ d_max/2 − margin for every true relative position x the reading allows
     (docs/rng-bound.md, Lemma R4)."""
-    dim = readings.dim
     return _cap_lengths(
-        readings.offsets,
-        np.ascontiguousarray(v, dtype=np.float64),
-        readings.ranges,
-        units,
-        kept,
+        readings.offsets, np.ascontiguousarray(v, dtype=np.float64), readings.ranges, units, kept,
+        *_cap_constants(readings.dim, params),
+    )  # fmt: skip
+
+
+def _cap_constants(dim: int, params: Params) -> tuple[float, float, float, float]:
+    """The cap rule's Δr, δ (the direction error), radius d_max/2 − margin and d_max."""
+    return (
         params.range_error,
         direction_error(dim, params.angle_error),
         params.d_max / 2.0 - params.margin,
@@ -600,18 +602,7 @@ def cap_admits(
     """Per reading, whether its step lies in the cap of every kept row (√q ≤ d_max/2 − margin, with
     `tolerance`); a zero step always does; with no neighbour, a follower stays still and the
     leader obeys d_m/2 (eq. 3)."""
-    dim = readings.dim
     return _cap_admits(
-        readings.offsets,
-        readings.leaders,
-        np.ascontiguousarray(steps, dtype=np.float64),
-        readings.ranges,
-        units,
-        kept,
-        params.range_error,
-        direction_error(dim, params.angle_error),
-        params.d_max / 2.0 - params.margin,
-        params.d_max,
-        params.d_m / 2.0,
-        tolerance,
-    )
+        readings.offsets, readings.leaders, np.ascontiguousarray(steps, dtype=np.float64), readings.ranges, units,
+        kept, *_cap_constants(readings.dim, params), params.d_m / 2.0, tolerance,
+    )  # fmt: skip
