@@ -1,0 +1,163 @@
+"""What every command shares: its options, its error handling, its log and its summary text."""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+
+import typer
+
+from tether.errors import Incomplete, Interrupted, TetherError
+
+SCENARIO = typer.Argument("paper", help="A built-in scenario name or a TOML file.")
+RUN = typer.Option("tether", "--run", help="Run name: the second chunk of every key (tether/<run>/...).")
+LISTEN = typer.Option([], "--listen", help="Zenoh endpoint to listen on (repeatable), e.g. tcp/0.0.0.0:7447.")
+CONNECT = typer.Option([], "--connect", help="Zenoh endpoint to connect to (repeatable).")
+MODE = typer.Option(None, "--mode", help="Zenoh mode: peer, client or router (default: the config file's, or peer).")
+ZCONF = typer.Option(None, "--zenoh-config", help="A zenoh json5 config file; --mode/--listen/--connect override it.")
+TICKS = typer.Option(None, "--ticks", help="Ticks to run (default: the scenario's).")
+SEED = typer.Option(
+    None,
+    "--seed",
+    help="The scenario's seed: its generated positions (if it has a [generator]), "
+    "its robots' body frames and the sensing noise (default: the scenario's own).",
+)
+NOISE_SEED = typer.Option(
+    None,
+    "--noise-seed",
+    help="Reseed the body frames and the sensing noise only, keeping the initial positions of the scenario's own seed.",
+)
+ROBOTS_N = typer.Option(None, "--robots", help="Robot count, for generated scenarios such as `large`.")
+BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner, corner-all, safe or rng.")
+COST = typer.Option(None, "--cost", help="Override the cost: gradient, exact or farthest.")
+NOISE = typer.Option(None, "--noise", help="Override the realised sensing errors: uniform, extreme or none.")
+DEADLINE = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands.")
+VERBOSE = typer.Option(False, "--verbose", "-v", help="Log debug detail.")
+MIRROR = typer.Option(
+    True, "--mirror/--no-mirror", help="Record every robot's reading and command (/robots/readings, /robots/commands)."
+)
+EVERY = typer.Option(
+    1,
+    "--every",
+    help="Record the robots' readings and commands and /scene on every N-th tick only "
+    "(/world/state and /monitor/connectivity: always every tick).",
+)
+RANGES = typer.Option(False, "--ranges/--no-ranges", help="Draw each robot's sensing range on /scene.")
+LAMBDA2_EVERY = typer.Option(
+    0, "--lambda2-every", help="Compute λ2 on every N-th tick (0: every tick up to 128 robots, every 10th above)."
+)
+LIVE = typer.Option(
+    None,
+    "--live",
+    help="Serve the run live to Foxglove over its WebSocket protocol on [HOST:]PORT "
+    "(Foxglove's default: 8765; the host is 127.0.0.1 unless given). Viewers may set the leader's "
+    "target on /leader/target.",
+)
+REPLAY = typer.Option(
+    None,
+    "--replay-targets",
+    help="Apply again, at the same ticks, the targets that the world "
+    "of this MCAP log applied (a live run's, say): with the same scenario and options, the same "
+    "trajectory, bit for bit.",
+)
+RESUME = typer.Option(
+    None,
+    "--resume",
+    help="Continue the run of this MCAP log (a monitor's) from its last complete tick: its name, seed, "
+    "scenario and parameters come from the log, its live targets are applied again. A SCENARIO or "
+    "override given too must agree with the log's.",
+)
+INFO_TIMEOUT = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world.")
+ORPHAN_TIMEOUT = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back.")
+
+
+@contextmanager
+def clean_errors():
+    """TetherError -> its message and exit code 1; Incomplete -> 3; Interrupted -> 128 + N."""
+    try:
+        yield
+    except Interrupted as exc:
+        typer.secho(f"tether: {exc}", fg=typer.colors.YELLOW, err=True)
+        raise typer.Exit(exc.code) from None
+    except Incomplete as exc:
+        typer.secho(f"incomplete: {exc}", fg=typer.colors.YELLOW, err=True)
+        raise typer.Exit(Incomplete.code) from None
+    except TetherError as exc:
+        typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
+        raise typer.Exit(1) from None
+    except KeyboardInterrupt:
+        raise typer.Exit(130) from None
+
+
+def logs(verbose: bool) -> None:
+    """tether's log on stderr; zenoh's own too when RUST_LOG asks for it (e.g. the router's
+    access-control refusals: RUST_LOG=zenoh::net::routing::interceptor::access_control=trace)."""
+    logging.basicConfig(
+        level=logging.DEBUG if verbose else logging.INFO,
+        stream=sys.stderr,
+        format="%(asctime)s %(name)s %(levelname)s %(message)s",
+    )
+    if os.environ.get("RUST_LOG"):
+        import zenoh
+
+        zenoh.init_log_from_env_or("error")
+
+
+def zenoh_config(mode: str | None, listen: list[str], connect: list[str], file: Path | None):
+    from tether import bus
+
+    return bus.config(mode, listen, connect, file)
+
+
+def scenario_of(name: str, ticks, seed, robots, bound, cost, noise, replay: Path | None = None):
+    """The scenario with every override checked, as the world, `sim` and `check` take it; with
+    `replay`, the targets the world of that log applied, at the same ticks."""
+    from tether import options
+
+    options.seed(seed, "--seed")
+    targets = None
+    if replay is not None:
+        from tether.monitor.analysis.inspect import targets as applied
+
+        targets = applied(replay)
+    return options.scenario(
+        name, ticks=ticks, seed=seed, robots=robots, bound=bound, cost=cost, noise=noise, targets=targets
+    )
+
+
+def as_flags(**given) -> tuple[str, ...]:
+    return tuple(part for k, v in given.items() if v is not None for part in (f"--{k.replace('_', '-')}", str(v)))
+
+
+def recording(mirror: bool, every: int, ranges: bool, lambda2_every: int):
+    from tether import options
+    from tether.monitor.live.handler import Recording
+
+    return Recording(
+        mirror, options.count(every, "--every", 1), ranges, options.count(lambda2_every, "--lambda2-every", 0)
+    )
+
+
+def progress_bar(tick: int, ticks: int, rate: float) -> None:
+    width = 30
+    done = int(width * tick / max(ticks, 1))
+    sys.stderr.write(f"\r  [{'#' * done}{'.' * (width - done)}] tick {tick}/{ticks}  {rate:7.1f} ticks/s")
+    sys.stderr.flush()
+
+
+AUDIT = ("violations", "unaudited")
+TRAVEL = ("leader_path", "centroid_path", "max_leader_lag")
+
+
+def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
+    recorded = ("recorded_ticks_per_second",) if "recorded_ticks_per_second" in result else ()  # the monitor's
+    first = ("first_tick",) if result.get("first_tick") else ()  # only when it recorded late
+    travel = ("robots", *first, "ticks", "links_initial", "links_final", "link_breaks", "disconnected_ticks", *TRAVEL)
+    rest = ("held_steps", "rejected_messages", *extra, "wall_seconds", "ticks_per_second", *recorded, "mcap")
+    reached = [f"tick {r['tick']}: target {r['target']}" for r in result.get("reached") or ()]  # a target's arrivals
+    rows = [(k, result[k]) for k in travel if k in result] + [("reached", r) for r in reached]
+    rows += [(k, result[k]) for k in rest if k in result]
+    return "\n".join(f"  {k:<25} {v}" for k, v in rows)

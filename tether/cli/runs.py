@@ -1,0 +1,177 @@
+"""`run`, `sim`, `check` and `scenarios`: a scenario end to end, in processes or in one."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import typer
+
+from tether.cli.common import (
+    AUDIT,
+    BOUND,
+    COST,
+    DEADLINE,
+    EVERY,
+    LAMBDA2_EVERY,
+    LIVE,
+    MIRROR,
+    NOISE,
+    NOISE_SEED,
+    RANGES,
+    REPLAY,
+    ROBOTS_N,
+    SCENARIO,
+    SEED,
+    TICKS,
+    as_flags,
+    clean_errors,
+    progress_bar,
+    recording,
+    scenario_of,
+    summary_text,
+)
+from tether.errors import Incomplete
+
+
+def run(
+    scenario: str = SCENARIO,
+    agents: int = typer.Option(2, "--agents", "-k", help="Agent processes."),
+    ticks: int | None = TICKS,
+    seed: int | None = SEED,
+    noise_seed: int | None = NOISE_SEED,
+    robots: int | None = ROBOTS_N,
+    bound: str | None = BOUND,
+    cost: str | None = COST,
+    noise: str | None = NOISE,
+    replay_targets: Path | None = REPLAY,
+    out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
+    summary: Path | None = typer.Option(None, "--summary", help="Summary JSON (default: beside --out)."),
+    endpoint: str | None = typer.Option(None, "--endpoint", help="Where the world listens, e.g. tcp/127.0.0.1:7447."),
+    deadline: float = DEADLINE,
+    run_name: str | None = typer.Option(None, "--run", help="Run name (default: scenario-pid)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line."),
+    mirror: bool = MIRROR,
+    every: int = EVERY,
+    ranges: bool = RANGES,
+    lambda2_every: int = LAMBDA2_EVERY,
+    live: str | None = LIVE,
+):
+    """Run world, agents and monitor as separate processes on loopback, end to end."""
+    from tether import launch, options
+
+    with clean_errors():
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets)
+        options.seed(noise_seed, "--noise-seed")
+        options.count(agents, "--agents", 1, loaded.robots)
+        options.seconds(deadline, "--deadline")
+        if run_name is not None:
+            options.name(run_name)
+        summary = summary or out.with_suffix(".json")
+        options.outputs(out=out, summary=summary)
+        record = recording(mirror, every, ranges, lambda2_every)
+        if live is not None:
+            options.live(live)
+        plan = launch.Plan(
+            scenario,
+            agents,
+            out,
+            summary,
+            endpoint,
+            deadline,
+            run=run_name,
+            scenario_args=as_flags(
+                ticks=ticks,
+                seed=seed,
+                noise_seed=noise_seed,
+                robots=robots,
+                bound=bound,
+                cost=cost,
+                noise=noise,
+                replay_targets=replay_targets,
+            ),
+            monitor_args=(
+                "--mirror" if record.mirror else "--no-mirror",
+                "--every",
+                str(record.every),
+                "--ranges" if record.ranges else "--no-ranges",
+                "--lambda2-every",
+                str(record.lambda2_every),
+                *(("--live", live) if live is not None else ()),
+            ),
+        )
+        typer.echo(
+            f"tether run: {loaded.name}, {loaded.robots} robots, {loaded.ticks} ticks, {agents} agent "
+            f"processes -> {out}",
+            err=True,
+        )
+        try:
+            result = launch.run(plan, loaded.robots, None if quiet else progress_bar)
+        except Incomplete as exc:
+            if not quiet:
+                sys.stderr.write("\n")
+            if exc.result:
+                typer.echo(summary_text(exc.result, AUDIT))
+            raise
+        if not quiet:
+            sys.stderr.write("\n")
+        typer.echo(summary_text(result, AUDIT))
+
+
+def sim(
+    scenario: str = SCENARIO,
+    ticks: int | None = TICKS,
+    seed: int | None = SEED,
+    noise_seed: int | None = NOISE_SEED,
+    robots: int | None = ROBOTS_N,
+    bound: str | None = BOUND,
+    cost: str | None = COST,
+    noise: str | None = NOISE,
+    replay_targets: Path | None = REPLAY,
+    summary: Path | None = typer.Option(None, "--summary", help="Write the summary and link curve as JSON."),
+):
+    """The same scenario in one process, without the bus (the library's reference run)."""
+    from tether import options
+    from tether.sim import simulate
+
+    with clean_errors():
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets)
+        options.seed(noise_seed, "--noise-seed")
+        options.outputs(summary=summary)
+        result = simulate(loaded, seed=noise_seed)
+        data = {**result.summary(), "links": result.links}
+        if summary is not None:
+            summary.parent.mkdir(parents=True, exist_ok=True)
+            summary.write_text(json.dumps(data) + "\n")
+        typer.echo(summary_text(result.summary()))
+
+
+def check(
+    scenario: str = SCENARIO,
+    ticks: int | None = TICKS,
+    seed: int | None = SEED,
+    robots: int | None = ROBOTS_N,
+    bound: str | None = BOUND,
+    cost: str | None = COST,
+    noise: str | None = NOISE,
+):
+    """Validate a scenario and its overrides without running it."""
+    with clean_errors():
+        s = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        leader = "no leader" if s.leader is None else f"leader {s.leader}, {len(s.turns)} turns"
+        typer.echo(
+            f"ok: {s.name}: {s.dim}D, {s.robots} robots, {s.initial_links} links at tick 0 (connected), "
+            f"{s.ticks} ticks, seed {s.seed}, bound {s.params.bound}, cost {s.params.cost}, noise {s.noise}, "
+            f"{leader}"
+        )
+
+
+def scenarios():
+    """List the built-in scenarios."""
+    from tether.scenario import BUILTINS, builtin
+
+    with clean_errors():
+        for name in BUILTINS:
+            s = builtin(name)
+            typer.echo(f"  {name:<10} {s.dim}D, {s.robots} robots, {s.ticks} ticks, bound {s.params.bound}")
