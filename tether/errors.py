@@ -2,6 +2,29 @@
 
 from __future__ import annotations
 
+import re
+
+SHOWN = 60  # characters of an input an error message shows at most
+LINE = 240  # characters of one line of an error message at most
+
+
+def shown(text: str, limit: int = SHOWN) -> str:
+    """`text` as an error message names it: on one line, and of a long one its head and tail
+    with the count of what was left out, so a message stays short whatever the input's size."""
+    one = re.sub(r"\s+", " ", str(text))
+    if len(one) <= limit:
+        return one
+    keep = max(limit - 20, 8)
+    return f"{one[: keep // 2 + keep % 2]}...({len(one) - keep} more)...{one[len(one) - keep // 2 :]}"
+
+
+def brief(message: str, lines: bool = False) -> str:
+    """An error message as the command line prints it: one line of at most LINE characters (with
+    `lines`, each of its lines so: a failed child's message quotes the end of its log)."""
+    if lines:
+        return "\n".join(shown(line, LINE) if len(line) > LINE else line for line in str(message).splitlines())
+    return shown(message, LINE)
+
 
 class TetherError(Exception):
     """Base of every error tether raises on purpose."""
@@ -14,7 +37,7 @@ class ScenarioError(TetherError):
         self.field = field
         self.problem = problem
         self.source = source
-        where = f"{source}: " if source else ""
+        where = f"{shown(source, 80)}: " if source else ""
         super().__init__(f"{where}scenario field '{field}': {problem}")
 
 

@@ -86,6 +86,11 @@ def run_name(scenario: str) -> str:
     return f"{stem}-{os.getpid()}"
 
 
+def logs_of(out: Path) -> Path:
+    """The folder of the run's processes' logs: runs/x.logs/ for --out runs/x.mcap."""
+    return out.parent / f"{out.stem}.logs"
+
+
 LAUNCHER = "TETHER_LAUNCHER"  # the launcher's pid, in its children's environment
 
 
@@ -216,7 +221,7 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
     world_at = plan.endpoint or f"tcp/127.0.0.1:{free_port()}"
     monitor_at = f"tcp/127.0.0.1:{free_port()}"
     summary = plan.summary or plan.out.with_suffix(".json")
-    logs = plan.out.parent / f"{plan.out.stem}.logs"
+    logs = logs_of(plan.out)
     procs = Processes(logs)
     start_timeout = plan.start_timeout if plan.start_timeout is not None else 60.0 + 0.05 * robots
     common = ["--run", name]

@@ -109,3 +109,70 @@ def test_inspect_of_a_file_that_is_no_log_is_an_error(tmp_path):
     bad.write_bytes(bytes(100))
     result = runner.invoke(app, ["inspect", str(bad)])
     assert result.exit_code == 1 and "not an MCAP file" in result.output
+
+
+def one_line_error(args: list[str], named: str) -> str:
+    result = runner.invoke(app, args)
+    assert result.exit_code == 1, (args[:4], result.output[-2000:])
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and named in lines[0], (args[:4], result.output[-2000:])
+    return lines[0]
+
+
+def test_every_path_run_writes_is_checked_before_anything_starts(tmp_path):
+    """A folder the file system refuses files in (/sys takes none, root or not), a folder under a
+    file, the processes' logs folder taken by a file: one line naming the option, and no process
+    started (no logs folder made)."""
+    (tmp_path / "file").write_text("")
+    (tmp_path / "c.logs").write_text("")
+    ok = str(tmp_path / "a.mcap")
+    cases = [
+        (["--out", "/sys/x.mcap"], "--out"),
+        (["--out", "/proc/x/x.mcap"], "--out"),
+        (["--out", ok, "--summary", "/sys/x.json"], "--summary"),
+        (["--out", str(tmp_path / "file" / "x.mcap")], "--out"),
+        (["--out", str(tmp_path / "c.mcap")], "c.logs is a file"),
+    ]
+    for extra, named in cases:
+        one_line_error(["run", "paper", "--ticks", "5", *extra], named)
+    assert not (tmp_path / "a.logs").exists()
+
+
+def test_a_bad_endpoint_is_refused_before_any_process_starts(tmp_path):
+    out = tmp_path / "x.mcap"
+    for bad, said in [
+        ("garbage", "PROTO/HOST:PORT"),
+        ("tcp/127.0.0.1", "PROTO/HOST:PORT"),
+        ("serial/ttyS0:1", "PROTO/HOST:PORT"),
+        ("tcp/127.0.0.1:0", "[1, 65535]"),
+        ("tcp/127.0.0.1:70000", "[1, 65535]"),
+        ("tcp/no-such-host.invalid:7447", "does not resolve"),
+    ]:
+        assert said in one_line_error(["run", "paper", "--out", str(out), "--endpoint", bad], "--endpoint")
+    assert not (tmp_path / "x.logs").exists()
+
+
+def test_an_error_is_one_short_line_whatever_the_size_of_its_input(tmp_path):
+    huge = "x" * 20_000
+    cases = [
+        (["run", huge], "scenario"),
+        (["check", huge + ".toml"], "cannot read"),
+        (["run", "paper", "--run", huge], "--run"),
+        (["run", "paper", "--endpoint", huge], "--endpoint"),
+        (["run", "paper", "--live", huge], "--live"),
+        (["agent", "--robots", "0-1," + huge], "--robots"),
+        (["run", "paper", "--out", str(tmp_path / (huge + ".json"))], "--out"),
+    ]
+    for args, named in cases:
+        assert len(one_line_error(args, named)) <= 300
+
+
+def test_shown_keeps_head_and_tail_of_a_long_input():
+    from tether.errors import brief, shown
+
+    assert shown("short") == "short" and shown("a\nb") == "a b"
+    long = "a" * 50 + "b" * 1000 + "c" * 50
+    cut = shown(long)
+    assert len(cut) <= 62 and cut.startswith("aaaa") and cut.endswith("cccc") and "more" in cut
+    assert brief("line\n" * 1000).count("\n") == 0 and len(brief("y" * 10_000)) <= 242
+    assert brief("first\n" + "z" * 1000, lines=True).splitlines()[0] == "first"

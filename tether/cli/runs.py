@@ -68,8 +68,10 @@ def run(
         options.seconds(deadline, "--deadline")
         if run_name is not None:
             options.name(run_name)
+        if endpoint is not None:
+            options.endpoint(endpoint)
         summary = summary or out.with_suffix(".json")
-        options.outputs(out=out, summary=summary)
+        options.outputs(out=out, summary=summary, logs=launch.logs_of(out))
         record = recording(mirror, every, ranges, lambda2_every)
         if live is not None:
             options.live(live)

@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from tether.errors import ScenarioError
+from tether.errors import ScenarioError, shown
 from tether.params import Params
 from tether.scenario.model import Scenario
 from tether.scenario.parse import GENERATORS, LEADER, PARAM_FIELDS, TOP, from_dict, read
@@ -123,9 +123,13 @@ def resolve(name_or_path, **overrides) -> Scenario:
     if text in BUILTINS:
         return builtin(text, **overrides)
     path = Path(text)
-    if path.suffix == ".toml" or path.exists():
+    try:
+        exists = path.exists()
+    except OSError:  # a name too long for a file, say
+        exists = False
+    if path.suffix == ".toml" or exists:
         return from_dict(apply(read(path), overrides), source=text)
-    raise ScenarioError("scenario", f"{text!r} is neither a built-in ({', '.join(BUILTINS)}) nor a .toml file")
+    raise ScenarioError("scenario", f"{shown(text)!r} is neither a built-in ({', '.join(BUILTINS)}) nor a .toml file")
 
 
 def apply(data: dict, overrides: dict) -> dict:

@@ -32,7 +32,7 @@ def read(path) -> dict:
     except FileNotFoundError:
         raise ScenarioError("file", "no such file", source) from None
     except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError("file", f"cannot read: {e}", source) from None
+        raise ScenarioError("file", f"cannot read: {e.strerror if isinstance(e, OSError) else e}", source) from None
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError("file", f"not valid TOML: {e}", source) from None
     data.setdefault("name", Path(path).stem)
