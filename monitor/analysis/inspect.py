@@ -94,7 +94,51 @@ def read(path: str | Path) -> tuple[dict, Series]:
             "first_tick": after.first_tick,
             "gap": segments.gap(after.segment, after.first_tick),
         }
+    summary["not_whole"] = not_whole(summary)
+    summary["not_reproducible"] = not_reproducible(summary.get("held_steps"))
     return summary, series
+
+
+def not_whole(summary: dict) -> list[str]:
+    """Why one log does not hold its run whole, in words ([]: it does, from tick 0 or from the
+    tick its world resumed the run at, to the run's end): cut short, not finished, a monitor that
+    started late, a segment of a restarted monitor's chain read alone."""
+    why = []
+    first, resumed, segment = summary.get("first_tick"), summary.get("resumed") or {}, summary.get("segment") or {}
+    if first is None:
+        why.append("it holds no tick of the run")
+    elif first and not (resumed and first == int(resumed["tick"])):
+        if segment:
+            gap = segment.get("gap") or []
+            lost = f", and ticks {gap[0]}..{gap[1]} are in no log" if gap else ""
+            why.append(
+                f"it is segment {segment['index']} of the run's log: it holds the run from tick {first} on, the "
+                f"ticks before are in {segment['previous']}{lost} (give every segment: tether inspect "
+                f"{segment.get('first') or segment['previous']} ... {Path(summary['file']).name})"
+            )
+        else:
+            why.append(
+                f"its monitor started late: it holds the run from tick {first} on, ticks 0..{first - 1} are in no log"
+            )
+    if summary.get("cut_short"):
+        why.append("it is cut short (its recorder did not close it)")
+    elif summary.get("phase") != "done":
+        why.append(
+            "the run did not finish in it" + (" (it goes on in the next segment)" if "continued_by" in summary else "")
+        )
+    return why
+
+
+def not_reproducible(held_steps: int | None) -> str | None:
+    """Why the run's trajectory is not its seed's, in words (None: it is, as far as the world's
+    tick semantics go): a robot held still for a tick because its command came after the deadline
+    or it had no controller moves otherwise than the same run in one process (`tether sim`)."""
+    if not held_steps:
+        return None
+    return (
+        f"{held_steps} steps were held (a command later than the --deadline, or a robot with no "
+        "controller): the trajectory is not the seed's; --deadline none makes a run wait for every command"
+    )
 
 
 def summarize(log: Log, series: Series, state, conn, violators: Counter, agents: dict, final) -> dict:
@@ -180,7 +224,10 @@ def text(summary: dict) -> str:
             f"\n  CUT SHORT: the log has no MCAP summary (its recorder did not close it); read up to tick "
             f"{summary['ticks']} of {summary['ticks_planned']}"
         )
-    rows = [*_place(summary), *(f"  {label:<20} {summary[key]}" for key, label in LINES)]
+    rows = [*_place(summary), *(f"  NOT WHOLE: {why}" for why in summary.get("not_whole") or ())]
+    if summary.get("not_reproducible"):
+        rows.append(f"  NOT REPRODUCIBLE: {summary['not_reproducible']}")
+    rows += [f"  {label:<20} {summary[key]}" for key, label in LINES]
     if summary["violators"]:
         rows.append("  violators            " + ", ".join(f"{r} ({n})" for r, n in summary["violators"].items()))
     rows.append("  channels:")

@@ -51,6 +51,7 @@ def read(paths: list[Path]) -> dict:
         "missing_ticks": sum(b - a + 1 for a, b in gaps),
         "phase": "done" if done else "incomplete",
         "whole": done and not gaps,
+        "not_reproducible": inspect.not_reproducible(max((p["held_steps"] or 0 for p in parts), default=0)),
     }
 
 
@@ -71,4 +72,6 @@ def text(summary: dict) -> str:
         f"  {'phase':<20} {summary['phase']}",
         f"  {'whole':<20} {'yes' if summary['whole'] else 'no'}",
     ]
+    if summary.get("not_reproducible"):
+        rows.append(f"  NOT REPRODUCIBLE: {summary['not_reproducible']}")
     return "\n".join([head, *rows])

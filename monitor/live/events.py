@@ -129,13 +129,14 @@ class Events:
         if status.phase == "running" and self._thin("running", first=1):
             return [Event(INFO, f"run started ({status.live} robots with a live controller)", "world")]
         if status.phase == "done":
-            return [
-                Event(
-                    INFO,
-                    f"run done at tick {status.tick} in {status.seconds:.1f} s, {status.held_steps} held steps",
-                    "world",
-                )
-            ]
+            held = (
+                f"{status.held_steps} held steps: the trajectory is not the seed's (a command later than the "
+                "deadline, or a robot with no controller)"
+                if status.held_steps
+                else "no held step"
+            )
+            text = f"run done at tick {status.tick} in {status.seconds:.1f} s, {held}"
+            return [Event(WARNING if status.held_steps else INFO, text, "world")]
         if status.phase == "aborted":
             return [Event(ERROR, f"run aborted at tick {status.tick}: {status.reason}", "world")]
         return []

@@ -17,6 +17,7 @@ import zenoh
 
 from tether import bus
 from tether.monitor.analysis import segments
+from tether.monitor.analysis.inspect import not_reproducible
 from tether.monitor.live.handler import Monitor, Recording
 from tether.monitor.log import records as r
 from tether.monitor.log.live import LiveView
@@ -160,6 +161,7 @@ def main(
                 result["recorded_ticks_per_second"] = round(done / rate, 2) if seconds else None
             if segment:
                 result["segment"] = {**segment, "gap": segments.gap(segment, monitor.first_tick)}
+            result["not_reproducible"] = not_reproducible(result["held_steps"])  # in words, or None
             now = time.process_time()
             result["profile"]["monitor"]["cpu_seconds"] = round((cpu_to or now) - (cpu_from or now), 6)
             recorder.metadata(SUMMARY, result)

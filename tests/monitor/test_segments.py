@@ -103,3 +103,77 @@ def test_logs_that_overlap_hold_the_run_whole_and_logs_of_two_runs_are_refused(t
         whole.read([first, other])
     alone = whole.read([second])
     assert alone["gaps"] == [[0, 63]] and not alone["whole"]
+
+
+def test_inspect_exits_3_in_words_for_a_log_that_does_not_hold_its_run_whole(tmp_path, traffic):
+    """A monitor that started late (no resume, no segment) and a restarted monitor's segment read
+    alone, even with no tick missing, do not hold the run from its first tick: exit 3, said in
+    words; a whole log and a resumed world's log from its resume tick on exit 0."""
+    from typer.testing import CliRunner
+
+    from tether.cli import app
+
+    scenario, messages = traffic
+    info = info_of(scenario, TICKS, "w1")
+
+    def inspected(path):
+        result = CliRunner().invoke(app, ["inspect", str(path)])
+        return result.exit_code, result.output
+
+    full = tmp_path / "full.mcap"
+    write(full, info, messages)
+    code, shown = inspected(full)
+    assert code == 0 and "NOT WHOLE" not in shown, shown
+    late = tmp_path / "late.mcap"
+    write(late, info, ticks(messages, 30, TICKS + 1))
+    code, shown = inspected(late)
+    assert code == 3, shown
+    said = "its monitor started late: it holds the run from tick 30 on, ticks 0..29 are in no log"
+    assert f"NOT WHOLE: {said}" in shown and f"does not hold its run whole: {said}" in shown
+    out = tmp_path / "x.mcap"
+    write(out, info, ticks(messages, 0, 40), closed=False)
+    path, segment = segment_of(out, info)
+    write(path, info, ticks(messages, 41, TICKS + 1), segment)
+    code, shown = inspected(path)
+    assert code == 3 and "it is segment 1 of the run's log: it holds the run from tick 41 on" in shown, shown
+    assert "tether inspect x.mcap ... x.1.mcap" in shown
+    code, shown = inspected(out)
+    assert code == 3 and "cut short" in shown
+    resumed = info_of(scenario, TICKS, "w2", {"tick": 64, "log": "first.mcap"})
+    second = tmp_path / "second.mcap"
+    write(second, resumed, ticks(messages, 64, TICKS + 1))
+    assert inspected(second)[0] == 0
+    assert CliRunner().invoke(app, ["inspect", str(out), str(path)]).exit_code == 0
+
+
+def test_held_steps_are_said_in_words_by_the_log_inspect_and_the_summary(tmp_path, traffic):
+    """A step held for lateness (or a robot with no controller) makes the trajectory another than
+    the seed's: the done event, `tether inspect` and the run's summary say so; with none, nothing."""
+    from dataclasses import replace
+
+    from tether.cli.common import summary_text
+    from tether.monitor.live.events import Events
+    from tether.monitor.log.records import WARNING
+    from tether.wire import State, Status, keys
+
+    scenario, messages = traffic
+    held = [
+        (t, k, replace(State.decode(p), held_steps=3 if t >= 50 else 0).encode() if k == keys.state("unit") else p)
+        for t, k, p in messages
+    ]
+    path = tmp_path / "held.mcap"
+    write(path, info_of(scenario, TICKS, "w1"), held)
+    summary, _ = inspect.read(path)
+    said = "3 steps were held (a command later than the --deadline, or a robot with no controller)"
+    assert summary["held_steps"] == 3 and summary["not_reproducible"].startswith(said)
+    assert f"NOT REPRODUCIBLE: {said}" in inspect.text(summary)
+    assert f"NOT REPRODUCIBLE: {said}" in summary_text(
+        {"held_steps": 3, "not_reproducible": summary["not_reproducible"]}
+    )
+    (done,) = Events([]).status(Status("done", TICKS, TICKS, 32, 3, {}, "", 1.0))
+    assert done.level == WARNING and "the trajectory is not the seed's" in done.message
+    write(tmp_path / "clean.mcap", info_of(scenario, TICKS), messages)
+    clean, _ = inspect.read(tmp_path / "clean.mcap")
+    assert clean["not_reproducible"] is None and "NOT REPRODUCIBLE" not in inspect.text(clean)
+    (done,) = Events([]).status(Status("done", TICKS, TICKS, 32, 0, {}, "", 1.0))
+    assert done.level != WARNING and "no held step" in done.message

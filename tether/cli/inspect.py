@@ -22,7 +22,8 @@ def inspect(
     ),
 ):
     """Summarise a recorded run and verify its file; optionally plot Figs. 4-6 of the paper. Exits
-    1 for a corrupt file, 3 for a log cut short or of a run that did not finish. Several logs of
+    1 for a corrupt file, 3 for a log that does not hold its run whole: cut short, of a run that
+    did not finish, from a monitor that started late, or one segment of a restarted monitor's. Several logs of
     one run (a restarted monitor's segments, a resumed world's log) are summarised as one run,
     with the ticks no log recorded; exit 3 unless they hold it whole."""
     from tether import options
@@ -57,8 +58,8 @@ def inspect(
         typer.echo(json.dumps(summary, indent=2) if as_json else reader.text(summary))
         if plots is not None and not as_json:
             typer.echo("  plots: " + ", ".join(summary["plots"]))
-        if summary["cut_short"] or summary["phase"] != "done":
-            raise Incomplete(f"{file} is {'cut short' if summary['cut_short'] else 'of a run that did not finish'}")
+        if summary["not_whole"]:
+            raise Incomplete(f"{file} does not hold its run whole: {'; '.join(summary['not_whole'])}")
 
 
 def label_of(summary: dict) -> str:
