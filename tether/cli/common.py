@@ -10,7 +10,7 @@ from pathlib import Path
 
 import typer
 
-from tether.errors import Incomplete, Interrupted, TetherError
+from tether.errors import Incomplete, Interrupted, RunError, TetherError, brief
 
 SCENARIO = typer.Argument("paper", help="A built-in scenario name or a TOML file.")
 RUN = typer.Option("tether", "--run", help="Run name: the second chunk of every key (tether/<run>/...).")
@@ -76,17 +76,19 @@ ORPHAN_TIMEOUT = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait fo
 
 @contextmanager
 def clean_errors():
-    """TetherError -> its message and exit code 1; Incomplete -> 3; Interrupted -> 128 + N."""
+    """TetherError -> its message (one short line, tether.errors.brief) and exit code 1;
+    Incomplete -> 3; Interrupted -> 128 + N."""
     try:
         yield
     except Interrupted as exc:
         typer.secho(f"tether: {exc}", fg=typer.colors.YELLOW, err=True)
         raise typer.Exit(exc.code) from None
     except Incomplete as exc:
-        typer.secho(f"incomplete: {exc}", fg=typer.colors.YELLOW, err=True)
+        typer.secho(f"incomplete: {brief(str(exc), lines=True)}", fg=typer.colors.YELLOW, err=True)
         raise typer.Exit(Incomplete.code) from None
     except TetherError as exc:
-        typer.secho(f"error: {exc}", fg=typer.colors.RED, err=True)
+        message = brief(str(exc), lines=isinstance(exc, RunError))  # a failed child's: the end of its log
+        typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
         raise typer.Exit(1) from None
     except KeyboardInterrupt:
         raise typer.Exit(130) from None
@@ -160,4 +162,5 @@ def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
     reached = [f"tick {r['tick']}: target {r['target']}" for r in result.get("reached") or ()]  # a target's arrivals
     rows = [(k, result[k]) for k in travel if k in result] + [("reached", r) for r in reached]
     rows += [(k, result[k]) for k in rest if k in result]
-    return "\n".join(f"  {k:<25} {v}" for k, v in rows)
+    said = [f"  NOT REPRODUCIBLE: {result['not_reproducible']}"] if result.get("not_reproducible") else []
+    return "\n".join([*(f"  {k:<25} {v}" for k, v in rows), *said])
