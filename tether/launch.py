@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import math
 import os
 import random
 import re
@@ -37,7 +38,7 @@ class Plan:
     out: Path = Path("runs/paper.mcap")
     summary: Path | None = None
     endpoint: str | None = None
-    deadline: float = 1.0
+    deadline: float = 1.0  # seconds a tick waits for its commands; math.inf: for every one
     start_timeout: float | None = None  # None: 60 s plus 50 ms a robot (zenoh declarations cost more with N)
     run: str | None = None
     scenario_args: tuple[str, ...] = field(default_factory=tuple)  # --ticks, --seed, ... as given to `tether run`
@@ -235,7 +236,7 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
                     *plan.scenario_args,
                     *common,
                     "--deadline",
-                    str(plan.deadline),
+                    "none" if math.isinf(plan.deadline) else str(plan.deadline),
                     "--start-timeout",
                     str(start_timeout),
                     "--listen",

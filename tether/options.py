@@ -43,6 +43,21 @@ def seconds(value: float, option: str) -> float:
     return value
 
 
+def deadline(text: str, option: str = "--deadline") -> float:
+    """--deadline SECONDS or none: how long a tick waits for its commands; none (math.inf): for
+    the command of every robot with a live controller, so no step is held for lateness and the
+    run is its seed's whatever the load (a local run); seconds: a deployment's bound on a tick."""
+    if text.strip().lower() == "none":
+        return math.inf
+    try:
+        value = float(text)
+    except ValueError:
+        raise OptionError(option, f"give a number of seconds or none, not {shown(text)!r}") from None
+    if math.isinf(value):
+        return math.inf
+    return seconds(value, option)
+
+
 def rate(value: float, option: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise OptionError(option, f"must be a positive number of ticks per second, got {value:g}")

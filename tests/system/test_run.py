@@ -44,6 +44,19 @@ def test_three_agents_end_to_end_summary_agrees_with_the_log(tmp_path):
     assert sum(m.breaks for m in rows) == result["link_breaks"] == sum(len(m.broken_links) // 2 for m in rows)
     assert set(result["exit_codes"].values()) == {0}
     assert processes_of("e2e3") == []
+    assert result["not_reproducible"] is None and "NOT REPRODUCIBLE" not in proc.stdout  # --deadline none
+
+
+def test_a_run_that_held_steps_for_lateness_says_it_is_not_the_seed_s(tmp_path):
+    """A deadline no agent can meet (10 microseconds) holds robots: the summary, the log's events
+    and `tether inspect` say in words that the trajectory is not the seed's."""
+    out = tmp_path / "late.mcap"
+    proc = tether("run", "paper", "--ticks", 20, "--deadline", "0.00001", "--run", "tight", "--out", out, "--quiet")
+    result = json.loads(out.with_suffix(".json").read_text())
+    assert result["held_steps"] > 0 and "the trajectory is not the seed's" in result["not_reproducible"]
+    assert "NOT REPRODUCIBLE:" in proc.stdout
+    assert "NOT REPRODUCIBLE:" in tether("inspect", out).stdout
+    assert any("the trajectory is not the seed's" in m.message for m in messages(out, "/monitor/events"))
 
 
 def test_same_positions_with_one_agent_process_and_with_four(tmp_path):

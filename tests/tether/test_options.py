@@ -47,6 +47,11 @@ def test_numbers_and_names():
             options.name(bad)
     with pytest.raises(OptionError, match="--seed"):
         options.seed(-1, "--seed")
+    assert options.deadline("none") == options.deadline("None") == options.deadline("inf") == float("inf")
+    assert options.deadline("0.5") == 0.5
+    for bad in ("0", "-1", "nan", "soon"):
+        with pytest.raises(OptionError, match="--deadline"):
+            options.deadline(bad)
 
 
 def test_robot_ranges():

@@ -34,7 +34,18 @@ ROBOTS_N = typer.Option(None, "--robots", help="Robot count, for generated scena
 BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner, corner-all, safe or rng.")
 COST = typer.Option(None, "--cost", help="Override the cost: gradient, exact or farthest.")
 NOISE = typer.Option(None, "--noise", help="Override the realised sensing errors: uniform, extreme or none.")
-DEADLINE = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands.")
+DEADLINE = typer.Option(
+    "1",
+    "--deadline",
+    help="Seconds a tick waits for its commands, or none: wait for every robot with a live controller "
+    "(a late command holds its robot, and the run is no longer the seed's).",
+)
+RUN_DEADLINE = typer.Option(
+    "none",
+    "--deadline",
+    help="Seconds a tick waits for its commands; none (the default): wait for every robot with a live "
+    "controller, so the run is its seed's whatever the load (a late command would hold its robot).",
+)
 VERBOSE = typer.Option(False, "--verbose", "-v", help="Log debug detail.")
 MIRROR = typer.Option(
     True, "--mirror/--no-mirror", help="Record every robot's reading and command (/robots/readings, /robots/commands)."

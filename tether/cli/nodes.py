@@ -62,7 +62,7 @@ def world(
     connect: list[str] = CONNECT,
     mode: str | None = MODE,
     zenoh_config_file: Path | None = ZCONF,
-    deadline: float = DEADLINE,
+    deadline: str = DEADLINE,
     start_timeout: float = typer.Option(30.0, "--start-timeout", help="Seconds to wait for every robot's controller."),
     monitors: int = typer.Option(0, "--monitors", help="Monitors to wait for before tick 0."),
     rate: float | None = typer.Option(
@@ -95,7 +95,7 @@ def world(
         run_name = run_name or "tether"
         options.name(run_name)
         timing = node.Timing(
-            options.seconds(deadline, "--deadline"),
+            options.deadline(deadline),
             options.seconds(start_timeout, "--start-timeout"),
             options.count(monitors, "--monitors", 0),
             rate=None if rate is None else options.rate(rate, "--rate"),

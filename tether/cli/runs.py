@@ -12,7 +12,6 @@ from tether.cli.common import (
     AUDIT,
     BOUND,
     COST,
-    DEADLINE,
     EVERY,
     LAMBDA2_EVERY,
     LIVE,
@@ -22,6 +21,7 @@ from tether.cli.common import (
     RANGES,
     REPLAY,
     ROBOTS_N,
+    RUN_DEADLINE,
     SCENARIO,
     SEED,
     TICKS,
@@ -49,7 +49,7 @@ def run(
     out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
     summary: Path | None = typer.Option(None, "--summary", help="Summary JSON (default: beside --out)."),
     endpoint: str | None = typer.Option(None, "--endpoint", help="Where the world listens, e.g. tcp/127.0.0.1:7447."),
-    deadline: float = DEADLINE,
+    deadline: str = RUN_DEADLINE,
     run_name: str | None = typer.Option(None, "--run", help="Run name (default: scenario-pid)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line."),
     mirror: bool = MIRROR,
@@ -65,7 +65,7 @@ def run(
         loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets)
         options.seed(noise_seed, "--noise-seed")
         options.count(agents, "--agents", 1, loaded.robots)
-        options.seconds(deadline, "--deadline")
+        wait = options.deadline(deadline)
         if run_name is not None:
             options.name(run_name)
         if endpoint is not None:
@@ -81,7 +81,7 @@ def run(
             out,
             summary,
             endpoint,
-            deadline,
+            wait,
             run=run_name,
             scenario_args=as_flags(
                 ticks=ticks,
