@@ -94,6 +94,33 @@ def test_a_signal_ends_the_whole_run_and_its_log_stays_readable(tmp_path, signum
         assert summary["phase"] == "incomplete" and summary["states"] > 0 and not summary["cut_short"]
 
 
+def caught(pid: int) -> int:
+    """The signals a process has a handler for (/proc/PID/status, SigCgt), as a bit mask."""
+    for line in open(f"/proc/{pid}/status"):
+        if line.startswith("SigCgt:"):
+            return int(line.split()[1], 16)
+    return 0
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
+def test_a_signal_as_soon_as_the_command_can_catch_one_ends_it_with_128_plus_n(tmp_path, signum):
+    """The handler is the first thing the command puts in place: a signal that comes while it
+    still loads (which took 1.5 s and more on a loaded machine) ends it with 128 + N, no
+    traceback and no child left behind."""
+    launcher = start(
+        "run", "paper", "--out", tmp_path / "x.mcap", "--run", "early", "--quiet", stderr=subprocess.PIPE, text=True
+    )
+    until = time.monotonic() + 30
+    while not caught(launcher.pid) & (1 << (signum - 1)) and time.monotonic() < until:
+        time.sleep(0.001)
+    launcher.send_signal(signum)
+    _, err = launcher.communicate(timeout=60)
+    assert launcher.returncode == 128 + signum, err[-2000:]
+    assert f"interrupted by {signal.Signals(signum).name}" in err and "Traceback" not in err
+    assert processes_of("early") == []
+    assert not (tmp_path / "x.logs").exists()  # it was caught before the command had loaded, let alone begun
+
+
 def test_a_run_name_belongs_to_one_world(tmp_path):
     at = f"tcp/127.0.0.1:{free_port()}"
     first = start(
