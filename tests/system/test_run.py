@@ -51,7 +51,8 @@ def test_a_run_that_held_steps_for_lateness_says_it_is_not_the_seed_s(tmp_path):
     """A deadline no agent can meet (10 microseconds) holds robots: the summary, the log's events
     and `tether inspect` say in words that the trajectory is not the seed's."""
     out = tmp_path / "late.mcap"
-    proc = tether("run", "paper", "--ticks", 20, "--deadline", "0.00001", "--run", "tight", "--out", out, "--quiet")
+    proc = tether("run", "paper", "--ticks", 20, "--deadline", "0.00001", "--run", "tight", "--out", out)
+    assert "\r" not in proc.stderr and "  tick 20/20  " in proc.stderr  # stderr is no terminal: plain lines
     result = json.loads(out.with_suffix(".json").read_text())
     assert result["held_steps"] > 0 and "the trajectory is not the seed's" in result["not_reproducible"]
     assert "NOT REPRODUCIBLE:" in proc.stdout

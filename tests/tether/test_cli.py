@@ -176,3 +176,26 @@ def test_shown_keeps_head_and_tail_of_a_long_input():
     assert len(cut) <= 62 and cut.startswith("aaaa") and cut.endswith("cccc") and "more" in cut
     assert brief("line\n" * 1000).count("\n") == 0 and len(brief("y" * 10_000)) <= 242
     assert brief("first\n" + "z" * 1000, lines=True).splitlines()[0] == "first"
+
+
+def test_progress_is_a_line_in_place_on_a_terminal_and_plain_lines_every_few_seconds_in_a_log():
+    import io
+
+    from tether.cli.common import Progress
+
+    log = io.StringIO()
+    shown = Progress(log, every=3600.0)
+    for tick in range(1, 151):
+        shown(tick, 150, 100.0)
+    shown.end()
+    assert log.getvalue() == "  tick 1/150  100.0 ticks/s\n  tick 150/150  100.0 ticks/s\n"  # the first, the last
+    every = Progress(io.StringIO(), every=0.0)
+    for tick in range(3):
+        every(tick, 10, 1.0)
+    assert every.stream.getvalue().count("\n") == 3 and "\r" not in every.stream.getvalue()
+    terminal = io.StringIO()
+    shown = Progress(terminal, terminal=True)
+    for tick in range(1, 151):
+        shown(tick, 150, 100.0)
+    shown.end()
+    assert terminal.getvalue().count("\r") == 150 and terminal.getvalue().count("\n") == 1

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import logging
+import math
 import os
 import sys
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -154,11 +156,31 @@ def recording(mirror: bool, every: int, ranges: bool, lambda2_every: int):
     )
 
 
-def progress_bar(tick: int, ticks: int, rate: float) -> None:
-    width = 30
-    done = int(width * tick / max(ticks, 1))
-    sys.stderr.write(f"\r  [{'#' * done}{'.' * (width - done)}] tick {tick}/{ticks}  {rate:7.1f} ticks/s")
-    sys.stderr.flush()
+class Progress:
+    """The run's progress on stderr: on a terminal one line updated in place (carriage returns);
+    otherwise (a log file, a pipe, CI) a plain line every `every` seconds, and the last tick's."""
+
+    def __init__(self, stream=None, every: float = 5.0, terminal: bool | None = None):
+        self.stream = stream or sys.stderr
+        self.terminal = self.stream.isatty() if terminal is None else terminal
+        self.every, self.shown, self.last = every, -math.inf, None
+
+    def __call__(self, tick: int, ticks: int, rate: float) -> None:
+        if self.terminal:
+            width = 30
+            done = int(width * tick / max(ticks, 1))
+            self.stream.write(f"\r  [{'#' * done}{'.' * (width - done)}] tick {tick}/{ticks}  {rate:7.1f} ticks/s")
+        elif time.monotonic() - self.shown >= self.every or tick >= ticks:
+            self.shown = time.monotonic()
+            self.stream.write(f"  tick {tick}/{ticks}  {rate:.1f} ticks/s\n")
+        self.last = tick
+        self.stream.flush()
+
+    def end(self) -> None:
+        """Close the line in place, if one was begun."""
+        if self.terminal and self.last is not None:
+            self.stream.write("\n")
+            self.stream.flush()
 
 
 AUDIT = ("violations", "unaudited")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import typer
@@ -25,9 +24,9 @@ from tether.cli.common import (
     SCENARIO,
     SEED,
     TICKS,
+    Progress,
     as_flags,
     clean_errors,
-    progress_bar,
     recording,
     scenario_of,
     summary_text,
@@ -108,16 +107,15 @@ def run(
             f"processes -> {out}",
             err=True,
         )
+        shown = Progress()
         try:
-            result = launch.run(plan, loaded.robots, None if quiet else progress_bar)
+            result = launch.run(plan, loaded.robots, None if quiet else shown)
         except Incomplete as exc:
-            if not quiet:
-                sys.stderr.write("\n")
+            shown.end()
             if exc.result:
                 typer.echo(summary_text(exc.result, AUDIT))
             raise
-        if not quiet:
-            sys.stderr.write("\n")
+        shown.end()
         typer.echo(summary_text(result, AUDIT))
 
 
