@@ -2,7 +2,9 @@
 with the log's own channels and schemas (`tether.monitor.log.channels`), so the shipped layout
 works on a live connection as on a file. A viewer that connects late is sent the last full scene
 at once; a viewer that is slow or reads nothing loses the oldest of its messages (a short
-backlog), never slows the run. A viewer may publish a new leader target on /leader/target."""
+backlog), never slows the run. A viewer may publish a new leader target on /leader/target.
+Viewers that speak the protocol's original subprotocol name (`foxglove.websocket.v1`) are
+served on the same port as those that speak the SDK's (`front.py`)."""
 
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ from foxglove.websocket import Capability, ServerListener
 
 from tether.monitor.log import events, robots, world
 from tether.monitor.log.channels import Sink
+from tether.monitor.log.front import Front
 from tether.monitor.log.scene import SCENE
 
 log = logging.getLogger("tether.monitor")
@@ -100,17 +103,22 @@ class LiveView:
         self.targets: queue.SimpleQueue = queue.SimpleQueue()  # (source, [x, y, z])
         self.refused: queue.SimpleQueue = queue.SimpleQueue()  # (source, why)
         self.subscribed = threading.Event()
-        self.server = foxglove.start_server(
+        self.server = foxglove.start_server(  # on loopback: viewers come through the front (front.py)
             name=name,
-            host=host,
-            port=port,
+            host="127.0.0.1",
+            port=0,
             context=self.context,
             capabilities=[Capability.ClientPublish],
             supported_encodings=[TARGET_ENCODING],
             server_listener=Listener(self, dim),
             message_backlog_size=BACKLOG,
         )
-        self.port = self.server.port
+        try:
+            self.front = Front(host, port, self.server.port)  # both subprotocols' clients, on one port
+        except BaseException:
+            self.server.stop()
+            raise
+        self.port = self.front.port
         log.info("live view on ws://%s:%d (Foxglove: open a connection, Foxglove WebSocket)", host, self.port)
 
     def joined(self) -> bool:
@@ -140,6 +148,7 @@ class LiveView:
         """Stop serving. The SDK's stop waits for every viewer's connection to close, and a viewer
         that reads nothing never lets its own close: it is given `timeout` seconds, then left to
         the process's exit."""
+        self.front.stop(timeout)
         stopping = threading.Thread(target=self.server.stop, name="tether-live-stop", daemon=True)
         stopping.start()
         stopping.join(timeout)

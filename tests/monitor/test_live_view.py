@@ -1,5 +1,7 @@
 """What a live viewer may publish on /leader/target, and how the monitor reads it."""
 
+import json
+
 import pytest
 
 from tether.errors import OptionError
@@ -36,3 +38,44 @@ def test_the_live_address_is_loopback_unless_given():
     for bad in ("", "x", "host:", "1:99999"):
         with pytest.raises(OptionError, match="--live"):
             live(bad)
+
+
+def test_the_handshake_is_renamed_only_for_a_client_that_offers_the_original_name_alone():
+    from tether.monitor.log import front
+
+    def head(*protocols):
+        lines = [b"GET / HTTP/1.1", b"Host: x", b"Upgrade: websocket"]
+        lines += [b"Sec-WebSocket-Protocol: " + p.encode() for p in protocols]
+        return b"\r\n".join(lines) + b"\r\n\r\n"
+
+    renamed, rename = front.request(head(front.LEGACY))
+    assert rename and front.offered(renamed) == [front.SDK] and renamed.endswith(b"\r\n\r\n")
+    assert renamed.startswith(b"GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\n")
+    for as_is in (head(front.SDK), head(f"{front.LEGACY}, {front.SDK}"), head(front.LEGACY, front.SDK), head("x")):
+        assert front.request(as_is) == (as_is, False)
+    answer = b"HTTP/1.1 101 Switching Protocols\r\nsec-websocket-protocol: foxglove.sdk.v1\r\nX: y\r\n\r\n"
+    assert front.offered(front.reply(answer)) == [front.LEGACY] and b"X: y\r\n" in front.reply(answer)
+
+
+def test_the_live_view_serves_clients_of_either_subprotocol_name_on_one_port():
+    """The SDK's server, and the front before it: a client offering `foxglove.websocket.v1` alone
+    (Lichtblick, @foxglove/ws-protocol) and one offering `foxglove.sdk.v1` are both served, with
+    the name each offered; a client offering neither is refused, as by the SDK's server."""
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    from tether.monitor.log.front import LEGACY, SDK
+    from tether.monitor.log.live import LiveView
+
+    view = LiveView(2, "127.0.0.1", 0)
+    try:
+        url = f"ws://127.0.0.1:{view.port}"
+        for name in (LEGACY, SDK):
+            with connect(url, subprotocols=[name], open_timeout=10) as ws:
+                assert ws.subprotocol == name
+                info = json.loads(ws.recv(timeout=10))
+                assert info["op"] == "serverInfo" and "clientPublish" in info["capabilities"]
+        with pytest.raises(InvalidStatus):
+            connect(url, subprotocols=["something.else"], open_timeout=10)
+    finally:
+        view.stop()

@@ -96,3 +96,29 @@ def hosts():
     made = Hosts(3)
     yield made
     made.close()
+
+
+WS_PROTOCOL = "@foxglove/ws-protocol@0.8.0"  # the Foxglove WebSocket client library (foxglove.websocket.v1)
+
+
+@pytest.fixture(scope="session")
+def ws_protocol() -> Path:
+    """The node_modules folder of the `@foxglove/ws-protocol` client library, installed with npm
+    from its registry once into a cache folder (TETHER_NPM_CACHE, default ~/.cache/tether-tests)."""
+    import tempfile
+
+    cache = Path(os.environ.get("TETHER_NPM_CACHE") or Path.home() / ".cache" / "tether-tests")
+    modules = cache / WS_PROTOCOL.replace("/", "+").replace("@", "") / "node_modules"
+    if not (modules / "@foxglove" / "ws-protocol" / "package.json").is_file():
+        cache.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=cache) as tmp:
+            subprocess.run(
+                ["npm", "install", "--prefix", tmp, "--no-audit", "--no-fund", "--loglevel=error", WS_PROTOCOL],
+                check=True,
+                capture_output=True,
+                timeout=300,
+            )
+            modules.parent.mkdir(parents=True, exist_ok=True)
+            shutil.rmtree(modules, ignore_errors=True)
+            os.replace(Path(tmp) / "node_modules", modules)
+    return modules

@@ -148,3 +148,44 @@ def test_nothing_listens_unless_asked(tmp_path):
     assert "live view" not in monitor_log
     shown = tether("run", "paper", "--ticks", 5, "--live", "nowhere:x", check=False)
     assert shown.returncode == 1 and "option --live" in shown.stderr
+
+
+def test_a_viewer_of_the_original_subprotocol_watches_a_run_and_sets_the_target(tmp_path, ws_protocol):
+    """Lichtblick's and older Foxglove builds' subprotocol, `foxglove.websocket.v1`, through the
+    `@foxglove/ws-protocol` client library from npm on node 20: it is served on the live port
+    beside `foxglove.sdk.v1`, sees the ticks go by, and its target is applied."""
+    import base64
+    import signal
+
+    from tether.monitor.log import tether_pb2 as pb
+
+    port, out = free_port(), tmp_path / "legacy.mcap"
+    run = start("run", "paper", "--ticks", 20000, "--every", 1000, "--live", port, "--out", out, "--run", "legacy1")
+    try:
+        Client.when_up(f"ws://127.0.0.1:{port}").close()
+        viewer = subprocess.run(
+            [
+                "node",
+                "--experimental-websocket",
+                str(ROOT / "tests" / "system" / "legacy_viewer.cjs"),
+                f"ws://127.0.0.1:{port}",
+                str(ws_protocol),
+                "-40",
+                "80",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=90,
+        )
+        said = [json.loads(line) for line in viewer.stdout.splitlines()]
+        assert viewer.returncode == 0, (said, viewer.stderr[-2000:])
+        assert said[0] == {"subprotocol": "foxglove.websocket.v1"}
+        assert said[1]["serverInfo"] == "tether legacy1" and "clientPublish" in said[1]["capabilities"]
+        assert {"ticks": 5} in said
+        change = pb.TargetChange.FromString(base64.b64decode(said[-1]["targetChange"]))
+        assert change.accepted and list(change.target) == [-40.0, 80.0] and " viewer " in change.source
+    finally:
+        run.send_signal(signal.SIGINT)
+        _, err = run.communicate(timeout=60)
+    assert run.returncode == 130, err[-2000:]
+    assert processes_of("legacy1") == []
