@@ -20,6 +20,7 @@ LISTEN = typer.Option([], "--listen", help="Zenoh endpoint to listen on (repeata
 CONNECT = typer.Option([], "--connect", help="Zenoh endpoint to connect to (repeatable).")
 MODE = typer.Option(None, "--mode", help="Zenoh mode: peer, client or router (default: the config file's, or peer).")
 ZCONF = typer.Option(None, "--zenoh-config", help="A zenoh json5 config file; --mode/--listen/--connect override it.")
+ROUTER_ZCONF = typer.Option(None, "--zenoh-config", help="A zenoh json5 config file; --listen/--connect override it.")
 TICKS = typer.Option(None, "--ticks", help="Ticks to run (default: the scenario's).")
 SEED = typer.Option(
     None,

@@ -29,6 +29,7 @@ from tether.cli.common import (
     REPLAY,
     RESUME,
     ROBOTS_N,
+    ROUTER_ZCONF,
     RUN,
     SEED,
     TICKS,
@@ -262,7 +263,7 @@ def monitor(
 def router(
     listen: list[str] = LISTEN,
     connect: list[str] = CONNECT,
-    zenoh_config_file: Path | None = ZCONF,
+    zenoh_config_file: Path | None = ROUTER_ZCONF,
     verbose: bool = VERBOSE,
 ):
     """A zenoh router (a Python session in router mode) for agents and monitors on other hosts."""

@@ -151,14 +151,18 @@ def check(
     scenario: str = SCENARIO,
     ticks: int | None = TICKS,
     seed: int | None = SEED,
+    noise_seed: int | None = NOISE_SEED,
     robots: int | None = ROBOTS_N,
     bound: str | None = BOUND,
     cost: str | None = COST,
     noise: str | None = NOISE,
 ):
     """Validate a scenario and its overrides without running it."""
+    from tether import options
+
     with clean_errors():
         s = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        options.seed(noise_seed, "--noise-seed")
         leader = "no leader" if s.leader is None else f"leader {s.leader}, {len(s.turns)} turns"
         typer.echo(
             f"ok: {s.name}: {s.dim}D, {s.robots} robots, {s.initial_links} links at tick 0 (connected), "
