@@ -7,7 +7,7 @@ RUNS   ?= runs
 DORA   ?= .venv-dora
 ARGS   ?=
 
-.PHONY: help venv run test test-fast lint proto bench bench-dora sim clean reliability
+.PHONY: help venv run test test-fast check lint docs proto bench bench-dora sim clean reliability
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -36,6 +36,9 @@ lint: $(STAMP) ## ruff, mypy on the core, and the import contracts (core -> wire
 	$(BIN)/ruff format --check .
 	$(BIN)/python tools/lint_imports.py
 	$(BIN)/mypy
+
+docs: $(STAMP) ## the README's summary and figures from fresh runs of paper-rng and paper (tools/docs.py)
+	$(BIN)/python tools/docs.py --runs $(RUNS) $(ARGS)
 
 proto: $(STAMP) ## regenerate monitor/log/tether_pb2.py from monitor/log/tether.proto
 	$(BIN)/python -m grpc_tools.protoc -I monitor/log --python_out=monitor/log monitor/log/tether.proto

@@ -33,6 +33,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = "TETHER_RELIABILITY"
+REPRODUCED = (
+    "What a rerun reproduces: the rows (every test, class and case) and **lost** (0 everywhere); "
+    "not the counts. The fuzz rows (`test_wire_fuzz`) count what Hypothesis drew, a new random "
+    "sample at every run, and the process rows' `held` and `wrong-tick` counts depend on the "
+    "machine's timing under the fault."
+)
 ABOUT = {  # what a class is, for the classes known when this was written; others are listed as found
     "host-cut-adopt": "a host's link cut mid-run; its robots hold, an `--adopt` agent on another host takes them",
     "netem-loss-delay": "loss and delay on one agent host's link, both ways (`tc netem`, or its userspace stand-in)",
@@ -176,6 +182,8 @@ def write_page(rows: list[dict], tests: list[tuple[str, str, float, str]], out: 
         "held still for want of a timely command: expected under a fault, and always safe); **lost** is "
         "what was lost that should not have been: the goal is 0 everywhere (`?`: the test could not "
         "tell).",
+        "",
+        REPRODUCED,
         "",
         (
             f"**Lost: nothing**, in {len(groups)} rows from {len({g['test'] for g in groups})} test files."

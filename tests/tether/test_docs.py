@@ -2,6 +2,7 @@
 of every command is documented somewhere, and the key layout the docs state is the one
 tether.wire.keys builds."""
 
+import math
 import re
 import shlex
 from pathlib import Path
@@ -124,3 +125,52 @@ def test_the_architecture_states_the_key_layout_of_the_wire():
 
     assert f"{LAG} ticks later at the latest, `audit.LAG`" in text
     assert "tether.router" in text and "four kinds of process" in text
+
+
+def test_the_travel_figures_the_docs_quote_are_the_sweep_s():
+    """README.md and docs/scenarios.md quote the travel sweep (tools/leader_travel.py, every run
+    in docs/results/travel.json): the figures they state are computed from it here."""
+    import json
+
+    runs = json.loads((ROOT / "docs" / "results" / "travel.json").read_text())
+
+    def ratios(scenario, bound, speed):
+        chosen = [
+            r
+            for r in runs
+            if (r["scenario"], r["arena"], r["bound"], r["variant"], r["speed"])
+            == (scenario, "course", bound, "", speed)
+        ]
+        assert len(chosen) == 10
+        return [r["path_ratio"] for r in chosen], chosen
+
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    scenarios = (ROOT / "docs" / "scenarios.md").read_text()
+    corner, _ = ratios("paper", "corner", 0.05)
+    said = (
+        f"covers {min(corner) * 100:.1f}–{max(corner) * 100:.0f} % of its course ({sum(corner) * 10:.0f} % on average"
+    )
+    assert said in readme, said
+    _, loose = ratios("paper", "corner-all", 0.05)
+    assert all(r["disconnected_ticks"] > 0 for r in loose) and "disconnected in every one of the 10 runs" in readme
+    assert (
+        min(ratios("paper", "rng", 0.05)[0]) == 1.0 and "keeps the leader's full path in 4633 ticks in 2D" in scenarios
+    )
+    for text, (scenario, speed, bound) in [
+        (f"at least {min(ratios('paper-3d', 'rng', 0.05)[0]):.3f} of it in 3D", ("paper-3d", 0.05, "min")),
+        (f"at least {min(ratios('paper', 'rng', 0.1)[0]):.3f} of it", ("paper", 0.1, "min")),
+        (f"at 0.3 at most {math.ceil(max(ratios('paper', 'rng', 0.3)[0]) * 1000) / 1000:.3f}", ("paper", 0.3, "max")),
+    ]:
+        assert text in " ".join(scenarios.split()), (text, scenario, speed, bound)
+
+
+def test_make_docs_writes_the_readme_s_summary_block_in_place():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    import docs
+
+    readme = (ROOT / "README.md").read_text()
+    inside = readme.split(docs.BEGIN, 1)[1].split(docs.END, 1)[0].strip().removeprefix("```").removesuffix("```")
+    assert docs.block(readme, inside.strip("\n")) == readme
+    assert "  robots  new" in docs.block(readme, "  robots  new") and docs.block(readme, "x").count(docs.BEGIN) == 1
