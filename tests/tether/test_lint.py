@@ -1,4 +1,5 @@
-"""`make lint` holds the layering: a core module that imports a process package breaks it."""
+"""The import contracts of `make lint` hold the layering: a core module that imports a process
+package breaks them."""
 
 import shutil
 import subprocess
@@ -23,24 +24,18 @@ def copy_of_the_repo(into: Path) -> Path:
     return into
 
 
-def test_make_lint_passes_and_catches_a_core_module_importing_a_process(tmp_path):
+def test_the_import_contracts_catch_a_core_module_importing_a_process(tmp_path):
+    """`make test` runs `make lint` itself (once): here only the import contracts run, on a copy of
+    the tree whose core imports a process, and must name that import."""
     repo = copy_of_the_repo(tmp_path / "repo")
-
-    venv = sys.executable.rsplit("/bin/", 1)[0]
-
-    def lint():  # with this venv, taken as installed (-o: never reinstall it from the copy)
-        return subprocess.run(
-            ["make", "-s", "lint", f"VENV={venv}", "-o", f"{venv}/.installed"],
-            cwd=repo,
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
-
-    clean = lint()
-    assert clean.returncode == 0, clean.stdout[-2000:] + clean.stderr[-2000:]
     kernel = repo / "tether" / "law" / "kernel.py"
     kernel.write_text(kernel.read_text() + "\n\nfrom tether.agents.controller import Controller  # noqa: E402, F401\n")
-    broken = lint()
+    broken = subprocess.run(
+        [sys.executable, str(repo / "tools" / "lint_imports.py"), str(repo)],
+        cwd=repo,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert broken.returncode != 0
     assert "tether.law.kernel -> tether.agents.controller" in broken.stdout + broken.stderr
