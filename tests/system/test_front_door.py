@@ -13,6 +13,7 @@ import time
 import pytest
 from conftest import ROOT, processes_of, tether
 
+from tether import bus
 from tether.launch import free_port
 
 pytestmark = pytest.mark.process
@@ -136,7 +137,10 @@ def test_a_run_name_belongs_to_one_world(tmp_path):
         stderr=subprocess.DEVNULL,
     )
     try:
-        time.sleep(3)
+        with bus.open_session(bus.config(connect=[at])) as session:  # until the first world serves the run
+            until = time.monotonic() + 60
+            while not bus.infos(session, "owned", 1.0) and time.monotonic() < until:
+                pass
         second = tether(
             "world", "paper", "--run", "owned", "--listen", "tcp/127.0.0.1:0", "--connect", at, check=False, timeout=60
         )
