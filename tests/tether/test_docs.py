@@ -62,8 +62,9 @@ def test_every_documented_command_parses(where, number, text):
     last = command and next((p for p in command.params if args[-1] in p.opts), None)
     if last is not None and not getattr(last, "is_flag", True):  # an inline mention of an option: give it a value
         args.append("VALUE")
-    result = CliRunner().invoke(app, [*args, "--help"])
+    result = CliRunner().invoke(app, [args[0], "--help", *args[1:]])  # (first: no value can take it)
     assert result.exit_code == 0, f"{where}:{number}: `tether {text}`: {result.output[-500:]}"
+    assert result.output.startswith("Usage:" if args[0] != "--version" else "tether "), result.output[:500]
 
 
 def test_every_option_of_every_command_is_documented():
