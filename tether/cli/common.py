@@ -90,7 +90,8 @@ ORPHAN_TIMEOUT = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait fo
 
 @contextmanager
 def clean_errors():
-    """TetherError -> its message (one short line, tether.errors.brief) and exit code 1;
+    """TetherError -> its message and exit code 1 (bad input: one short line, tether.errors.brief;
+    a process that failed: the end of its own log, as it is);
     Incomplete -> 3; Interrupted -> 128 + N."""
     try:
         yield
@@ -98,10 +99,10 @@ def clean_errors():
         typer.secho(f"tether: {exc}", fg=typer.colors.YELLOW, err=True)
         raise typer.Exit(exc.code) from None
     except Incomplete as exc:
-        typer.secho(f"incomplete: {brief(str(exc), lines=True)}", fg=typer.colors.YELLOW, err=True)
+        typer.secho(f"incomplete: {exc}", fg=typer.colors.YELLOW, err=True)
         raise typer.Exit(Incomplete.code) from None
     except TetherError as exc:
-        message = brief(str(exc), lines=isinstance(exc, RunError))  # a failed child's: the end of its log
+        message = str(exc) if isinstance(exc, RunError) else brief(str(exc))  # a failed child's quotes its log
         typer.secho(f"error: {message}", fg=typer.colors.RED, err=True)
         raise typer.Exit(1) from None
     except KeyboardInterrupt:

@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from tether.cli.common import clean_errors
-from tether.errors import Incomplete, TetherError
+from tether.errors import Incomplete, TetherError, shown
 
 
 def inspect(
@@ -59,7 +59,7 @@ def inspect(
         if plots is not None and not as_json:
             typer.echo("  plots: " + ", ".join(summary["plots"]))
         if summary["not_whole"]:
-            raise Incomplete(f"{file} does not hold its run whole: {'; '.join(summary['not_whole'])}")
+            raise Incomplete(f"{shown(str(file))} does not hold its run whole: {'; '.join(summary['not_whole'])}")
 
 
 def label_of(summary: dict) -> str:
