@@ -6,6 +6,7 @@ import re
 
 SHOWN = 60  # characters of an input an error message shows at most
 LINE = 240  # characters of one line of an error message at most
+RUST_AT = re.compile(r"\s+at\s+\S+\.rs:\d+\b\.?")  # where in zenoh's Rust source an error arose: no help to a user
 
 
 def shown(text: str, limit: int = SHOWN) -> str:
@@ -19,10 +20,12 @@ def shown(text: str, limit: int = SHOWN) -> str:
 
 
 def brief(message: str, lines: bool = False) -> str:
-    """An error message as the command line prints it: one line of at most LINE characters (with
+    """An error message as the command line prints it, without the Rust source locations of
+    zenoh's errors: one line of at most LINE characters (with
     `lines`, each of its lines so: a failed child's message quotes the end of its log)."""
+    message = RUST_AT.sub("", str(message))
     if lines:
-        return "\n".join(shown(line, LINE) if len(line) > LINE else line for line in str(message).splitlines())
+        return "\n".join(shown(line, LINE) if len(line) > LINE else line for line in message.splitlines())
     return shown(message, LINE)
 
 

@@ -199,3 +199,14 @@ def test_progress_is_a_line_in_place_on_a_terminal_and_plain_lines_every_few_sec
         shown(tick, 150, 100.0)
     shown.end()
     assert terminal.getvalue().count("\r") == 150 and terminal.getvalue().count("\n") == 1
+
+
+def test_a_zenoh_error_is_shown_without_its_rust_source_locations():
+    from tether.errors import brief
+
+    zenoh = (
+        "cannot open zenoh session: Can not create a new TCP listener bound to tcp/127.0.0.1:1: "
+        "[127.0.0.1:1: Address already in use (os error 98)] at /root/.cargo/git/checkouts/zenoh-9c599d5ef3e0480e/"
+        "cc83980/io/zenoh-links/zenoh-link-tcp/src/unicast.rs:338."
+    )
+    assert brief(zenoh).endswith("Address already in use (os error 98)]") and len(brief(zenoh)) < 160
