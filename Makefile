@@ -43,13 +43,16 @@ docs: $(STAMP) ## the README's summary and figures from fresh runs of paper-rng 
 proto: $(STAMP) ## regenerate monitor/log/tether_pb2.py from monitor/log/tether.proto
 	$(BIN)/python -m grpc_tools.protoc -I monitor/log --python_out=monitor/log monitor/log/tether.proto
 
-test: lint ## lint, then run the whole test suite (unit tests and real-process tests)
-	$(BIN)/python -m pytest $(ARGS)
+test: lint ## lint (once), then the whole suite but the slow fault tiers, which make reliability runs
+	$(BIN)/python -m pytest -m "not reliability" $(ARGS)
+
+check: lint ## the edit loop: lint, then the unit tests (no process, no network, nothing slow), to the first failure
+	$(BIN)/python -m pytest -m "not process and not network and not slow and not reliability" -q -x $(ARGS)
 
 test-fast: $(STAMP) ## unit tests only
-	$(BIN)/python -m pytest -m "not process and not network and not slow" $(ARGS)
+	$(BIN)/python -m pytest -m "not process and not network and not slow and not reliability" $(ARGS)
 
-reliability: $(STAMP) ## run the fault and bad-input tests, then write docs/reliability.md from their reports
+reliability: $(STAMP) ## the fault and bad-input tests, slow tiers too, then docs/reliability.md from their reports
 	$(BIN)/python tools/reliability.py $(ARGS)
 
 bench: $(STAMP) ## benchmarks; writes bench/results/*.json

@@ -44,7 +44,7 @@ from mcap.reader import make_reader
 
 from tether.scenario import resolve
 
-pytestmark = [pytest.mark.network, pytest.mark.process]
+pytestmark = [pytest.mark.network, pytest.mark.process, pytest.mark.reliability]  # make reliability
 
 ROBOTS = 32  # the paper's scenario
 HOST1 = list(range(16))  # host 1's agent steers these, host 2's the others
