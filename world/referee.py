@@ -52,7 +52,8 @@ class Collector:
         self.run, self.tick, self.dim, self.claims, self.routes = run, tick, dim, claims, routes or {}
         self.steps = np.zeros((claims.robots, dim))
         self.answered = np.zeros(claims.robots, dtype=bool)
-        self.expected = set(claims.owners)
+        self.owners = dict(claims.owners)  # each robot's owner as the tick began
+        self.expected = set(self.owners)
 
     def offer(self, samples: list[tuple[str, bytes]]) -> list[WireError]:
         """Judge each (key, payload) in order and keep the accepted steps; the rejections, in order."""
@@ -107,9 +108,10 @@ class Collector:
         self.expected.discard(robot)
 
     def claimed(self, robot: int) -> None:
-        """A robot's claims changed mid-tick: wait for its command only while it has an owner (a
-        new owner is not waited for: it answers from the next tick on, if not this one)."""
-        if not self.answered[robot] and self.claims.owner(robot) is None:
+        """A robot's claims changed mid-tick: wait for its command only while the owner it had as
+        the tick began owns it (a new owner is not waited for: it answers from the next tick on,
+        if not this one; a tick with no deadline would otherwise wait for it for ever)."""
+        if not self.answered[robot] and self.claims.owner(robot) != self.owners.get(robot):
             self.expected.discard(robot)
 
     @property

@@ -89,6 +89,24 @@ def test_smaller_agent_id_owns_a_contested_robot_and_leaving_releases_it():
     assert col.complete
 
 
+def test_a_robot_that_changes_owner_mid_tick_is_not_waited_for_but_its_new_owner_is_heard():
+    """With --deadline none a tick waits only for the owners it began with: a robot taken over
+    mid-tick by a smaller id would otherwise keep it waiting for a command that comes next tick."""
+    c = claims()
+    col = Collector(RUN, 0, 2, c)
+    c.update(keys.claim(RUN, "r002", "a0"), True)  # a0 < a2: it owns r002 from now on
+    col.claimed(2)
+    assert c.owner(2) == "a0" and 2 not in col.expected
+    assert reasons(col, sample(2, agent="a2")) == [Rejection.NOT_CLAIMANT]
+    col.offer([sample(0), sample(1)])
+    assert col.complete and col.held().tolist() == [2]
+    late = Collector(RUN, 1, 2, c)
+    assert reasons(late, sample(2, tick=1, agent="a0")) == [] and 2 not in late.expected
+    c.update(keys.claim(RUN, "r000", "a9"), True)  # a larger id: a1 keeps r000, and it is waited for
+    late.claimed(0)
+    assert 0 in late.expected
+
+
 def test_claims_of_another_run_or_robot_change_nothing():
     c = claims()
     assert c.update(keys.claim("other", "r000", "a0"), True) is None
