@@ -363,8 +363,9 @@ def test_a_killed_monitor_started_again_writes_the_next_segment_and_states_the_g
     events = [m.message for m in messages(segment, "/monitor/events")]
     gap = f"ticks {last + 1}..{resumed - 1} were not recorded"
     assert f"recording resumed at tick {resumed} after a gap since tick {last}: {gap}" in "\n".join(events)
-    later = tether("inspect", segment).stdout
-    assert f"SEGMENT 1: continues x.mcap (which ends at tick {last}) from tick {resumed}: {gap}" in later
+    later = tether("inspect", segment, check=False)  # the segment alone does not hold the run from tick 0
+    assert later.returncode == 3 and "NOT WHOLE: it is segment 1 of the run's log" in later.stdout
+    assert f"SEGMENT 1: continues x.mcap (which ends at tick {last}) from tick {resumed}: {gap}" in later.stdout
     earlier = tether("inspect", out, check=False)
     assert earlier.returncode == 3 and f"CONTINUED by x.1.mcap from tick {resumed}: {gap}" in earlier.stdout
     both = tether("inspect", out, segment, check=False)
