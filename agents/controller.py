@@ -5,18 +5,28 @@ them steered in one batch (bit for bit as if each were steered by itself)."""
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import TimeoutError as Late
 
 import numpy as np
 
 from tether import law
 from tether.errors import WireError
+from tether.law import plugin
 from tether.params import Params
 from tether.readings import Readings
 from tether.wire import Rejection, decode_readings, encode_commands
 
 Steer = Callable[[Params, Readings], np.ndarray]
 Result = bytes | WireError
+log = logging.getLogger("tether.agent")
+
+DEADLINE_SHARE = 0.5
+"""A law other than tether's own has this share of the world's deadline to answer a batch (the
+rest carries the held robots' zero steps to the world in time)."""
+DEFAULT_DEADLINE = 0.5  # seconds, when the world does not say its deadline
 
 
 def steps(params: Params, readings: Readings) -> np.ndarray:
@@ -24,11 +34,62 @@ def steps(params: Params, readings: Readings) -> np.ndarray:
     return law.steer(params, readings).steps
 
 
+class Contained:
+    """A law other than tether's own, called so that it never harms the run: in a worker thread,
+    for at most `deadline` seconds, its answer checked (`tether.law.plugin.contain`). A law that
+    raises, returns the wrong shape, NaN or inf, or is late holds its robots still (zero steps,
+    which respect eq. 3); while a late call still runs, every batch holds. Faults are counted by
+    reason and logged: the first few of each, then every 1000th (`plugin.Faults`)."""
+
+    def __init__(self, chosen: plugin.Chosen, deadline: float):
+        self.chosen, self.deadline = chosen, deadline
+        self.faults = plugin.Faults()
+        self.pool = ThreadPoolExecutor(1, thread_name_prefix="tether-law")
+        self.late: Future | None = None
+
+    def _fault(self, reason: str, readings: Readings, detail: str, robots: int | None = None) -> np.ndarray:
+        robots = len(readings) if robots is None else robots
+        if self.faults.add(reason, robots):
+            log.warning(
+                "law %s: %s (fault %d of this kind): %d robots hold still: %s",
+                self.chosen.name,
+                reason,
+                self.faults.counts[reason],
+                robots,
+                detail,
+            )
+        return plugin.held(readings)[0]
+
+    def __call__(self, params: Params, readings: Readings) -> np.ndarray:
+        if self.late is not None:
+            if not self.late.done():
+                return self._fault(plugin.DEADLINE, readings, "its last call still runs")
+            self.late = None
+        call = self.pool.submit(self.chosen.steps, params, readings)
+        try:
+            returned = call.result(timeout=self.deadline)
+        except Late:
+            self.late = call
+            return self._fault(plugin.DEADLINE, readings, f"no answer in {self.deadline:g} s")
+        except Exception as exc:
+            return self._fault(plugin.RAISED, readings, f"{type(exc).__name__}: {exc}")
+        out, held, fault = plugin.contain(returned, readings)
+        if fault is not None:
+            shape = getattr(returned, "shape", None)
+            detail = f"steps of shape {shape} for {len(readings)} readings" if fault == plugin.SHAPE else "NaN or inf"
+            self._fault(fault, readings, detail, int(held.sum()))
+        return out
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=False, cancel_futures=True)
+
+
 class Controller:
     """The controllers of one agent process, by robot id; `steer` is the law (replaceable in tests)."""
 
     def __init__(self, params: Params, agent: str, dim: int, steer: Steer = steps, robots: int | None = None):
-        """`robots`: the run's, if known: a reading of as many rows or more is no robot's."""
+        """`robots`: the run's, if known: a reading of as many rows or more is no robot's; `steer`:
+        the law (a `Contained` one for a law other than tether's own)."""
         self.params, self.agent, self.dim, self.steer, self.robots = params, agent, dim, steer, robots
         self.last: dict[str, int] = {}  # robot id -> the last tick it answered (-1: none yet)
 

@@ -12,9 +12,10 @@ import time
 import zenoh
 
 from tether import bus
-from tether.agents.controller import Controller, Steer, steps
+from tether.agents.controller import DEADLINE_SHARE, DEFAULT_DEADLINE, Contained, Controller, Steer, steps
 from tether.agents.membership import Roster
-from tether.errors import RunError, WireError
+from tether.errors import LawError, RunError, WireError
+from tether.law import plugin
 from tether.params import Params
 from tether.profile import Stages
 from tether.warm import warm
@@ -197,13 +198,49 @@ class Agent:
 
     def stats(self) -> AgentStats:
         mine = [self.bus.rids[r] for r in sorted(self.roster.mine)]
+        steer = self.controller.steer
         return AgentStats(
-            self.roster.agent, mine, self.readings, self.commands, dict(self.rejections.counts), self.stages.report()
+            self.roster.agent,
+            mine,
+            self.readings,
+            self.commands,
+            dict(self.rejections.counts),
+            self.stages.report(),
+            dict(steer.faults.held) if isinstance(steer, Contained) else {},
         )
 
     def close(self) -> None:
         if self.bell is not None:
             self.bell.close()
+        if isinstance(self.controller.steer, Contained):
+            self.controller.steer.close()
+
+
+def run_law(info, given: str | None) -> Steer:
+    """The steering of the run's law (its info's `law`; none: tether's own in its params' mode):
+    tether's own called as it is, any other `Contained` within DEADLINE_SHARE of the world's
+    deadline. RunError, in one line, when `given` is another law, or this agent cannot load the
+    run's law, or loads another version of it."""
+    named = dict(info.law) or {"name": info.params.get("bound", "strict"), "version": "", "params": {}}
+    name = named["name"]
+    if given is not None and given != name:
+        raise RunError(f"run {info.run!r} steers with law {name!r}, not {given!r}: this agent does not join")
+    try:
+        chosen = plugin.choose(name, named["params"])
+    except LawError as exc:
+        raise RunError(
+            f"run {info.run!r} steers with law {name!r}, which this agent cannot use: {exc.problem}"
+        ) from None
+    if named["version"] and chosen.version != named["version"]:
+        raise RunError(
+            f"run {info.run!r} steers with law {name!r} {named['version']}; this agent has version "
+            f"{chosen.version}: it does not join"
+        )
+    if chosen.builtin:
+        return steps
+    deadline = DEADLINE_SHARE * info.deadline if info.deadline else DEFAULT_DEADLINE
+    log.info("law %s %s %s, %g s per batch", chosen.name, chosen.version, chosen.params, deadline)
+    return Contained(chosen, deadline)
 
 
 def main(
@@ -213,18 +250,23 @@ def main(
     agent: str | None = None,
     info_timeout: float = 30.0,
     orphan_timeout: float = 10.0,
-    steer: Steer = steps,
+    steer: Steer | None = None,
     adopt: bool = False,
+    law: str | None = None,
 ) -> AgentStats:
     """Claim `robots` (all if None) that no one steers, or with `adopt` a share of the robots no
-    one steers (within `robots` if given), and steer them with `steer` until the world says the
-    run is over, or the world has been gone for `orphan_timeout` seconds."""
+    one steers (within `robots` if given), and steer them with `steer` (default: the run's law,
+    as its info names it) until the world says the run is over, or the world has been gone for
+    `orphan_timeout` seconds. `law`: the law this agent means to steer with; RunError if it is
+    not the run's."""
     keys.check_name(run)
     warm()  # the kernels, before the first tick's deadline
     with bus.open_session(conf) as session:
         agent = agent or f"a{session.zid()}"
         keys.check_name(agent, "agent id")
         info = bus.fetch_info(session, run, info_timeout)
+        if steer is None:
+            steer = run_law(info, law)
         unknown = [r for r in robots or [] if not 0 <= r < info.robots]
         if unknown:
             raise RunError(f"run {run!r} has {info.robots} robots; no robot {unknown[0]}")

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -189,3 +190,203 @@ def check_determinism(simulate: Callable, scenario, ticks: int, seed: int | None
         other = simulate(scenario, ticks, (seed if seed is not None else scenario.seed) + 1)
         if np.array_equal(first[1:], other[1:]):
             raise AssertionError(f"{scenario.name}: the seed has no effect on the trajectory")
+
+
+# ---------------------------------------------------------------- any law (tether check-law)
+
+LAW_TOLERANCE = 1e-9
+"""How far a law's step may move, relative to max(1, |step|), when its reading is reordered,
+rotated or mirrored."""
+
+
+@dataclass(frozen=True)
+class Property:
+    """One conformance property of a law: its `name`, whether it holds, and when it does not a
+    counterexample (a reading and the steps that disagree)."""
+
+    name: str
+    ok: bool
+    counterexample: str = ""
+
+    def line(self) -> str:
+        return f"{'ok  ' if self.ok else 'FAIL'}  {self.name}" + ("" if self.ok else f": {self.counterexample}")
+
+
+def sample_readings(dim: int, params: Params, rng: np.random.Generator, batch: int = 24) -> Readings:
+    """A batch of valid readings of `dim`: readings with no neighbour and with one come first (a
+    follower and a leader each), then some with up to 8 neighbours within d_m, a leader among them."""
+    counts = [0, 0, 1, 1] + rng.integers(2, 9, size=max(batch - 4, 0)).tolist()
+    total = int(sum(counts))
+    ranges = rng.uniform(0.2 * params.d_max, params.d_m, size=total)
+    if dim == 2:
+        bearings = rng.uniform(-math.pi, math.pi, size=(total, 1))
+    else:
+        bearings = np.column_stack([rng.uniform(-math.pi, math.pi, total), np.arccos(rng.uniform(-1, 1, total))])
+    leaders = np.zeros(len(counts), dtype=bool)
+    leaders[[1, 3, len(counts) - 1]] = True
+    goals = np.zeros((len(counts), dim))
+    raw = rng.normal(size=(int(leaders.sum()), dim))
+    goals[leaders] = raw / np.linalg.norm(raw, axis=1)[:, None]
+    return Readings(dim, np.concatenate([[0], np.cumsum(counts)]), ranges, bearings, goals, leaders)
+
+
+def _bearings_of(units: np.ndarray) -> np.ndarray:
+    if units.shape[1] == 2:
+        return np.arctan2(units[:, 1], units[:, 0])[:, None]
+    return np.column_stack([np.arctan2(units[:, 1], units[:, 0]), np.arccos(np.clip(units[:, 2], -1.0, 1.0))])
+
+
+def transformed(readings: Readings, matrix: np.ndarray) -> Readings:
+    """The readings as a robot whose body frame is turned by the orthogonal `matrix` (a rotation
+    or a mirror) senses them: every bearing and goal mapped by it."""
+    from tether.law.kernel import unit_directions
+
+    units = unit_directions(readings.bearings) @ matrix.T
+    return Readings(
+        readings.dim,
+        readings.offsets,
+        readings.ranges,
+        _bearings_of(units),
+        readings.goals @ matrix.T,
+        readings.leaders,
+    )
+
+
+def rotation(dim: int, rng: np.random.Generator) -> np.ndarray:
+    """A random rotation of the plane or of space (determinant +1)."""
+    if dim == 2:
+        a = rng.uniform(-math.pi, math.pi)
+        return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+def mirror(dim: int) -> np.ndarray:
+    """The reflection y -> -y."""
+    m = np.eye(dim)
+    m[1, 1] = -1.0
+    return m
+
+
+def _describe(readings: Readings, b: int) -> str:
+    lo, hi = int(readings.offsets[b]), int(readings.offsets[b + 1])
+    kind = f"leader, goal {np.round(readings.goals[b], 6).tolist()}" if readings.leaders[b] else "follower"
+    rows = [
+        [round(float(r), 6), *np.round(t, 6).tolist()] for r, t in zip(readings.ranges[lo:hi], readings.bearings[lo:hi])
+    ]
+    return f"{readings.dim}D {kind}, {hi - lo} neighbours [range, bearings] {rows}"
+
+
+def _far(got: np.ndarray, expected: np.ndarray) -> np.ndarray:
+    scale = np.maximum(1.0, np.linalg.norm(expected, axis=1))
+    return np.abs(got - expected).max(axis=1, initial=0.0) > LAW_TOLERANCE * scale
+
+
+def law_properties(chosen, params: Params, dims=(2, 3), seed: int = 0, batch: int = 24) -> list[Property]:
+    """The conformance properties of a law (`tether.law.plugin.Chosen`) with sensing `params`, on
+    random valid readings of each of `dims` (readings with none and one neighbour among them):
+    finite steps of the right shape, deterministic, independent of the order of a reading's
+    rows and of the batch's (each step from its own reading alone), no global frame (rotating
+    every bearing rotates the step, 2D and 3D; mirror images), no step above a declared speed
+    cap. Each property holds or carries a counterexample."""
+
+    rng = np.random.default_rng(seed)
+    found: dict[str, str] = {}
+    names = ["finite steps of the right shape", "deterministic", "rows of a reading in any order"]
+    names += ["each step from its own reading alone", "no global frame: rotations", "no global frame: mirror images"]
+    cap = chosen.cap(params)
+    if cap is not None:
+        names.append(f"no step above the speed cap {cap:g}")
+
+    def call(readings: Readings) -> np.ndarray | str:
+        try:
+            out = np.asarray(chosen.steps(params, readings), dtype=float)
+        except Exception as exc:
+            return f"raised {type(exc).__name__}: {exc}"
+        return out
+
+    def fail(name: str, text: str) -> None:
+        found.setdefault(name, text)
+
+    for dim in dims:
+        readings = sample_readings(dim, params, rng, batch)
+        steps = call(readings)
+        if isinstance(steps, str):
+            fail(names[0], f"{dim}D, {len(readings)} readings: {steps}")
+            continue
+        if steps.shape != (len(readings), dim):
+            fail(names[0], f"{dim}D: steps of shape {steps.shape} for {len(readings)} readings")
+            continue
+        bad = np.flatnonzero(~np.isfinite(steps).all(axis=1))
+        if len(bad):
+            fail(names[0], f"{_describe(readings, int(bad[0]))} -> step {steps[bad[0]].tolist()}")
+            continue
+        for extreme in (readings.reading(0), Readings.concat([], dim)):
+            got = call(extreme)
+            if isinstance(got, str) or got.shape != (len(extreme), dim) or not np.isfinite(got).all():
+                what = "a batch of no reading" if not len(extreme) else _describe(extreme, 0)
+                fail(names[0], f"{what} -> {got if isinstance(got, str) else got.tolist()}")
+        again = call(readings)
+        if isinstance(again, str) or again.tobytes() != steps.tobytes():
+            fail(names[1], f"{dim}D: two calls on the same {len(readings)} readings differ")
+        order = np.lexsort((rng.random(len(readings.ranges)), readings.owners))
+        shuffled = Readings(
+            dim, readings.offsets, readings.ranges[order], readings.bearings[order], readings.goals, readings.leaders
+        )
+        got = call(shuffled)
+        if not isinstance(got, str):
+            wrong = np.flatnonzero(_far(got, steps))
+            if len(wrong):
+                b = int(wrong[0])
+                fail(names[2], f"{_describe(readings, b)}: step {steps[b].tolist()}, reordered {got[b].tolist()}")
+        perm = rng.permutation(len(readings))
+        got = call(readings.take(perm))
+        if not isinstance(got, str):
+            wrong = np.flatnonzero(_far(got, steps[perm]))
+            if len(wrong):
+                b = int(perm[wrong[0]])
+                fail(
+                    names[3],
+                    f"{_describe(readings, b)}: step {steps[b].tolist()}, {got[wrong[0]].tolist()} in another batch",
+                )
+        for name, matrices in ((names[4], [rotation(dim, rng) for _ in range(3)]), (names[5], [mirror(dim)])):
+            for m in matrices:
+                got = call(transformed(readings, m))
+                if isinstance(got, str):
+                    fail(name, got)
+                    break
+                wrong = np.flatnonzero(_far(got, steps @ m.T))
+                if len(wrong):
+                    b = int(wrong[0])
+                    fail(
+                        name,
+                        f"{_describe(readings, b)}: step {steps[b].tolist()}; with the frame turned by "
+                        f"{np.round(m, 4).tolist()}, {got[b].tolist()} instead of {(m @ steps[b]).tolist()}",
+                    )
+                    break
+        if cap is not None:
+            lengths = np.linalg.norm(steps, axis=1)
+            over = np.flatnonzero(lengths > cap + STEP_SLACK)
+            if len(over):
+                fail(names[6], f"{_describe(readings, int(over[0]))}: |step| {lengths[over[0]]!r}")
+    return [Property(name, name not in found, found.get(name, "")) for name in names]
+
+
+def check_law(law, params: Params | None = None, dims=(2, 3), seed: int = 0) -> None:
+    """Raise AssertionError naming every property `law` fails (a name, a `Law`, a function or a
+    `Chosen`; `tether.conformance.law_properties`): for a user's own tests, e.g.
+    `check_law("mypkg.flock:steer")`."""
+    from tether.law import plugin
+
+    if isinstance(law, str):
+        law = plugin.choose(law)
+    elif isinstance(law, plugin.Law) or (callable(law) and not isinstance(law, plugin.Chosen)):
+        law = plugin.Chosen(
+            law if isinstance(law, plugin.Law) else plugin.Law(law), getattr(law, "__name__", "law"), ""
+        )
+    failed = [p for p in law_properties(law, params or Params(), dims, seed) if not p.ok]
+    if failed:
+        raise AssertionError(
+            f"law {law.name!r} fails {len(failed)} properties:\n" + "\n".join(p.line() for p in failed)
+        )

@@ -22,6 +22,11 @@ class ParamsError(ScenarioError):
     """A steering or sensing parameter is out of range."""
 
 
+class LawError(ScenarioError):
+    """A steering law cannot be loaded, or its own parameters are invalid; names the field
+    (law.name, law.params.NAME)."""
+
+
 class OptionError(TetherError):
     """A command-line option is out of range or names an unusable file; names the option."""
 

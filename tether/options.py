@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import tomllib
 from pathlib import Path
 
 from tether.errors import OptionError
@@ -21,6 +22,22 @@ def scenario(name: str, **overrides) -> Scenario:
     """A built-in or a TOML file with the overrides that are given (None: the scenario's own),
     validated as the file's own fields are (ticks, seed, robots, bound, cost, noise, ...)."""
     return resolve(name, **{k: v for k, v in overrides.items() if v is not None})
+
+
+def settings(given, option: str) -> dict:
+    """KEY=VALUE settings (--law-set, --set) -> {key: value}; a value is read as TOML (0.05, 3,
+    true, "text"), else taken as text."""
+    found: dict = {}
+    for item in given or ():
+        key, eq, text = str(item).partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise OptionError(option, f"give KEY=VALUE, not {item!r}")
+        try:
+            found[key] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            found[key] = text.strip()
+    return found
 
 
 def name(value: str, option: str = "--run") -> str:

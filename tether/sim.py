@@ -11,6 +11,7 @@ import numpy as np
 
 from tether import law
 from tether.connectivity import Connectivity, Tally, check
+from tether.law import plugin
 from tether.model import initial, observation, setup, transition
 from tether.model.course import arrived
 from tether.travel import Travel
@@ -32,6 +33,8 @@ class Result:
     tally: Tally = field(default_factory=Tally)
     travel: Travel | None = None
     wall_seconds: float = 0.0
+    law: dict = field(default_factory=dict)  # the law's name, version and parameters
+    faults: plugin.Faults = field(default_factory=plugin.Faults)  # the law's faults (its robots held)
 
     def summary(self) -> dict:
         return {
@@ -40,8 +43,10 @@ class Result:
             "seed": self.seed,
             **self.tally.to_json(),
             **(self.travel.to_json() if self.travel is not None else {}),
+            "law": dict(self.law),
             "held_steps": 0,
             "rejected_messages": 0,
+            **self.faults.to_json(),
             "reached": [{"tick": tick, "target": target.tolist()} for tick, target in self.reached],
             "wall_seconds": round(self.wall_seconds, 3),
             "ticks_per_second": round(self.ticks / self.wall_seconds, 2) if self.wall_seconds else None,
@@ -64,7 +69,8 @@ def simulate(
     ticks = scenario.ticks if ticks is None else ticks
     world = setup(scenario, seed, noise)
     state = initial(scenario, world)
-    result = Result(scenario.robots, ticks, world.seed, travel=Travel(scenario.robots))
+    result = Result(scenario.robots, ticks, world.seed, travel=Travel(scenario.robots), law=scenario.law.describe())
+    chosen = scenario.law
     trail = [state.positions.copy()] if keep_positions else None
     previous, leader = None, -1 if world.leader is None else world.leader
     reach = None if world.course is None else world.course.reach
@@ -97,10 +103,17 @@ def simulate(
             break
         if state.heading is not None:
             result.headings.append(state.heading)
-        decisions = law.steer(world.params, observation(world, state, c.pairs).readings, corners=corners)
-        if corners:
-            result.corners.append(int(decisions.corners.sum()))
-        state = transition(world, state, decisions.steps)
+        readings = observation(world, state, c.pairs).readings
+        if chosen.builtin:
+            decisions = law.steer(world.params, readings, corners=corners)
+            steps = decisions.steps
+            if corners:
+                result.corners.append(int(decisions.corners.sum()))
+        else:
+            steps, held, fault = plugin.guarded(chosen, world.params, readings)
+            if fault is not None:
+                result.faults.add(fault, int(held.sum()))
+        state = transition(world, state, steps)
         if trail is not None:
             trail.append(state.positions.copy())
     result.wall_seconds = time.perf_counter() - started

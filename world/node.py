@@ -74,6 +74,8 @@ class World:
             scenario.to_dict(),
             str(session.zid()),
             dict(resumed or {}),
+            scenario.law.describe(),
+            timing.deadline,
         )
         self.claims = Claims(run, n)
         self.rejections = Rejections(log)

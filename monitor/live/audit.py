@@ -4,10 +4,15 @@ a time. Readings and first commands are gathered per tick. The world's next stat
 robots it held still, so which commands it took: a tick is settled as soon as those have all come
 (commands reach the monitor on the agents' links, not the world's, so they may trail its state),
 or LAG ticks later at the latest. A reading without a command, or a command without a reading,
-is unaudited, never a violation: a robot held still sends nothing."""
+is unaudited, never a violation: a robot held still sends nothing.
+
+A law other than tether's own (`own=False`) is not audited against a bound of its own: each of its
+steps is measured against eq. 3's bound (mode 'strict') and counted "over eq. 3" when longer, which
+is no violation of that law."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -70,11 +75,16 @@ class Settled:
     agents: list[str]
     violations: list[Violation]
     unaudited: int
+    over_eq3: int = 0
 
 
 class Audit:
-    def __init__(self, params: Params, robots: int, dim: int):
-        self.params, self.robots, self.dim = params, robots, dim
+    def __init__(self, params: Params, robots: int, dim: int, own: bool = True):
+        """`own`: the run's law is one of tether's own (audited against its mode's bound);
+        otherwise its steps are measured against eq. 3 (`over_eq3`)."""
+        self.params, self.robots, self.dim, self.own = params, robots, dim, own
+        self.eq3 = dataclasses.replace(params, bound="strict")
+        self.over_eq3 = 0
         self.open: dict[int, _Open] = {}
         self.settled: set[int] = set()  # settled ticks at or above floor
         self.floor = 0  # ticks below it are settled
@@ -175,8 +185,11 @@ class Audit:
         paired = book.answered[robots]
         both = robots[paired]
         unaudited = int(len(robots) - paired.sum()) + int(book.answered.sum() - paired.sum())
-        violations = []
-        if len(both):
+        violations, over = [], 0
+        if len(both) and not self.own:
+            over = int((~law.admissible(self.eq3, readings.select(paired), book.steps[both])).sum())
+            self.over_eq3 += over
+        elif len(both):
             ok = law.admissible(self.params, readings.select(paired), book.steps[both])
             for robot in both[~ok].tolist():
                 violations.append(
@@ -186,10 +199,11 @@ class Audit:
         self.audited += len(both)
         self.violations += len(violations)
         self.unaudited += unaudited
-        return Settled(tick, robots, readings, book.answered, book.steps, book.agents, violations, unaudited)
+        return Settled(tick, robots, readings, book.answered, book.steps, book.agents, violations, unaudited, over)
 
     def to_json(self) -> dict:
-        return {"audited": self.audited, "violations": self.violations, "unaudited": self.unaudited}
+        counts = {"audited": self.audited, "violations": self.violations, "unaudited": self.unaudited}
+        return counts if self.own else {**counts, "over_eq3": self.over_eq3}
 
     def violators(self, rids: list[str], limit: int = 100) -> dict[str, int]:
         return {rids[robot]: n for robot, n in self.by_robot.most_common(limit)}

@@ -14,6 +14,7 @@ import numpy as np
 
 from tether.connectivity import Tally, check, lambda2_every
 from tether.errors import WireError
+from tether.law import plugin
 from tether.model.course import REACH, arrived
 from tether.monitor.live.audit import LAG, Audit, Settled
 from tether.monitor.live.events import Events
@@ -65,7 +66,7 @@ class Monitor:
             for i, rid in enumerate(self.rids)
             for kind, key in ((keys.READING, keys.reading(info.run, rid)), (keys.COMMAND, keys.command(info.run, rid)))
         }
-        self.audit = Audit(self.params, info.robots, info.dim)
+        self.audit = Audit(self.params, info.robots, info.dim, not info.law or info.law["name"] in plugin.OWN)
         self.tally, self.travel = Tally(), Travel(info.robots)
         self.lambda2_every = recording.lambda2_every or lambda2_every(info.robots)
         self.lambda2 = (float("nan"), -1)  # the last λ2 computed, and its tick
@@ -339,13 +340,16 @@ class Monitor:
         rejected: Counter = Counter(self.rejections.counts)
         if final is not None:
             rejected.update(final.rejected)
+        faults: Counter = Counter()
         for stats in self.agents.values():
             rejected.update(stats.rejected)
+            faults.update(stats.law_faults)
         seconds = final.seconds if final else 0.0
         ticks = final.tick if final else max(self.last_tick, 0)
         recorded = (self.span[1] - self.span[0]) / 1e9 if self.span[0] is not None and self.span[1] is not None else 0.0
         return {
             "run": self.info.run,
+            "law": dict(self.info.law),
             "robots": self.info.robots,
             "ticks": ticks,
             "first_tick": self.first_tick,
@@ -355,6 +359,7 @@ class Monitor:
             "held_steps": final.held_steps if final else None,
             "rejected_messages": sum(rejected.values()),
             "rejected_by_reason": dict(rejected),
+            "law_faults": dict(faults),
             **self.audit.to_json(),
             "violators": self.audit.violators(self.rids),
             "agents": len(self.agents),

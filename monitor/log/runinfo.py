@@ -41,6 +41,7 @@ def metadata(info: RunInfo, recording: dict, segment: dict | None = None) -> dic
             "ticks": info.ticks,
             "scenario": info.scenario.get("name", ""),
             "bound": info.params.get("bound", ""),
+            "law": dict(info.law),
             "world": info.world,
         },
         SCENARIO: info.scenario,

@@ -33,6 +33,13 @@ NOISE_SEED = typer.Option(
 ROBOTS_N = typer.Option(None, "--robots", help="Robot count, for generated scenarios such as `large`.")
 BOUND = typer.Option(None, "--bound", help="Override the bound mode: strict, corner, corner-all, safe or rng.")
 COST = typer.Option(None, "--cost", help="Override the cost: gradient, exact or farthest.")
+LAW = typer.Option(
+    None,
+    "--law",
+    help="The steering law: one of tether's own (strict, corner, corner-all, safe, rng: the same as --bound), "
+    "a law installed under the entry-point group tether.laws, or module:function (docs/laws.md).",
+)
+LAW_SET = typer.Option([], "--law-set", help="One of the law's own parameters, KEY=VALUE (repeatable; TOML values).")
 NOISE = typer.Option(None, "--noise", help="Override the realised sensing errors: uniform, extreme or none.")
 DEADLINE = typer.Option(1.0, "--deadline", help="Seconds a tick waits for its commands.")
 VERBOSE = typer.Option(False, "--verbose", "-v", help="Log debug detail.")
@@ -112,19 +119,30 @@ def zenoh_config(mode: str | None, listen: list[str], connect: list[str], file: 
     return bus.config(mode, listen, connect, file)
 
 
-def scenario_of(name: str, ticks, seed, robots, bound, cost, noise, replay: Path | None = None):
+def scenario_of(name: str, ticks, seed, robots, bound, cost, noise, replay: Path | None = None, law=None, law_set=()):
     """The scenario with every override checked, as the world, `sim` and `check` take it; with
-    `replay`, the targets the world of that log applied, at the same ticks."""
+    `replay`, the targets the world of that log applied, at the same ticks; `law`, `law_set`: the
+    steering law and its own parameters (--law, --law-set)."""
     from tether import options
 
     options.seed(seed, "--seed")
+    law_params = options.settings(law_set, "--law-set") or None
     targets = None
     if replay is not None:
         from tether.monitor.analysis.inspect import targets as applied
 
         targets = applied(replay)
     return options.scenario(
-        name, ticks=ticks, seed=seed, robots=robots, bound=bound, cost=cost, noise=noise, targets=targets
+        name,
+        ticks=ticks,
+        seed=seed,
+        robots=robots,
+        bound=bound,
+        cost=cost,
+        noise=noise,
+        targets=targets,
+        law=law,
+        law_params=law_params,
     )
 
 
@@ -148,7 +166,7 @@ def progress_bar(tick: int, ticks: int, rate: float) -> None:
     sys.stderr.flush()
 
 
-AUDIT = ("violations", "unaudited")
+AUDIT = ("violations", "unaudited", "over_eq3")
 TRAVEL = ("leader_path", "centroid_path", "max_leader_lag")
 
 
@@ -156,8 +174,11 @@ def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
     recorded = ("recorded_ticks_per_second",) if "recorded_ticks_per_second" in result else ()  # the monitor's
     first = ("first_tick",) if result.get("first_tick") else ()  # only when it recorded late
     travel = ("robots", *first, "ticks", "links_initial", "links_final", "link_breaks", "disconnected_ticks", *TRAVEL)
-    rest = ("held_steps", "rejected_messages", *extra, "wall_seconds", "ticks_per_second", *recorded, "mcap")
+    rest = ("held_steps", "rejected_messages", "law_faults", *extra, "wall_seconds", "ticks_per_second")
+    rest += (*recorded, "mcap")
     reached = [f"tick {r['tick']}: target {r['target']}" for r in result.get("reached") or ()]  # a target's arrivals
-    rows = [(k, result[k]) for k in travel if k in result] + [("reached", r) for r in reached]
-    rows += [(k, result[k]) for k in rest if k in result]
+    law = result.get("law") or {}
+    named = [("law", f"{law['name']} {law['version']} {law['params'] or ''}".rstrip())] if law else []
+    rows = named + [(k, result[k]) for k in travel if k in result] + [("reached", r) for r in reached]
+    rows += [(k, result[k]) for k in rest if k in result and (k != "law_faults" or result[k])]
     return "\n".join(f"  {k:<25} {v}" for k, v in rows)

@@ -18,6 +18,8 @@ from tether.cli.common import (
     EVERY,
     INFO_TIMEOUT,
     LAMBDA2_EVERY,
+    LAW,
+    LAW_SET,
     LISTEN,
     LIVE,
     MIRROR,
@@ -41,7 +43,7 @@ from tether.cli.common import (
     summary_text,
     zenoh_config,
 )
-from tether.errors import Incomplete
+from tether.errors import Incomplete, OptionError
 
 
 def world(
@@ -54,6 +56,8 @@ def world(
     noise_seed: int | None = NOISE_SEED,
     robots: int | None = ROBOTS_N,
     bound: str | None = BOUND,
+    law: str | None = LAW,
+    law_set: list[str] = LAW_SET,
     cost: str | None = COST,
     noise: str | None = NOISE,
     replay_targets: Path | None = REPLAY,
@@ -87,8 +91,12 @@ def world(
         options.seed(noise_seed, "--noise-seed")
         start = None
         if resume is None:
-            loaded = scenario_of(scenario or "paper", ticks, seed, robots, bound, cost, noise, replay_targets)
+            loaded = scenario_of(
+                scenario or "paper", ticks, seed, robots, bound, cost, noise, replay_targets, law, law_set
+            )
         else:
+            if law is not None or law_set:
+                raise OptionError("--law", "a resumed run keeps the law its log names: give no --law with --resume")
             overrides = dict(ticks=ticks, seed=seed, robots=robots, bound=bound, cost=cost, noise=noise)
             loaded, start = resumed(resume, scenario, overrides, replay_targets, noise_seed)
             run_name, noise_seed = run_name or start.run, start.seed
@@ -168,6 +176,12 @@ def agent(
     mode: str | None = MODE,
     zenoh_config_file: Path | None = ZCONF,
     agent_id: str | None = typer.Option(None, "--id", help="Agent id (default: from the zenoh session id)."),
+    law: str | None = typer.Option(
+        None,
+        "--law",
+        help="The law this agent steers with (default: the run's, as its info names it); "
+        "if it is not the run's, the agent refuses to join.",
+    ),
     info_timeout: float = INFO_TIMEOUT,
     orphan_timeout: float = ORPHAN_TIMEOUT,
     verbose: bool = VERBOSE,
@@ -192,6 +206,7 @@ def agent(
             options.seconds(info_timeout, "--info-timeout"),
             options.seconds(orphan_timeout, "--orphan-timeout"),
             adopt=adopt,
+            law=law,
         )
         logging.getLogger("tether.agent").info(
             "agent %s done: %d readings, %d commands, rejected %s",

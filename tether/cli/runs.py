@@ -15,6 +15,8 @@ from tether.cli.common import (
     DEADLINE,
     EVERY,
     LAMBDA2_EVERY,
+    LAW,
+    LAW_SET,
     LIVE,
     MIRROR,
     NOISE,
@@ -43,6 +45,8 @@ def run(
     noise_seed: int | None = NOISE_SEED,
     robots: int | None = ROBOTS_N,
     bound: str | None = BOUND,
+    law: str | None = LAW,
+    law_set: list[str] = LAW_SET,
     cost: str | None = COST,
     noise: str | None = NOISE,
     replay_targets: Path | None = REPLAY,
@@ -62,7 +66,7 @@ def run(
     from tether import launch, options
 
     with clean_errors():
-        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets)
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets, law, law_set)
         options.seed(noise_seed, "--noise-seed")
         options.count(agents, "--agents", 1, loaded.robots)
         options.seconds(deadline, "--deadline")
@@ -90,7 +94,9 @@ def run(
                 cost=cost,
                 noise=noise,
                 replay_targets=replay_targets,
-            ),
+                law=law,
+            )
+            + tuple(part for item in law_set for part in ("--law-set", item)),
             monitor_args=(
                 "--mirror" if record.mirror else "--no-mirror",
                 "--every",
@@ -126,6 +132,8 @@ def sim(
     noise_seed: int | None = NOISE_SEED,
     robots: int | None = ROBOTS_N,
     bound: str | None = BOUND,
+    law: str | None = LAW,
+    law_set: list[str] = LAW_SET,
     cost: str | None = COST,
     noise: str | None = NOISE,
     replay_targets: Path | None = REPLAY,
@@ -136,7 +144,7 @@ def sim(
     from tether.sim import simulate
 
     with clean_errors():
-        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets)
+        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets, law, law_set)
         options.seed(noise_seed, "--noise-seed")
         options.outputs(summary=summary)
         result = simulate(loaded, seed=noise_seed)
@@ -147,22 +155,31 @@ def sim(
         typer.echo(summary_text(result.summary()))
 
 
+def law_text(chosen) -> str:
+    """`bound rng`, or `law NAME VERSION {params}` for a law other than tether's own."""
+    if chosen.builtin:
+        return f"bound {chosen.name}"
+    return f"law {chosen.name} {chosen.version}" + (f" {chosen.params}" if chosen.params else "")
+
+
 def check(
     scenario: str = SCENARIO,
     ticks: int | None = TICKS,
     seed: int | None = SEED,
     robots: int | None = ROBOTS_N,
     bound: str | None = BOUND,
+    law: str | None = LAW,
+    law_set: list[str] = LAW_SET,
     cost: str | None = COST,
     noise: str | None = NOISE,
 ):
     """Validate a scenario and its overrides without running it."""
     with clean_errors():
-        s = scenario_of(scenario, ticks, seed, robots, bound, cost, noise)
+        s = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, law=law, law_set=law_set)
         leader = "no leader" if s.leader is None else f"leader {s.leader}, {len(s.turns)} turns"
         typer.echo(
             f"ok: {s.name}: {s.dim}D, {s.robots} robots, {s.initial_links} links at tick 0 (connected), "
-            f"{s.ticks} ticks, seed {s.seed}, bound {s.params.bound}, cost {s.params.cost}, noise {s.noise}, "
+            f"{s.ticks} ticks, seed {s.seed}, {law_text(s.law)}, cost {s.params.cost}, noise {s.noise}, "
             f"{leader}"
         )
 

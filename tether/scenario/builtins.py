@@ -145,6 +145,14 @@ def apply(data: dict, overrides: dict) -> dict:
                 data.pop("positions", None)
         elif key == "leader" and value is None:
             data.pop("leader", None)
+        elif key == "law" and isinstance(value, str):
+            old = data.get("law")
+            old = {"name": old} if isinstance(old, str) else old
+            data["law"] = old if isinstance(old, dict) and old.get("name") == value else {"name": value}
+        elif key == "law_params" and isinstance(value, dict):
+            old = data.get("law")
+            old = {"name": old} if isinstance(old, str) else dict(old or {})
+            data["law"] = {**old, "params": {**old.get("params", {}), **value}}
         elif key in TOP and key != "dim":
             data[key] = value
             data.pop({"positions": "generator", "generator": "positions"}.get(key, ""), None)

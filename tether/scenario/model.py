@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from tether import geometry
 from tether.errors import ScenarioError
+from tether.law import plugin
 from tether.model.course import REACH, check_target
 from tether.params import BODY_FRAMES, NOISES, Params
 from tether.scenario import checks
@@ -31,7 +34,9 @@ class Scenario:
     `arena` is a (dim, 2) array of [min, max] per axis (walls reflect the leader) or None;
     `target` a location the leader heads for (None: its heading), reached within `reach`;
     `targets` ((tick, location), ...) targets set later (as a live viewer sets them, or a replay).
-    How headings, turns and targets combine: tether.model.course."""
+    How headings, turns and targets combine: tether.model.course. `law`: the steering law
+    (`tether.law.plugin.Chosen`; None: tether's own in mode params.bound; one of tether's own
+    sets params.bound)."""
 
     name: str
     dim: int
@@ -48,6 +53,7 @@ class Scenario:
     target: np.ndarray | None = None
     reach: float = REACH
     targets: tuple = ()
+    law: Any = None
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -60,6 +66,12 @@ class Scenario:
         put("dim", dim)
         if not isinstance(self.params, Params):
             raise ScenarioError("params", f"must be a Params, got {checks.kind(self.params)}")
+        if self.law is None:
+            put("law", plugin.own(self.params.bound))
+        elif not isinstance(self.law, plugin.Chosen):
+            raise ScenarioError("law", f"must be a chosen law, got {checks.kind(self.law)}")
+        elif self.law.builtin and self.law.name != self.params.bound:
+            put("params", dataclasses.replace(self.params, bound=self.law.name))
         put("ticks", checks.integer(self.ticks, "ticks", low=1))
         put("seed", checks.integer(self.seed, "seed", low=0))
         put("body_frames", checks.choice(self.body_frames, "body_frames", BODY_FRAMES))
@@ -146,6 +158,7 @@ class Scenario:
                 "reach": self.reach,
                 "targets": [[tick, p.tolist()] for tick, p in self.targets],
             },
+            **({} if self.law.builtin else {"law": {"name": self.law.name, "params": dict(self.law.params)}}),
         }
 
 

@@ -7,13 +7,15 @@ from dataclasses import fields
 from pathlib import Path
 
 from tether.errors import ParamsError, ScenarioError
+from tether.law import plugin
 from tether.model.course import REACH
 from tether.params import Params
 from tether.scenario import checks
 from tether.scenario.generators import lattice, scatter
 from tether.scenario.model import DEFAULT_TICKS, Scenario
 
-TOP = ("name", "dim", "ticks", "seed", "body_frames", "noise", "params", "positions", "generator", "leader")
+TOP = ("name", "dim", "ticks", "seed", "body_frames", "noise", "params", "positions", "generator", "leader", "law")
+LAW = ("name", "params")
 LEADER = ("index", "heading", "turns", "arena", "target", "reach", "targets")
 GENERATORS = {
     "scatter": ("kind", "robots", "links", "box", "center"),
@@ -66,6 +68,24 @@ def params_of(data) -> Params:
         raise ParamsError(f"params.{e.field}", e.problem) from None
 
 
+def law_of(data) -> plugin.Chosen | None:
+    """The [law] table (`name`, `params`), or `law = "NAME"`: the law loaded, its parameters
+    validated (LawError naming the field); None when absent."""
+    if data is None:
+        return None
+    if isinstance(data, str):
+        data = {"name": data}
+    values = checks.table(data, "law", LAW, TOP)
+    if "name" not in values:
+        raise ScenarioError(
+            "law.name", "missing: the law's name (one of tether's own, an entry point, module:function)"
+        )
+    given = values.get("params", {})
+    if not isinstance(given, dict):
+        raise ScenarioError("law.params", f"must be a table, got {checks.kind(given)}")
+    return plugin.choose(checks.text(values["name"], "law.name"), given)
+
+
 def _build(data) -> Scenario:
     top = checks.table(data, "", TOP)
     dim = checks.integer(top.get("dim", 2), "dim")
@@ -98,6 +118,7 @@ def _build(data) -> Scenario:
         seed=seed,
         body_frames=top.get("body_frames", "random"),
         noise=top.get("noise", "uniform"),
+        law=law_of(top.get("law")),
     )
 
 

@@ -156,7 +156,9 @@ class Status:
 class RunInfo:
     """The world's answer on `world/info`: what agents and monitor need to join the run, which
     world serves it (`world`: its zenoh session id) and, for a world that resumed the run from a
-    log, from which tick and log (`resumed`: {"tick": T, "log": name}; empty otherwise)."""
+    log, from which tick and log (`resumed`: {"tick": T, "log": name}; empty otherwise); the
+    steering law (`law`: {"name", "version", "params"}, tether.law.plugin.Chosen.describe; empty:
+    tether's own in mode params["bound"]) and the world's `deadline` (seconds; 0: not said)."""
 
     run: str
     robots: int
@@ -167,6 +169,8 @@ class RunInfo:
     scenario: dict
     world: str = ""
     resumed: dict = dc_field(default_factory=dict)
+    law: dict = dc_field(default_factory=dict)
+    deadline: float = 0.0
 
     def encode(self) -> bytes:
         return pack(
@@ -181,6 +185,8 @@ class RunInfo:
                 "scenario": self.scenario,
                 "world": self.world,
                 "resumed": dict(self.resumed),
+                "law": dict(self.law),
+                "deadline": self.deadline,
             },
         )
 
@@ -204,7 +210,25 @@ class RunInfo:
             field(data, "scenario", dict),
             field(data, "world", str) if "world" in data else "",
             _resumed(data),
+            _law(data),
+            number(data, "deadline") if "deadline" in data else 0.0,
         )
+
+
+def _law(data: dict) -> dict:
+    """Optional field `law` of an info: {} or {"name": text, "version": text, "params": map}."""
+    value = data.get("law", {})
+    if not isinstance(value, dict) or (
+        value
+        and (
+            set(value) != {"name", "version", "params"}
+            or not isinstance(value["name"], str)
+            or not isinstance(value["version"], str)
+            or not isinstance(value["params"], dict)
+        )
+    ):
+        raise WireError(Rejection.SCHEMA, "field 'law' must be {} or {name, version, params}")
+    return value
 
 
 def _resumed(data: dict) -> dict:
@@ -227,6 +251,7 @@ class AgentStats:
     commands: int
     rejected: dict
     profile: dict = dc_field(default_factory=dict)
+    law_faults: dict = dc_field(default_factory=dict)  # robot-steps its law's faults held, by reason
 
     def encode(self) -> bytes:
         return pack(
@@ -238,6 +263,7 @@ class AgentStats:
                 "commands": self.commands,
                 "rejected": dict(self.rejected),
                 "profile": dict(self.profile),
+                "law_faults": dict(self.law_faults),
             },
         )
 
@@ -251,6 +277,7 @@ class AgentStats:
             count(data, "commands"),
             counts(data, "rejected"),
             profile(data),
+            counts(data, "law_faults") if "law_faults" in data else {},
         )
 
 
