@@ -99,3 +99,12 @@ def test_each_tick_s_readings_are_kept_in_robot_order():
     np.testing.assert_array_equal(settled.readings.ranges, whole.ranges)
     np.testing.assert_array_equal(settled.readings.offsets, whole.offsets)
     assert info_of(scenario, 1).robots == len(settled.robots)
+
+
+def test_a_law_other_than_tethers_own_is_measured_against_eq3_not_violated():
+    audit = Audit(resolve("paper", bound="rng").params, 2, 2, own=False)
+    audit.take_readings([0, 1], readings_in([4, 4], [12.0, 12.0]))
+    audit.take_commands([0, 1], commands_in([4, 4], [(0.5, 0.0), (0.4, 0.0)]))  # eq. 3: 0.435
+    [settled] = audit.advance(5, NONE)
+    assert settled.violations == [] and settled.over_eq3 == 1
+    assert audit.to_json() == {"audited": 2, "violations": 0, "unaudited": 0, "over_eq3": 1}

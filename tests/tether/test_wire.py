@@ -100,3 +100,15 @@ def test_keys_separate_roles_and_parse_back():
 def test_names_are_single_chunks(bad):
     with pytest.raises(ValueError):
         keys.check_name(bad)
+
+
+def test_info_names_the_law_and_stats_carry_its_faults():
+    from tether.params import Params
+    from tether.wire import AgentStats, RunInfo
+
+    law = {"name": "pkg:flock", "version": "1.2", "params": {"gain": 0.5}}
+    info = RunInfo("r", 4, 2, 10, 0, Params().to_dict(), {}, "w", {}, law, 0.5)
+    again = RunInfo.decode(info.encode())
+    assert again.law == law and again.deadline == 0.5
+    stats = AgentStats("a", ["0"], 3, 3, {}, {}, {"raised": 4})
+    assert AgentStats.decode(stats.encode()).law_faults == {"raised": 4}
