@@ -91,9 +91,9 @@ def test_an_own_law_sets_the_bound():
     data = builtin("paper").to_dict()
     data["law"] = "safe"
     assert from_dict(data).params.bound == "safe" and from_dict(data).law.name == "safe"
-    with pytest.raises(ScenarioError, match="law.name"):
+    with pytest.raises(ScenarioError, match=r"law\.name"):
         from_dict({**data, "law": {"params": {}}})
-    with pytest.raises(ScenarioError, match="law.colour"):
+    with pytest.raises(ScenarioError, match=r"law\.colour"):
         from_dict({**data, "law": {"name": "rng", "colour": 1}})
 
 
