@@ -27,6 +27,10 @@ class LawError(ScenarioError):
     (law.name, law.params.NAME)."""
 
 
+class Nonconforming(TetherError):
+    """A law fails properties of `tether check-law` (tether.conformance.law_properties)."""
+
+
 class OptionError(TetherError):
     """A command-line option is out of range or names an unusable file; names the option."""
 
