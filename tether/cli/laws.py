@@ -76,7 +76,8 @@ def sweep(
     figure of links, breaks and leader travel per law. Resumes: rows already in OUT.csv are kept."""
     import os
 
-    from tether import options, sweep as sweeping
+    from tether import options
+    from tether import sweep as sweeping
 
     with clean_errors():
         names = [n.strip() for n in laws_.split(",") if n.strip()]
