@@ -12,9 +12,8 @@ from concurrent.futures import TimeoutError as Late
 
 import numpy as np
 
-from tether import law
+from tether import law, laws
 from tether.errors import WireError
-from tether.law import plugin
 from tether.params import Params
 from tether.readings import Readings
 from tether.wire import Rejection, decode_readings, encode_commands
@@ -36,14 +35,14 @@ def steps(params: Params, readings: Readings) -> np.ndarray:
 
 class Contained:
     """A law other than tether's own, called so that it never harms the run: in a worker thread,
-    for at most `deadline` seconds, its answer checked (`tether.law.plugin.contain`). A law that
+    for at most `deadline` seconds, its answer checked (`tether.law.laws.contain`). A law that
     raises, returns the wrong shape, NaN or inf, or is late holds its robots still (zero steps,
     which respect eq. 3); while a late call still runs, every batch holds. Faults are counted by
-    reason and logged: the first few of each, then every 1000th (`plugin.Faults`)."""
+    reason and logged: the first few of each, then every 1000th (`laws.Faults`)."""
 
-    def __init__(self, chosen: plugin.Chosen, deadline: float):
+    def __init__(self, chosen: laws.Chosen, deadline: float):
         self.chosen, self.deadline = chosen, deadline
-        self.faults = plugin.Faults()
+        self.faults = laws.Faults()
         self.pool = ThreadPoolExecutor(1, thread_name_prefix="tether-law")
         self.late: Future | None = None
 
@@ -58,25 +57,25 @@ class Contained:
                 robots,
                 detail,
             )
-        return plugin.held(readings)[0]
+        return laws.held(readings)[0]
 
     def __call__(self, params: Params, readings: Readings) -> np.ndarray:
         if self.late is not None:
             if not self.late.done():
-                return self._fault(plugin.DEADLINE, readings, "its last call still runs")
+                return self._fault(laws.DEADLINE, readings, "its last call still runs")
             self.late = None
         call = self.pool.submit(self.chosen.steps, params, readings)
         try:
             returned = call.result(timeout=self.deadline)
         except Late:
             self.late = call
-            return self._fault(plugin.DEADLINE, readings, f"no answer in {self.deadline:g} s")
+            return self._fault(laws.DEADLINE, readings, f"no answer in {self.deadline:g} s")
         except Exception as exc:
-            return self._fault(plugin.RAISED, readings, f"{type(exc).__name__}: {exc}")
-        out, held, fault = plugin.contain(returned, readings)
+            return self._fault(laws.RAISED, readings, f"{type(exc).__name__}: {exc}")
+        out, held, fault = laws.contain(returned, readings)
         if fault is not None:
             shape = getattr(returned, "shape", None)
-            detail = f"steps of shape {shape} for {len(readings)} readings" if fault == plugin.SHAPE else "NaN or inf"
+            detail = f"steps of shape {shape} for {len(readings)} readings" if fault == laws.SHAPE else "NaN or inf"
             self._fault(fault, readings, detail, int(held.sum()))
         return out
 

@@ -11,11 +11,10 @@ import time
 
 import zenoh
 
-from tether import bus
+from tether import bus, laws
 from tether.agents.controller import DEADLINE_SHARE, DEFAULT_DEADLINE, Contained, Controller, Steer, steps
 from tether.agents.membership import Roster
 from tether.errors import LawError, RunError, WireError
-from tether.law import plugin
 from tether.params import Params
 from tether.profile import Stages
 from tether.warm import warm
@@ -226,7 +225,7 @@ def run_law(info, given: str | None) -> Steer:
     if given is not None and given != name:
         raise RunError(f"run {info.run!r} steers with law {name!r}, not {given!r}: this agent does not join")
     try:
-        chosen = plugin.choose(name, named["params"])
+        chosen = laws.choose(name, named["params"])
     except LawError as exc:
         raise RunError(
             f"run {info.run!r} steers with law {name!r}, which this agent cannot use: {exc.problem}"

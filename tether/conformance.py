@@ -284,7 +284,7 @@ def _far(got: np.ndarray, expected: np.ndarray) -> np.ndarray:
 
 
 def law_properties(chosen, params: Params, dims=(2, 3), seed: int = 0, batch: int = 24) -> list[Property]:
-    """The conformance properties of a law (`tether.law.plugin.Chosen`) with sensing `params`, on
+    """The conformance properties of a law (`tether.law.laws.Chosen`) with sensing `params`, on
     random valid readings of each of `dims` (readings with none and one neighbour among them):
     finite steps of the right shape, deterministic, independent of the order of a reading's
     rows and of the batch's (each step from its own reading alone), no global frame (rotating
@@ -377,14 +377,12 @@ def check_law(law, params: Params | None = None, dims=(2, 3), seed: int = 0) -> 
     """Raise AssertionError naming every property `law` fails (a name, a `Law`, a function or a
     `Chosen`; `tether.conformance.law_properties`): for a user's own tests, e.g.
     `check_law("mypkg.flock:steer")`."""
-    from tether.law import plugin
+    from tether import laws
 
     if isinstance(law, str):
-        law = plugin.choose(law)
-    elif isinstance(law, plugin.Law) or (callable(law) and not isinstance(law, plugin.Chosen)):
-        law = plugin.Chosen(
-            law if isinstance(law, plugin.Law) else plugin.Law(law), getattr(law, "__name__", "law"), ""
-        )
+        law = laws.choose(law)
+    elif isinstance(law, laws.Law) or (callable(law) and not isinstance(law, laws.Chosen)):
+        law = laws.Chosen(law if isinstance(law, laws.Law) else laws.Law(law), getattr(law, "__name__", "law"), "")
     failed = [p for p in law_properties(law, params or Params(), dims, seed) if not p.ok]
     if failed:
         raise AssertionError(

@@ -9,9 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tether import law
+from tether import law, laws
 from tether.connectivity import Connectivity, Tally, check
-from tether.law import plugin
 from tether.model import initial, observation, setup, transition
 from tether.model.course import arrived
 from tether.travel import Travel
@@ -34,7 +33,7 @@ class Result:
     travel: Travel | None = None
     wall_seconds: float = 0.0
     law: dict = field(default_factory=dict)  # the law's name, version and parameters
-    faults: plugin.Faults = field(default_factory=plugin.Faults)  # the law's faults (its robots held)
+    faults: laws.Faults = field(default_factory=laws.Faults)  # the law's faults (its robots held)
 
     def summary(self) -> dict:
         return {
@@ -110,7 +109,7 @@ def simulate(
             if corners:
                 result.corners.append(int(decisions.corners.sum()))
         else:
-            steps, held, fault = plugin.guarded(chosen, world.params, readings)
+            steps, held, fault = laws.guarded(chosen, world.params, readings)
             if fault is not None:
                 result.faults.add(fault, int(held.sum()))
         state = transition(world, state, steps)

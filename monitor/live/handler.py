@@ -12,9 +12,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from tether import laws
 from tether.connectivity import Tally, check, lambda2_every
 from tether.errors import WireError
-from tether.law import plugin
 from tether.model.course import REACH, arrived
 from tether.monitor.live.audit import LAG, Audit, Settled
 from tether.monitor.live.events import Events
@@ -66,7 +66,7 @@ class Monitor:
             for i, rid in enumerate(self.rids)
             for kind, key in ((keys.READING, keys.reading(info.run, rid)), (keys.COMMAND, keys.command(info.run, rid)))
         }
-        self.audit = Audit(self.params, info.robots, info.dim, not info.law or info.law["name"] in plugin.OWN)
+        self.audit = Audit(self.params, info.robots, info.dim, not info.law or info.law["name"] in laws.OWN)
         self.tally, self.travel = Tally(), Travel(info.robots)
         self.lambda2_every = recording.lambda2_every or lambda2_every(info.robots)
         self.lambda2 = (float("nan"), -1)  # the last λ2 computed, and its tick

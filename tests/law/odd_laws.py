@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tether.law.plugin import law, positions
+from tether.laws import law, positions
 
 
 def _centroid(readings, params, own):

@@ -5,9 +5,8 @@ import time
 import numpy as np
 import pytest
 
-from tether import conformance
+from tether import conformance, laws
 from tether.errors import LawError, ScenarioError
-from tether.law import plugin
 from tether.params import Params
 from tether.readings import Readings
 from tether.scenario import builtin, from_dict
@@ -18,8 +17,8 @@ def test_own_modes_are_laws_of_the_interface():
     readings = conformance.sample_readings(2, Params(), np.random.default_rng(0))
     from tether import law
 
-    for mode in plugin.OWN:
-        chosen = plugin.choose(mode)
+    for mode in laws.OWN:
+        chosen = laws.choose(mode)
         assert chosen.builtin and chosen.describe()["name"] == mode
         expected = law.steer(Params(bound=mode), readings).steps
         np.testing.assert_array_equal(chosen.steps(Params(bound=mode), readings), expected)
@@ -27,11 +26,11 @@ def test_own_modes_are_laws_of_the_interface():
 
 
 def test_module_function_with_parameters():
-    chosen = plugin.choose("odd_laws:centroid", {"gain": 0.3})
+    chosen = laws.choose("odd_laws:centroid", {"gain": 0.3})
     assert not chosen.builtin
     assert chosen.own.gain == 0.3 and chosen.params == {"gain": 0.3, "rounds": 1}
     assert chosen.describe() == {"name": "odd_laws:centroid", "version": "unversioned", "params": chosen.params}
-    assert plugin.choose("odd_laws:plain").law.parameters is None
+    assert laws.choose("odd_laws:plain").law.parameters is None
 
 
 @pytest.mark.parametrize(
@@ -51,27 +50,27 @@ def test_module_function_with_parameters():
 )
 def test_bad_laws_are_one_line_errors(name, given, field, words):
     with pytest.raises(LawError) as caught:
-        plugin.choose(name, given)
+        laws.choose(name, given)
     assert caught.value.field == field and words in str(caught.value) and "\n" not in str(caught.value)
 
 
 def test_contain():
     readings = Readings.concat([Readings.one([5.0], [[0.1]]), Readings.one([6.0, 7.0], [[1.0], [2.0]])], 2)
-    steps, held, fault = plugin.contain(np.ones((2, 2)), readings)
+    steps, held, fault = laws.contain(np.ones((2, 2)), readings)
     assert fault is None and not held.any()
-    steps, held, fault = plugin.contain(np.ones((3, 2)), readings)
-    assert fault == plugin.SHAPE and held.all() and not steps.any()
-    steps, held, fault = plugin.contain("text", readings)
-    assert fault == plugin.SHAPE
-    steps, held, fault = plugin.contain(np.array([[1.0, 2.0], [np.inf, 0.0]]), readings)
-    assert fault == plugin.NON_FINITE and held.tolist() == [False, True] and steps.tolist() == [[1, 2], [0, 0]]
-    steps, held, fault = plugin.guarded(plugin.choose("odd_laws:wrong_shape"), Params(), readings)
-    assert fault == plugin.SHAPE
+    steps, held, fault = laws.contain(np.ones((3, 2)), readings)
+    assert fault == laws.SHAPE and held.all() and not steps.any()
+    steps, held, fault = laws.contain("text", readings)
+    assert fault == laws.SHAPE
+    steps, held, fault = laws.contain(np.array([[1.0, 2.0], [np.inf, 0.0]]), readings)
+    assert fault == laws.NON_FINITE and held.tolist() == [False, True] and steps.tolist() == [[1, 2], [0, 0]]
+    steps, held, fault = laws.guarded(laws.choose("odd_laws:wrong_shape"), Params(), readings)
+    assert fault == laws.SHAPE
 
 
 def test_faults_log_the_first_then_every_thousandth():
-    faults = plugin.Faults()
-    logged = [faults.add(plugin.RAISED, 2) for _ in range(3000)]
+    faults = laws.Faults()
+    logged = [faults.add(laws.RAISED, 2) for _ in range(3000)]
     assert [i + 1 for i, x in enumerate(logged) if x] == [1, 2, 3, 1000, 2000, 3000]
     assert faults.to_json() == {"law_faults": {"raised": 6000}}
 
@@ -115,7 +114,7 @@ def test_sim_contains_a_faulty_law():
 def test_the_conformance_check_passes_good_laws():
     for name in ("odd_laws:centroid", "odd_laws:plain"):
         conformance.check_law(name)
-    for mode in plugin.OWN:
+    for mode in laws.OWN:
         conformance.check_law(mode, Params(bound=mode, v_max=0.4))
 
 
@@ -131,7 +130,7 @@ def test_the_conformance_check_passes_good_laws():
     ],
 )
 def test_the_conformance_check_fails_bad_laws(name, failing):
-    properties = conformance.law_properties(plugin.choose(name), Params())
+    properties = conformance.law_properties(laws.choose(name), Params())
     bad = {p.name: p for p in properties if not p.ok}
     assert failing in bad, [p.line() for p in properties]
     assert bad[failing].counterexample and "\n" not in bad[failing].line()
@@ -140,7 +139,7 @@ def test_the_conformance_check_fails_bad_laws(name, failing):
 
 
 def test_the_east_law_fails_mirror_images_too_and_says_where():
-    properties = {p.name: p for p in conformance.law_properties(plugin.choose("odd_laws:east"), Params(), dims=(3,))}
+    properties = {p.name: p for p in conformance.law_properties(laws.choose("odd_laws:east"), Params(), dims=(3,))}
     assert not properties["no global frame: mirror images"].ok or not properties["no global frame: rotations"].ok
     assert "3D" in properties["no global frame: rotations"].counterexample
 
@@ -149,7 +148,7 @@ def test_contained_in_the_agent():
     from tether.agents.controller import Contained
 
     readings = conformance.sample_readings(2, Params(), np.random.default_rng(3), batch=6)
-    slow = Contained(plugin.choose("odd_laws:slow"), deadline=0.3)
+    slow = Contained(laws.choose("odd_laws:slow"), deadline=0.3)
     try:
         outs = [slow(Params(), readings) for _ in range(3)]
         started = time.monotonic()
@@ -160,11 +159,11 @@ def test_contained_in_the_agent():
         while not slow(Params(), readings).any():  # then it answers again
             assert time.monotonic() < until
             time.sleep(0.05)
-        assert slow.faults.counts[plugin.DEADLINE] >= 2 and all(o.any() for o in outs[:3])
+        assert slow.faults.counts[laws.DEADLINE] >= 2 and all(o.any() for o in outs[:3])
     finally:
         slow.close()
-    flaky = Contained(plugin.choose("odd_laws:nan_sometimes"), deadline=1.0)
+    flaky = Contained(laws.choose("odd_laws:nan_sometimes"), deadline=1.0)
     for _ in range(4):
         flaky(Params(), readings)
-    assert flaky.faults.held == {plugin.NON_FINITE: 6}
+    assert flaky.faults.held == {laws.NON_FINITE: 6}
     flaky.close()

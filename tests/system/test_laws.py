@@ -42,8 +42,28 @@ def _install(folder):
     assert done.returncode == 0, done.stderr[-2000:]
 
 
-def test_a_pip_installed_law_runs_over_the_bus_as_in_process(tmp_path):
-    _install(ROOT / "examples" / "laws" / "ando")
+@pytest.fixture(scope="module")
+def examples():
+    """Both example laws, installed with pip from their folders."""
+    for name in ("ando", "gradient"):
+        _install(ROOT / "examples" / "laws" / name)
+
+
+@pytest.mark.parametrize("name", ["ando", "gradient"])
+def test_the_examples_pass_their_own_tests(examples, name):
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(ROOT / "examples" / "laws" / name)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT / "examples" / "laws" / name,
+    )
+    assert done.returncode == 0, done.stdout[-3000:]
+    listed = tether("laws").stdout
+    assert f"  {name} " in listed and "1.0.0" in listed
+
+
+def test_a_pip_installed_law_runs_over_the_bus_as_in_process(tmp_path, examples):
     out = tmp_path / "ando.mcap"
     tether("run", "paper", "--law", "ando", "--agents", 2, "--ticks", 25, "--run", "ando2", "--out", out, "--quiet")
     logged, ticks = positions(out)

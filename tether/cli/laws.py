@@ -40,12 +40,12 @@ def check_law(
 
 def laws():
     """List the laws that can be chosen by name: tether's own, then the installed ones."""
-    from tether.law import plugin
+    from tether import laws as registry
 
     with clean_errors():
-        for name in plugin.names():
-            loaded, version = plugin.load(name)
-            own = "tether's own" if name in plugin.OWN else (loaded.steer.__module__ or "")
+        for name in registry.names():
+            loaded, version = registry.load(name)
+            own = "tether's own" if name in registry.OWN else (loaded.steer.__module__ or "")
             typer.echo(f"  {name:<12} {version:<10} {own}")
 
 

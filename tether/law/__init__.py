@@ -4,6 +4,5 @@ the bound its reading allows. The equations live in `kernel` (eq. 3, 14, the `sa
 `corner` (eq. 9) and `costs` (the exact minimisers of the costs of §III and §V)."""
 
 from tether.law.batch import Decisions, admissible, steer
-from tether.law.plugin import Law, law
 
-__all__ = ["Decisions", "Law", "admissible", "law", "steer"]
+__all__ = ["Decisions", "admissible", "steer"]

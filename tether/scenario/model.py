@@ -10,9 +10,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from tether import geometry
+from tether import geometry, laws
 from tether.errors import ScenarioError
-from tether.law import plugin
 from tether.model.course import REACH, check_target
 from tether.params import BODY_FRAMES, NOISES, Params
 from tether.scenario import checks
@@ -35,7 +34,7 @@ class Scenario:
     `target` a location the leader heads for (None: its heading), reached within `reach`;
     `targets` ((tick, location), ...) targets set later (as a live viewer sets them, or a replay).
     How headings, turns and targets combine: tether.model.course. `law`: the steering law
-    (`tether.law.plugin.Chosen`; None: tether's own in mode params.bound; one of tether's own
+    (`tether.law.laws.Chosen`; None: tether's own in mode params.bound; one of tether's own
     sets params.bound)."""
 
     name: str
@@ -67,8 +66,8 @@ class Scenario:
         if not isinstance(self.params, Params):
             raise ScenarioError("params", f"must be a Params, got {checks.kind(self.params)}")
         if self.law is None:
-            put("law", plugin.own(self.params.bound))
-        elif not isinstance(self.law, plugin.Chosen):
+            put("law", laws.own(self.params.bound))
+        elif not isinstance(self.law, laws.Chosen):
             raise ScenarioError("law", f"must be a chosen law, got {checks.kind(self.law)}")
         elif self.law.builtin and self.law.name != self.params.bound:
             put("params", dataclasses.replace(self.params, bound=self.law.name))

@@ -6,8 +6,8 @@ import tomllib
 from dataclasses import fields
 from pathlib import Path
 
+from tether import laws
 from tether.errors import ParamsError, ScenarioError
-from tether.law import plugin
 from tether.model.course import REACH
 from tether.params import Params
 from tether.scenario import checks
@@ -68,7 +68,7 @@ def params_of(data) -> Params:
         raise ParamsError(f"params.{e.field}", e.problem) from None
 
 
-def law_of(data) -> plugin.Chosen | None:
+def law_of(data) -> laws.Chosen | None:
     """The [law] table (`name`, `params`), or `law = "NAME"`: the law loaded, its parameters
     validated (LawError naming the field); None when absent."""
     if data is None:
@@ -83,7 +83,7 @@ def law_of(data) -> plugin.Chosen | None:
     given = values.get("params", {})
     if not isinstance(given, dict):
         raise ScenarioError("law.params", f"must be a table, got {checks.kind(given)}")
-    return plugin.choose(checks.text(values["name"], "law.name"), given)
+    return laws.choose(checks.text(values["name"], "law.name"), given)
 
 
 def _build(data) -> Scenario:

@@ -157,7 +157,7 @@ class RunInfo:
     """The world's answer on `world/info`: what agents and monitor need to join the run, which
     world serves it (`world`: its zenoh session id) and, for a world that resumed the run from a
     log, from which tick and log (`resumed`: {"tick": T, "log": name}; empty otherwise); the
-    steering law (`law`: {"name", "version", "params"}, tether.law.plugin.Chosen.describe; empty:
+    steering law (`law`: {"name", "version", "params"}, tether.laws.Chosen.describe; empty:
     tether's own in mode params["bound"]) and the world's `deadline` (seconds; 0: not said)."""
 
     run: str

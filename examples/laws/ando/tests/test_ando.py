@@ -3,8 +3,7 @@
 import numpy as np
 from tether_law_ando import limit
 
-from tether import conformance
-from tether.law import plugin
+from tether import conformance, laws
 from tether.params import Params
 from tether.readings import Readings
 from tether.scenario import builtin
@@ -17,7 +16,7 @@ def test_conformance():
 
 def test_two_robots_meet_halfway():
     """Two robots that see each other move to their midpoint (the smallest circle's centre)."""
-    chosen = plugin.choose("tether_law_ando:ando")
+    chosen = laws.choose("tether_law_ando:ando")
     step = chosen.steps(Params(), Readings.one([6.0], [[0.5]]))[0]
     assert np.allclose(step, 3.0 * np.array([np.cos(0.5), np.sin(0.5)]))
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tether.law.plugin import enclosing_centre, law, positions
+from tether.laws import enclosing_centre, law, positions
 from tether.params import Params
 from tether.readings import Readings
 

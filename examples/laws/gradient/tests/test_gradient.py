@@ -2,8 +2,7 @@
 
 import numpy as np
 
-from tether import conformance
-from tether.law import plugin
+from tether import conformance, laws
 from tether.params import Params
 from tether.readings import Readings
 from tether.scenario import builtin
@@ -15,7 +14,7 @@ def test_conformance():
 
 
 def test_follower_climbs_the_gradient():
-    chosen = plugin.choose("tether_law_gradient:gradient", {"speed": 10.0})
+    chosen = laws.choose("tether_law_gradient:gradient", {"speed": 10.0})
     params = Params()
     step = chosen.steps(params, Readings.one([12.0], [[0.0]]))[0]
     assert np.allclose(step, [2 * params.gain * (12.0 - params.d0), 0.0])

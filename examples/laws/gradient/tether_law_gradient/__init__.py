@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tether.law.plugin import law, positions
+from tether.laws import law, positions
 from tether.params import Params
 from tether.readings import Readings
 

@@ -96,9 +96,6 @@ class Chosen:
         """{"name", "version", "params"}: what a run's info and its log say produced it."""
         return {"name": self.name, "version": self.version, "params": dict(self.params)}
 
-    def same(self, other: Mapping) -> bool:
-        return self.describe() == {**other, "params": dict(other.get("params") or {})}
-
 
 def _own(mode: str) -> Law:
     def steer(readings: Readings, params: Params, own: Any) -> np.ndarray:
@@ -147,7 +144,7 @@ def _as_law(obj: object, name: str) -> Law:
         return obj
     if callable(obj):
         return Law(obj)
-    raise LawError("law.name", f"{name!r} is a {type(obj).__name__}, not a law (a tether.law.plugin.Law or a function)")
+    raise LawError("law.name", f"{name!r} is a {type(obj).__name__}, not a law (a tether.laws.Law or a function)")
 
 
 @cache
