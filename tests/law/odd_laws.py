@@ -17,7 +17,7 @@ def _centroid(readings, params, own):
     steps = np.zeros((len(readings), readings.dim))
     np.add.at(steps, readings.owners, x)
     counts = np.maximum(readings.counts, 1)[:, None]
-    steps = 0.1 * steps / counts
+    steps = (0.1 if own is None else own.gain) * steps / counts
     lengths = np.linalg.norm(steps, axis=1)
     over = lengths > 0.2
     steps[over] *= (0.2 / lengths[over])[:, None]
