@@ -19,7 +19,7 @@ def test_a_law_that_raises_returns_nan_or_sleeps_past_the_deadline_holds_its_rob
     monkeypatch.setenv("PYTHONPATH", str(LAWS))
     out, summary = tmp_path / "chaos.mcap", tmp_path / "chaos.json"
     proc = tether(
-        "run", "paper", "--law", "odd_laws:chaos", "--agents", 2, "--ticks", 30, "--deadline", 0.8,
+        "run", "paper", "--law", "odd_laws:chaos", "--agents", 2, "--ticks", 30, "--deadline", 2.0,
         "--run", "chaos", "--out", out, "--summary", summary, "--quiet",
     )  # fmt: skip
     result = json.loads(summary.read_text())
@@ -65,7 +65,24 @@ def test_the_examples_pass_their_own_tests(examples, name):
 
 def test_a_pip_installed_law_runs_over_the_bus_as_in_process(tmp_path, examples):
     out = tmp_path / "ando.mcap"
-    tether("run", "paper", "--law", "ando", "--agents", 2, "--ticks", 25, "--run", "ando2", "--out", out, "--quiet")
+    tether(
+        "run",
+        "paper",
+        "--law",
+        "ando",
+        "--agents",
+        2,
+        "--ticks",
+        25,
+        "--deadline",
+        10,
+        "--run",
+        "ando2",
+        "--out",
+        out,
+        "--quiet",
+    )  # fmt: skip  (a deadline a loaded machine meets: a late law would hold its robots)
+    assert json.loads(out.with_suffix(".json").read_text())["law_faults"] == {}
     logged, ticks = positions(out)
     assert ticks == list(range(26))
     reference = tmp_path / "reference.npy"
