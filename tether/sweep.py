@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from tether.errors import OptionError
+from tether.errors import OptionError, RunError, TetherError
 
 COLUMNS = (
     "scenario",
@@ -86,7 +86,15 @@ def check(job: Job):
 
 
 def one(job: Job) -> dict:
-    """Simulate one job; its row."""
+    """Simulate one job; its row. A TetherError comes back as a RunError naming the job (one
+    that a worker process can hand back)."""
+    try:
+        return _row(job)
+    except TetherError as exc:
+        raise RunError(f"sweep run {job.law} {settings_text(job.settings)} seed {job.seed}: {exc}") from None
+
+
+def _row(job: Job) -> dict:
     from tether.sim import simulate
 
     scenario = scenario_of(job)

@@ -85,3 +85,14 @@ def test_sweep_command_on_two_processes(tmp_path):
     assert "rng" in result.output and (tmp_path / "cmd.png").exists() and (tmp_path / "cmd.json").exists()
     bad = runner.invoke(app, ["sweep", "paper", "--laws", "rng,nosuch", "--out", str(tmp_path / "x")])
     assert bad.exit_code == 1 and "no law 'nosuch'" in bad.output and not (tmp_path / "x.csv").exists()
+
+
+def test_a_run_that_fails_in_a_worker_comes_back_as_one_error():
+    import pickle
+
+    from tether.errors import RunError
+
+    with pytest.raises(RunError) as caught:
+        sweep.one(sweep.Job("paper", "nosuch", (), 0, 5))
+    again = pickle.loads(pickle.dumps(caught.value))  # what a worker process hands back
+    assert "sweep run nosuch {} seed 0" in str(again) and "no law 'nosuch'" in str(again)
