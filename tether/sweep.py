@@ -230,7 +230,7 @@ def plot(rows: list[dict], path: Path) -> None:
         groups.setdefault(label, []).append(r)
     labels = list(groups)
     panels = (("links_final", "links at the end"), ("link_breaks", "links broken"), ("leader_travel", "leader travel"))
-    fig, axes = plt.subplots(1, 3, figsize=(max(9.0, 1.2 * len(labels) * 3), 4.0))
+    fig, axes = plt.subplots(3, 1, figsize=(max(6.0, 1.5 * len(labels)), 9.0))
     for ax, (column, title) in zip(axes, panels):
         for i, label in enumerate(labels):
             values = [r[column] for r in groups[label]]
