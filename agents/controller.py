@@ -6,8 +6,10 @@ them steered in one batch (bit for bit as if each were steered by itself)."""
 from __future__ import annotations
 
 import logging
+import queue
+import threading
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future
 from concurrent.futures import TimeoutError as Late
 
 import numpy as np
@@ -33,6 +35,34 @@ def steps(params: Params, readings: Readings) -> np.ndarray:
     return law.steer(params, readings).steps
 
 
+class Worker:
+    """One daemon thread that runs calls in turn: a call that never returns cannot keep the agent
+    from leaving (a pool's thread would be joined at exit)."""
+
+    def __init__(self) -> None:
+        self.calls: queue.SimpleQueue = queue.SimpleQueue()
+        threading.Thread(target=self._loop, daemon=True, name="tether-law").start()
+
+    def _loop(self) -> None:
+        while True:
+            call = self.calls.get()
+            if call is None:
+                return
+            function, args, future = call
+            try:
+                future.set_result(function(*args))
+            except BaseException as exc:
+                future.set_exception(exc)
+
+    def submit(self, function, *args) -> Future:
+        future: Future = Future()
+        self.calls.put((function, args, future))
+        return future
+
+    def close(self) -> None:
+        self.calls.put(None)
+
+
 class Contained:
     """A law other than tether's own, called so that it never harms the run: in a worker thread,
     for at most `deadline` seconds, its answer checked (`tether.law.laws.contain`). A law that
@@ -43,7 +73,7 @@ class Contained:
     def __init__(self, chosen: laws.Chosen, deadline: float):
         self.chosen, self.deadline = chosen, deadline
         self.faults = laws.Faults()
-        self.pool = ThreadPoolExecutor(1, thread_name_prefix="tether-law")
+        self.worker = Worker()
         self.late: Future | None = None
 
     def _fault(self, reason: str, readings: Readings, detail: str, robots: int | None = None) -> np.ndarray:
@@ -64,7 +94,7 @@ class Contained:
             if not self.late.done():
                 return self._fault(laws.DEADLINE, readings, "its last call still runs")
             self.late = None
-        call = self.pool.submit(self.chosen.steps, params, readings)
+        call = self.worker.submit(self.chosen.steps, params, readings)
         try:
             returned = call.result(timeout=self.deadline)
         except Late:
@@ -80,7 +110,7 @@ class Contained:
         return out
 
     def close(self) -> None:
-        self.pool.shutdown(wait=False, cancel_futures=True)
+        self.worker.close()
 
 
 class Controller:

@@ -130,3 +130,8 @@ def chaos(readings, params, own):
     if n == 12:
         time.sleep(1.5)
     return steps
+
+
+def forever(readings, params, own):
+    """Never returns (sleeps an hour)."""
+    time.sleep(3600)

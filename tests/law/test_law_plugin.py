@@ -167,3 +167,26 @@ def test_contained_in_the_agent():
         flaky(Params(), readings)
     assert flaky.faults.held == {laws.NON_FINITE: 6}
     flaky.close()
+
+
+def test_a_law_that_never_returns_does_not_keep_the_agent_from_leaving():
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = (
+        "import numpy as np; from tether.agents.controller import Contained; from tether import laws; "
+        "from tether.params import Params; from tether.readings import Readings; "
+        "c = Contained(laws.choose('odd_laws:forever'), deadline=0.2); "
+        "out = c(Params(), Readings.one([5.0], [[0.0]])); c.close(); print(out.tolist(), c.faults.held)"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).parent)},
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[[0.0, 0.0]] {'deadline': 1}"
