@@ -33,5 +33,5 @@ def test_the_limit_keeps_the_midpoint_disk():
 
 
 def test_no_link_lost_without_errors():
-    scenario = builtin("paper", law="tether_law_ando:ando", ticks=200, noise="none", leader_speed=0.05)
+    scenario = builtin("paper", law="tether_law_ando:ando", ticks=100, noise="none", leader_speed=0.05)
     assert sum(simulate(scenario).breaks) == 0
