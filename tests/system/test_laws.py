@@ -61,6 +61,8 @@ def test_the_examples_pass_their_own_tests(examples, name):
     assert done.returncode == 0, done.stdout[-3000:]
     listed = tether("laws").stdout
     assert f"  {name} " in listed and "1.0.0" in listed
+    checked = tether("check-law", name).stdout  # exit 0: every property holds
+    assert "FAIL" not in checked and checked.count("  ok    ") >= 6
 
 
 def test_a_pip_installed_law_runs_over_the_bus_as_in_process(tmp_path, examples):
