@@ -5,11 +5,16 @@ them steered in one batch (bit for bit as if each were steered by itself)."""
 
 from __future__ import annotations
 
+import logging
+import queue
+import threading
 from collections.abc import Callable
+from concurrent.futures import Future
+from concurrent.futures import TimeoutError as Late
 
 import numpy as np
 
-from tether import law
+from tether import law, laws
 from tether.errors import WireError
 from tether.params import Params
 from tether.readings import Readings
@@ -17,6 +22,12 @@ from tether.wire import Rejection, decode_readings, encode_commands
 
 Steer = Callable[[Params, Readings], np.ndarray]
 Result = bytes | WireError
+log = logging.getLogger("tether.agent")
+
+DEADLINE_SHARE = 0.5
+"""A law other than tether's own has this share of the world's deadline to answer a batch (the
+rest carries the held robots' zero steps to the world in time)."""
+DEFAULT_DEADLINE = 0.5  # seconds, when the world does not say its deadline
 
 
 def steps(params: Params, readings: Readings) -> np.ndarray:
@@ -24,11 +35,90 @@ def steps(params: Params, readings: Readings) -> np.ndarray:
     return law.steer(params, readings).steps
 
 
+class Worker:
+    """One daemon thread that runs calls in turn: a call that never returns cannot keep the agent
+    from leaving (a pool's thread would be joined at exit)."""
+
+    def __init__(self) -> None:
+        self.calls: queue.SimpleQueue = queue.SimpleQueue()
+        threading.Thread(target=self._loop, daemon=True, name="tether-law").start()
+
+    def _loop(self) -> None:
+        while True:
+            call = self.calls.get()
+            if call is None:
+                return
+            function, args, future = call
+            try:
+                future.set_result(function(*args))
+            except BaseException as exc:
+                future.set_exception(exc)
+
+    def submit(self, function, *args) -> Future:
+        future: Future = Future()
+        self.calls.put((function, args, future))
+        return future
+
+    def close(self) -> None:
+        self.calls.put(None)
+
+
+class Contained:
+    """A law other than tether's own, called so that it never harms the run: in a worker thread,
+    for at most `deadline` seconds, its answer checked (`tether.law.laws.contain`). A law that
+    raises, returns the wrong shape, NaN or inf, or is late holds its robots still (zero steps,
+    which respect eq. 3); while a late call still runs, every batch holds. Faults are counted by
+    reason and logged: the first few of each, then every 1000th (`laws.Faults`)."""
+
+    def __init__(self, chosen: laws.Chosen, deadline: float):
+        self.chosen, self.deadline = chosen, deadline
+        self.faults = laws.Faults()
+        self.worker = Worker()
+        self.late: Future | None = None
+
+    def _fault(self, reason: str, readings: Readings, detail: str, robots: int | None = None) -> np.ndarray:
+        robots = len(readings) if robots is None else robots
+        if self.faults.add(reason, robots):
+            log.warning(
+                "law %s: %s (fault %d of this kind): %d robots hold still: %s",
+                self.chosen.name,
+                reason,
+                self.faults.counts[reason],
+                robots,
+                detail,
+            )
+        return laws.held(readings)[0]
+
+    def __call__(self, params: Params, readings: Readings) -> np.ndarray:
+        if self.late is not None:
+            if not self.late.done():
+                return self._fault(laws.DEADLINE, readings, "its last call still runs")
+            self.late = None
+        call = self.worker.submit(self.chosen.steps, params, readings)
+        try:
+            returned = call.result(timeout=self.deadline)
+        except Late:
+            self.late = call
+            return self._fault(laws.DEADLINE, readings, f"no answer in {self.deadline:g} s")
+        except Exception as exc:
+            return self._fault(laws.RAISED, readings, f"{type(exc).__name__}: {exc}")
+        out, held, fault = laws.contain(returned, readings)
+        if fault is not None:
+            shape = getattr(returned, "shape", None)
+            detail = f"steps of shape {shape} for {len(readings)} readings" if fault == laws.SHAPE else "NaN or inf"
+            self._fault(fault, readings, detail, int(held.sum()))
+        return out
+
+    def close(self) -> None:
+        self.worker.close()
+
+
 class Controller:
     """The controllers of one agent process, by robot id; `steer` is the law (replaceable in tests)."""
 
     def __init__(self, params: Params, agent: str, dim: int, steer: Steer = steps, robots: int | None = None):
-        """`robots`: the run's, if known: a reading of as many rows or more is no robot's."""
+        """`robots`: the run's, if known: a reading of as many rows or more is no robot's; `steer`:
+        the law (a `Contained` one for a law other than tether's own)."""
         self.params, self.agent, self.dim, self.steer, self.robots = params, agent, dim, steer, robots
         self.last: dict[str, int] = {}  # robot id -> the last tick it answered (-1: none yet)
 

@@ -48,6 +48,15 @@ class ParamsError(ScenarioError):
     """A steering or sensing parameter is out of range."""
 
 
+class LawError(ScenarioError):
+    """A steering law cannot be loaded, or its own parameters are invalid; names the field
+    (law.name, law.params.NAME)."""
+
+
+class Nonconforming(TetherError):
+    """A law fails properties of `tether check-law` (tether.conformance.law_properties)."""
+
+
 class OptionError(TetherError):
     """A command-line option is out of range or names an unusable file; names the option."""
 
