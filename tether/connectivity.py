@@ -42,10 +42,19 @@ def lambda2_every(robots: int) -> int:
 
 
 def check(
-    tick: int, positions: np.ndarray, d_max: float, previous: np.ndarray | None, with_lambda2: bool = True
+    tick: int,
+    positions: np.ndarray,
+    d_max: float,
+    previous: np.ndarray | None,
+    with_lambda2: bool = True,
+    present: np.ndarray | None = None,
 ) -> Connectivity:
     """Check one tick; `previous` are the links of the tick before (None at the first). Without
-    `with_lambda2`, λ2 is NaN (not computed)."""
+    `with_lambda2`, λ2 is NaN (not computed). `present`: the robots in the group (None: all; §VII's
+    open group): links, components and λ2 are over them, in robot indices, and a link of a robot
+    that left is not a break."""
+    if present is not None and not present.all():
+        return _check_present(tick, positions, d_max, previous, with_lambda2, present)
     robots = len(positions)
     pairs = geometry.links(positions, d_max)
     broken = geometry.broken(robots, previous, pairs) if previous is not None else np.zeros((0, 2), np.int64)
@@ -55,6 +64,18 @@ def check(
         count = geometry.component_count(robots, pairs)
         value = (0.0 if count > 1 else geometry.lambda2(robots, pairs)) if with_lambda2 else float("nan")
     return Connectivity(tick, len(pairs), count, broken, value, pairs)
+
+
+def _check_present(tick, positions, d_max, previous, with_lambda2, present) -> Connectivity:
+    kept = np.flatnonzero(present)
+    inner = check(tick, positions[kept], d_max, None, with_lambda2)
+    pairs = kept[inner.pairs].reshape(-1, 2)
+    broken = np.zeros((0, 2), np.int64)
+    if previous is not None:
+        staying = previous[(previous < len(present)).all(axis=1)]
+        staying = staying[present[staying].all(axis=1)]
+        broken = geometry.broken(len(positions), staying, pairs)
+    return Connectivity(tick, inner.links, inner.components, broken, inner.lambda2, pairs)
 
 
 def _spectrum(robots: int, pairs: np.ndarray) -> tuple[int, float]:

@@ -11,8 +11,9 @@ import numpy as np
 
 from tether import law
 from tether.connectivity import Connectivity, Tally, check
-from tether.model import initial, observation, setup, transition
+from tether.model import initial, observation, regroup, setup, transition
 from tether.model.course import arrived
+from tether.model.group import Decision, tally
 from tether.travel import Travel
 
 
@@ -28,6 +29,8 @@ class Result:
     lags: list = field(default_factory=list)  # the leader's distance from the centroid, per tick
     reached: list = field(default_factory=list)  # (tick, target) when the leader first came within reach
     headings: list = field(default_factory=list)  # the leader's heading in force each tick (world frame)
+    members: list = field(default_factory=list)  # robots present, per tick (§VII's open group)
+    decisions: list[Decision] = field(default_factory=list)  # every join and leave, applied or refused
     positions: np.ndarray | None = None
     tally: Tally = field(default_factory=Tally)
     travel: Travel | None = None
@@ -40,6 +43,7 @@ class Result:
             "seed": self.seed,
             **self.tally.to_json(),
             **(self.travel.to_json() if self.travel is not None else {}),
+            **tally(self.robots, self.members[-1] if self.members else self.robots, self.decisions),
             "held_steps": 0,
             "rejected_messages": 0,
             "reached": [{"tick": tick, "target": target.tolist()} for tick, target in self.reached],
@@ -65,24 +69,31 @@ def simulate(
     world = setup(scenario, seed, noise)
     state = initial(scenario, world)
     result = Result(scenario.robots, ticks, world.seed, travel=Travel(scenario.robots))
-    trail = [state.positions.copy()] if keep_positions else None
+    trail = [_shown(state)] if keep_positions else None
     previous, leader = None, -1 if world.leader is None else world.leader
     reach = None if world.course is None else world.course.reach
     started = time.perf_counter()
+    regroups = scenario.request_ticks
     for _ in range(ticks + 1):
+        if state.tick in regroups:  # the joins and leaves of this tick, at its start (§VII)
+            joins, leaves, split = scenario.requests(state.tick)
+            world, state, decided = regroup(world, state, joins, leaves, split, "scenario")
+            result.decisions.extend(decided)
         c = check(
             state.tick,
             state.positions,
             world.params.d_max,
             previous,
             with_lambda2=bool(lambda2) and state.tick % int(lambda2) == 0,
+            present=state.present,
         )
         previous = c.pairs
         result.tally.add(c)
         result.links.append(c.links)
         result.components.append(c.components)
         result.breaks.append(len(c.broken))
-        result.travel.add(state.positions, leader)
+        result.travel.add(state.positions, leader, state.present)
+        result.members.append(len(state.positions) if state.present is None else int(state.present.sum()))
         result.lags.append(result.travel.lag)
         if (
             reach is not None
@@ -102,8 +113,17 @@ def simulate(
             result.corners.append(int(decisions.corners.sum()))
         state = transition(world, state, decisions.steps)
         if trail is not None:
-            trail.append(state.positions.copy())
+            trail.append(_shown(state))
     result.wall_seconds = time.perf_counter() - started
     if trail is not None:
-        result.positions = np.stack(trail)
+        robots = max(len(rows) for rows in trail)
+        pad = lambda rows: np.vstack([rows, np.full((robots - len(rows), rows.shape[1]), np.nan)])  # noqa: E731
+        result.positions = np.stack([pad(rows) for rows in trail])
     return result
+
+
+def _shown(state) -> np.ndarray:
+    """The positions of a state for a trail: NaN for a robot not in the group."""
+    if state.present is None:
+        return state.positions.copy()
+    return np.where(state.present[:, None], state.positions, np.nan)

@@ -19,8 +19,9 @@ class Travel:
         self.lag = 0.0
         self.max_lag = 0.0
 
-    def add(self, positions: np.ndarray, leader: int) -> None:
-        centroid = positions.mean(axis=0)
+    def add(self, positions: np.ndarray, leader: int, present: np.ndarray | None = None) -> None:
+        """One state; `present`: the robots in the group, over which the centroid is (None: all)."""
+        centroid = positions.mean(axis=0) if present is None else positions[present].mean(axis=0)
         mine = positions[leader] if leader >= 0 else centroid
         if self.last is not None:
             self.leader_path += length(mine - self.last[0])

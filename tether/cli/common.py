@@ -159,5 +159,8 @@ def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
     rest = ("held_steps", "rejected_messages", *extra, "wall_seconds", "ticks_per_second", *recorded, "mcap")
     reached = [f"tick {r['tick']}: target {r['target']}" for r in result.get("reached") or ()]  # a target's arrivals
     rows = [(k, result[k]) for k in travel if k in result] + [("reached", r) for r in reached]
+    if result.get("joins") or result.get("leaves") or result.get("refusals"):  # an open group (§VII)
+        rows += [(k, result[k]) for k in ("robots_start", "robots_end", "joins", "leaves")]
+        rows.append(("refusals", ", ".join(f"{k} {v}" for k, v in result["refusals"].items()) or 0))
     rows += [(k, result[k]) for k in rest if k in result]
     return "\n".join(f"  {k:<25} {v}" for k, v in rows)

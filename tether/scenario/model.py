@@ -31,7 +31,9 @@ class Scenario:
     `arena` is a (dim, 2) array of [min, max] per axis (walls reflect the leader) or None;
     `target` a location the leader heads for (None: its heading), reached within `reach`;
     `targets` ((tick, location), ...) targets set later (as a live viewer sets them, or a replay).
-    How headings, turns and targets combine: tether.model.course."""
+    How headings, turns and targets combine: tether.model.course. `joins` ((tick, positions), ...)
+    and `leaves` ((tick, robots, split), ...) are requests scheduled for the start of a tick (§VII),
+    judged when they come due (tether.model.group), as live ones are."""
 
     name: str
     dim: int
@@ -48,6 +50,8 @@ class Scenario:
     target: np.ndarray | None = None
     reach: float = REACH
     targets: tuple = ()
+    joins: tuple = ()
+    leaves: tuple = ()
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -68,6 +72,10 @@ class Scenario:
         check_group(positions, self.params.d_max)
         put("positions", checks.frozen(positions))
         self._leader(len(positions), put)
+        joins = tuple(join_of(j, f"join[{i}]", dim) for i, j in enumerate(checks.sequence(self.joins, "join")))
+        put("joins", joins)
+        leaves = tuple(leave_of(v, f"leave[{i}]") for i, v in enumerate(checks.sequence(self.leaves, "leave")))
+        put("leaves", leaves)
 
     def _leader(self, robots: int, put) -> None:
         heading = default_heading(self.dim) if self.heading is None else self.heading
@@ -146,7 +154,20 @@ class Scenario:
                 "reach": self.reach,
                 "targets": [[tick, p.tolist()] for tick, p in self.targets],
             },
+            "join": [{"tick": tick, "positions": p.tolist()} for tick, p in self.joins],
+            "leave": [{"tick": tick, "robots": list(r), "split": split} for tick, r, split in self.leaves],
         }
+
+    def requests(self, tick: int) -> tuple[list, list, tuple]:
+        """The joins' positions, the leaving robots and their `split` flags scheduled for `tick`."""
+        joins = [p for t, rows in self.joins if t == tick for p in rows]
+        leaves = [(r, split) for t, robots, split in self.leaves if t == tick for r in robots]
+        return joins, [r for r, _ in leaves], tuple(split for _, split in leaves)
+
+    @property
+    def request_ticks(self) -> frozenset:
+        """The ticks with a join or leave scheduled."""
+        return frozenset(t for t, _ in self.joins) | frozenset(t for t, _, _ in self.leaves)
 
 
 def turn_of(value, field: str, dim: int) -> tuple[int, np.ndarray]:
@@ -155,6 +176,46 @@ def turn_of(value, field: str, dim: int) -> tuple[int, np.ndarray]:
         raise ScenarioError(field, f"must be [tick, heading], got {len(item)} items")
     tick = checks.integer(item[0], f"{field}.tick", low=0)
     return tick, checks.frozen(checks.direction(item[1], f"{field}.heading", dim))
+
+
+def join_of(value, field: str, dim: int) -> tuple[int, np.ndarray]:
+    """A [[join]] table: `tick` and `positions` (one row per newcomer, world frame)."""
+    table = checks.table(_table(value, field), field, JOIN)
+    for key in JOIN:
+        if key not in table:
+            raise ScenarioError(f"{field}.{key}", "missing")
+    tick = checks.integer(table["tick"], f"{field}.tick", low=0)
+    return tick, checks.frozen(checks.matrix(table["positions"], f"{field}.positions", dim))
+
+
+def leave_of(value, field: str) -> tuple[int, tuple[int, ...], bool]:
+    """A [[leave]] table: `tick`, `robots` (indices) and `split` (leave even a cut vertex)."""
+    table = checks.table(_table(value, field), field, LEAVE)
+    for key in ("tick", "robots"):
+        if key not in table:
+            raise ScenarioError(f"{field}.{key}", "missing")
+    tick = checks.integer(table["tick"], f"{field}.tick", low=0)
+    robots = checks.sequence(table["robots"], f"{field}.robots")
+    if not robots:
+        raise ScenarioError(f"{field}.robots", "must not be empty")
+    indices = tuple(checks.integer(r, f"{field}.robots[{k}]", low=0) for k, r in enumerate(robots))
+    split = table.get("split", False)
+    if not isinstance(split, bool):
+        raise ScenarioError(f"{field}.split", f"must be true or false, got {checks.kind(split)} {split!r}")
+    return tick, indices, split
+
+
+JOIN = ("tick", "positions")
+LEAVE = ("tick", "robots", "split")
+
+
+def _table(value, field: str) -> dict:
+    """A join or leave given as a table, or as the (tick, ...) tuple a Scenario holds."""
+    if isinstance(value, tuple) and len(value) == 2:
+        return {"tick": value[0], "positions": value[1]}
+    if isinstance(value, tuple) and len(value) == 3:
+        return {"tick": value[0], "robots": value[1], "split": value[2]}
+    return value
 
 
 def target_of(value, field: str, dim: int, arena: np.ndarray | None) -> np.ndarray:

@@ -13,7 +13,20 @@ from tether.scenario import checks
 from tether.scenario.generators import lattice, scatter
 from tether.scenario.model import DEFAULT_TICKS, Scenario
 
-TOP = ("name", "dim", "ticks", "seed", "body_frames", "noise", "params", "positions", "generator", "leader")
+TOP = (
+    "name",
+    "dim",
+    "ticks",
+    "seed",
+    "body_frames",
+    "noise",
+    "params",
+    "positions",
+    "generator",
+    "leader",
+    "join",
+    "leave",
+)
 LEADER = ("index", "heading", "turns", "arena", "target", "reach", "targets")
 GENERATORS = {
     "scatter": ("kind", "robots", "links", "box", "center"),
@@ -98,6 +111,8 @@ def _build(data) -> Scenario:
         seed=seed,
         body_frames=top.get("body_frames", "random"),
         noise=top.get("noise", "uniform"),
+        joins=top.get("join", ()),
+        leaves=top.get("leave", ()),
     )
 
 
