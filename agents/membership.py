@@ -36,10 +36,26 @@ class Roster:
     adopters: set[str] = field(default_factory=set)
     mine: set[int] = field(default_factory=set)
     unheld_since: dict[int, float] = field(default_factory=dict)
+    newcomers: bool = False  # steer the robots that join (§VII) beside `wanted`
+    naming: int = 0  # the run's first robots, whose count fixes the robot ids' width (0: `robots`)
+    departed: set[int] = field(default_factory=set)  # robots that left the group: no one steers them
 
     def __post_init__(self) -> None:
         if self.adopt:
             self.adopters.add(self.agent)
+        self.naming = self.naming or self.robots
+
+    def grow(self, robots: int, now: float) -> None:
+        """Robots joined: the run has `robots` now; each newcomer may be claimed at once."""
+        for robot in range(self.robots, robots):
+            self.unheld_since[robot] = now - self.patience
+        self.robots = max(self.robots, robots)
+
+    def depart(self, robot: int) -> bool:
+        """A robot left the group: it is no one's to claim; True if this agent steered it."""
+        self.departed.add(robot)
+        self.unheld_since.pop(robot, None)
+        return robot in self.mine
 
     def seen(self, key: str, alive: bool, now: float) -> int | None:
         """Apply one liveliness sample (a claim or an adopter's token); the robot it concerns."""
@@ -51,9 +67,9 @@ class Roster:
                 (self.adopters.add if alive else self.adopters.discard)(parsed.name)
             return None
         robot = parsed.robot
-        if parsed.kind != keys.CLAIM or robot is None or robot >= self.robots:
+        if parsed.kind != keys.CLAIM or robot is None:
             return None
-        if parsed.rid != keys.rid(robot, self.robots):
+        if parsed.rid != keys.rid(robot, self.naming):
             return None
         holders = self.holders.setdefault(robot, set())
         (holders.add if alive else holders.discard)(parsed.name)
@@ -61,7 +77,7 @@ class Roster:
             self.unheld_since.pop(robot, None)
         elif robot not in self.mine:
             self.unheld_since.setdefault(robot, now)
-        return robot
+        return robot if robot < self.robots else None  # (kept: a newcomer's claim may come before its news)
 
     def owner(self, robot: int) -> str | None:
         holders = self.holders.get(robot, set()) | ({self.agent} if robot in self.mine else set())
@@ -71,7 +87,7 @@ class Roster:
         """The robots no one holds (nor this agent), unheld for `patience` s unless `settled`."""
         out = []
         for robot in range(self.robots):
-            if robot in self.mine or self.holders.get(robot):
+            if robot in self.mine or self.holders.get(robot) or robot in self.departed:
                 continue
             since = self.unheld_since.setdefault(robot, now)
             if settled or now - since >= self.patience:
@@ -81,7 +97,11 @@ class Roster:
     def to_claim(self, now: float, settled: bool = False) -> list[int]:
         """The robots to claim now: the wanted ones no one holds, and an adopter's share of the
         others. `settled`: the view has just been gathered (at join), so no patience is needed."""
-        free = [r for r in self._free(now, settled) if self.wanted is None or r in self.wanted]
+        free = [
+            r
+            for r in self._free(now, settled)
+            if self.wanted is None or r in self.wanted or (self.newcomers and r >= self.naming)
+        ]
         if not self.adopt:
             return free
         dealers = sorted(self.adopters)

@@ -18,7 +18,7 @@ from tether.errors import RunError, WireError
 from tether.params import Params
 from tether.profile import Stages
 from tether.warm import warm
-from tether.wire import AgentStats, Rejection, Rejections, Status, keys
+from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, keys
 
 log = logging.getLogger("tether.agent")
 FULL_SCAN = 5e-3
@@ -34,14 +34,25 @@ class Bus:
     """This agent's ends of the run: a readings subscriber per key group it steers robots in, and
     per robot a command publisher and a claim token."""
 
-    def __init__(self, session: zenoh.Session, run: str, robots: int, agent: str):
+    def __init__(self, session: zenoh.Session, run: str, robots: int, agent: str, naming: int | None = None):
+        """`naming`: the run's first robots, whose count fixes the robot ids' width (None: `robots`)."""
         self.session, self.run, self.robots, self.agent = session, run, robots, agent
+        self.naming = robots if naming is None else naming
         self.groups: dict[str, object] = {}
         self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
         self.publishers: dict[int, zenoh.Publisher] = {}
         self.tokens: dict[int, object] = {}
-        self.rids = [keys.rid(i, robots) for i in range(robots)]
-        self.keys = {keys.reading(run, rid): i for i, rid in enumerate(self.rids)}
+        self.rids: list[str] = []
+        self.keys: dict[str, int] = {}
+        self.grow(robots)
+
+    def grow(self, robots: int) -> None:
+        """Ids and reading keys of the robots up to `robots` (newcomers, §VII)."""
+        for i in range(len(self.rids), robots):
+            rid = keys.rid(i, self.naming)
+            self.rids.append(rid)
+            self.keys[keys.reading(self.run, rid)] = i
+        self.robots = max(self.robots, robots)
 
     def claim(self, robots: list[int]) -> None:
         for robot in robots:
@@ -106,7 +117,7 @@ class Agent:
 
     def __init__(self, session: zenoh.Session, info, roster: Roster, controller: Controller, watch):
         self.session, self.info, self.roster, self.controller, self.watch = session, info, roster, controller, watch
-        self.bus = Bus(session, info.run, info.robots, roster.agent)
+        self.bus = Bus(session, info.run, info.known, roster.agent, info.robots)
         self.rejections, self.readings, self.commands, self.stages = Rejections(log), 0, 0, Stages()
         self.bell: bus.Pump | None = None
         self.bell_group = ""
@@ -136,6 +147,31 @@ class Agent:
             )
         if lost or gained:
             self.ring()
+
+    def regroup(self, samples) -> None:
+        """The world's decisions on joins and leaves: claim newcomers at once (as `membership`
+        decides), release the robots that left."""
+        now, changed = time.monotonic(), False
+        for sample in samples:
+            try:
+                change = GroupChange.decode(sample.payload.to_bytes())
+            except WireError as exc:
+                self.rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
+                continue
+            if not change.applied:
+                continue
+            changed = True
+            self.bus.grow(change.robots)
+            self.roster.grow(change.robots, now)
+            self.controller.robots = self.bus.robots
+            if change.kind == "leave" and self.roster.depart(change.robot):
+                self.bus.release([change.robot])
+                self.roster.released([change.robot], now)
+                self.roster.unheld_since.pop(change.robot, None)
+                self.controller.remove(self.bus.rids[change.robot])
+                log.info("robot %d left the group; agent %s no longer steers it", change.robot, self.roster.agent)
+        if changed:
+            self.membership()
 
     def ring(self) -> None:
         """Put the bell on the key group of the highest robot steered here: a `bus.Pump` on that
@@ -215,21 +251,26 @@ def main(
     orphan_timeout: float = 10.0,
     steer: Steer = steps,
     adopt: bool = False,
+    newcomers: bool = False,
 ) -> AgentStats:
     """Claim `robots` (all if None) that no one steers, or with `adopt` a share of the robots no
     one steers (within `robots` if given), and steer them with `steer` until the world says the
-    run is over, or the world has been gone for `orphan_timeout` seconds."""
+    run is over, or the world has been gone for `orphan_timeout` seconds. Robots that join the
+    group (§VII) are claimed as the others are: by an agent of every robot or an adopter, or
+    beside `robots` with `newcomers`; a robot that leaves is released."""
     keys.check_name(run)
     warm()  # the kernels, before the first tick's deadline
     with bus.open_session(conf) as session:
         agent = agent or f"a{session.zid()}"
         keys.check_name(agent, "agent id")
         info = bus.fetch_info(session, run, info_timeout)
-        unknown = [r for r in robots or [] if not 0 <= r < info.robots]
+        unknown = [r for r in robots or [] if not 0 <= r < info.known]
         if unknown:
-            raise RunError(f"run {run!r} has {info.robots} robots; no robot {unknown[0]}")
+            raise RunError(f"run {run!r} has {info.known} robots; no robot {unknown[0]}")
         wanted = None if robots is None else frozenset(robots)
-        roster = Roster(run, info.robots, agent, wanted, adopt)
+        roster = Roster(run, info.known, agent, wanted, adopt, newcomers=newcomers, naming=info.robots)
+        roster.departed.update(info.departed)
+        regrouped = bus.subscriber(session, keys.regrouped(run), capacity=1024)
         fifo = zenoh.handlers.FifoChannel
         watch = [
             session.liveliness().declare_subscriber(keys.claims(run), fifo(bus.FIFO_CAPACITY), history=True),
@@ -237,7 +278,7 @@ def main(
         ]
         token = session.liveliness().declare_token(keys.adopter(run, agent)) if adopt else None
         claimed(roster, watch)
-        controller = Controller(Params.from_dict(info.params), agent, info.dim, steer, info.robots)
+        controller = Controller(Params.from_dict(info.params), agent, info.dim, steer, info.known)
         status = bus.subscriber(session, keys.status(run), capacity=1024)
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         loop = Agent(session, info, roster, controller, watch)
@@ -248,6 +289,9 @@ def main(
         try:
             while True:
                 loop.steer(loop.take())
+                changes = bus.drain(regrouped)
+                if changes:
+                    loop.regroup(changes)
                 if time.monotonic() - looked >= MEMBERSHIP_EVERY:
                     loop.membership()
                     looked = time.monotonic()

@@ -259,12 +259,14 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
                     *plan.monitor_args,
                 ],
             )
-            for k, spec in enumerate(blocks(robots, plan.agents)):
+            specs = blocks(robots, plan.agents)
+            for k, spec in enumerate(specs):
                 procs.start(
                     f"agent{k}",
                     [
                         "agent",
                         *common,
+                        *(["--newcomers"] if k == len(specs) - 1 else []),  # robots that join (§VII)
                         "--robots",
                         spec,
                         "--listen",

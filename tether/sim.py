@@ -47,6 +47,7 @@ class Result:
             "held_steps": 0,
             "rejected_messages": 0,
             "reached": [{"tick": tick, "target": target.tolist()} for tick, target in self.reached],
+            "group_changes": [d.to_json() for d in self.decisions],
             "wall_seconds": round(self.wall_seconds, 3),
             "ticks_per_second": round(self.ticks / self.wall_seconds, 2) if self.wall_seconds else None,
         }
@@ -69,7 +70,7 @@ def simulate(
     world = setup(scenario, seed, noise)
     state = initial(scenario, world)
     result = Result(scenario.robots, ticks, world.seed, travel=Travel(scenario.robots))
-    trail = [_shown(state)] if keep_positions else None
+    trail: list | None = [] if keep_positions else None
     previous, leader = None, -1 if world.leader is None else world.leader
     reach = None if world.course is None else world.course.reach
     started = time.perf_counter()
@@ -79,6 +80,8 @@ def simulate(
             joins, leaves, split = scenario.requests(state.tick)
             world, state, decided = regroup(world, state, joins, leaves, split, "scenario")
             result.decisions.extend(decided)
+        if trail is not None:  # the state of this tick, as the world publishes it
+            trail.append(_shown(state))
         c = check(
             state.tick,
             state.positions,
@@ -112,8 +115,6 @@ def simulate(
         if corners:
             result.corners.append(int(decisions.corners.sum()))
         state = transition(world, state, decisions.steps)
-        if trail is not None:
-            trail.append(_shown(state))
     result.wall_seconds = time.perf_counter() - started
     if trail is not None:
         robots = max(len(rows) for rows in trail)

@@ -7,18 +7,31 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import zenoh
 
 from tether import bus
 from tether.errors import Incomplete, RunError, WireError
-from tether.model import WorldState, initial, observation, retarget, setup, transition
+from tether.model import WorldState, fit, initial, observation, present, regroup, retarget, setup, transition
 from tether.model.course import check_target
+from tether.model.group import MALFORMED, Decision
 from tether.profile import Stages
 from tether.warm import warm
-from tether.wire import Rejections, RunInfo, State, Status, Target, TargetChange, encode_readings, keys
+from tether.wire import (
+    GroupChange,
+    GroupRequest,
+    Rejections,
+    RunInfo,
+    State,
+    Status,
+    Target,
+    TargetChange,
+    encode_readings,
+    keys,
+)
+from tether.wire.messages import JOIN
 from tether.world.referee import Claims, Collector
 
 log = logging.getLogger("tether.world")
@@ -34,6 +47,7 @@ class Timing:
     linger: float = 0.3  # seconds to keep the session open after the last message
     drain_timeout: float = 600.0  # seconds to wait for the monitors to take in the whole run
     rate: float | None = None  # ticks per second at most (None: as fast as the commands come)
+    join_wait: float = 5.0  # seconds a tick with newcomers waits for their claims (then they hold)
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,6 +109,10 @@ class World:
         self.queries = session.declare_queryable(keys.info(run), zenoh.handlers.FifoChannel(1024))
         self.targets = bus.subscriber(session, keys.targets(run), capacity=1024)
         self.target_pub = bus.publisher(session, keys.retargeted(run))
+        self.requests = bus.subscriber(session, keys.requests(run), capacity=1024)
+        self.group_pub = bus.publisher(session, keys.regrouped(run))
+        self.decisions: list[Decision] = []
+        self.scheduled_done = -1  # the tick whose scheduled joins and leaves are applied already
         self.token = session.liveliness().declare_token(keys.world_alive(run))
 
     def check_owner(self, timeout: float = OWNER_WAIT) -> None:
@@ -158,10 +176,11 @@ class World:
         self.status_pub.put(status.encode())
         return status
 
-    def wait_for_start(self, tick: int = 0) -> None:
-        """Until every robot has a live controller and the expected monitors are up, or timeout."""
+    def wait_for_start(self, tick: int = 0, robots: int | None = None) -> None:
+        """Until every robot (of `robots` present) has a live controller and the expected
+        monitors are up, or timeout."""
         idle, until, announced = bus.Idle(high=5e-3), time.monotonic() + self.timing.start_timeout, 0.0
-        n = self.scenario.robots
+        n = self.scenario.robots if robots is None else robots
         while self.claims.live() < n or len(self.monitors) < self.timing.monitors:
             if time.monotonic() > until:
                 log.warning(
@@ -190,8 +209,8 @@ class World:
                 "monitors %s still recording after %g s; closing", sorted(self.monitors), self.timing.drain_timeout
             )
 
-    def collect(self, tick: int) -> Collector:
-        collector = Collector(self.run, tick, self.scenario.dim, self.claims, self.routes)
+    def collect(self, tick: int, members: np.ndarray | None = None) -> Collector:
+        collector = Collector(self.run, tick, self.scenario.dim, self.claims, self.routes, members)
         until = time.monotonic() + self.timing.deadline
         self.service(collector)
         while not collector.complete:
@@ -233,6 +252,71 @@ class World:
             self.target_pub.put(TargetChange(state.tick, point, True, "", wanted.source).encode())
         return state
 
+    def regroup(self, state: WorldState) -> WorldState:
+        """Apply the joins and leaves due at the start of this tick: the scenario's (once), then
+        the requests that came since the last tick, in order, each judged by
+        `tether.model.group`; publish the decision on each (applied from this tick, or refused
+        and why) and grow the run's keys for the newcomers."""
+        decided: list[Decision] = []
+        if state.tick in self.scenario.request_ticks and state.tick > self.scheduled_done:
+            joins, leaves, split = self.scenario.requests(state.tick)
+            self.setup, state, decided = regroup(self.setup, state, joins, leaves, split, "scenario")
+        self.scheduled_done = max(self.scheduled_done, state.tick)
+        for sample in bus.drain(self.requests):
+            parsed = keys.parse(str(sample.key_expr))
+            source = parsed.name if parsed is not None else ""
+            try:
+                wanted = GroupRequest.decode(sample.payload.to_bytes())
+            except WireError as exc:
+                self.rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
+                decided.append(Decision(state.tick, "request", False, -1, None, MALFORMED, exc.detail, source))
+                continue
+            source = wanted.source or source
+            if wanted.kind == JOIN:
+                self.setup, state, more = regroup(self.setup, state, [wanted.position], (), False, source)
+            else:
+                self.setup, state, more = regroup(self.setup, state, (), [wanted.robot], wanted.split, source)
+            decided += more
+        if not decided:
+            return state
+        self.grow(state)
+        members = int(present(state).sum())
+        for d in decided:
+            text = "applied" if d.applied else f"refused ({d.reason}: {d.detail})"
+            (log.info if d.applied else log.warning)(
+                "%s of robot %d from %s at tick %d %s", d.kind, d.robot, d.source, d.tick, text
+            )
+            position = np.zeros(0) if d.position is None else np.asarray(d.position, dtype=float)
+            kind = d.kind if d.kind in ("join", "leave") else "join"
+            change = GroupChange(
+                d.tick, kind, d.applied, d.robot, position, d.reason, d.detail, d.source, len(state.positions), members
+            )
+            self.group_pub.put(change.encode())
+        self.decisions += decided
+        self.await_claims([d.robot for d in decided if d.applied and d.kind == "join"])
+        return state
+
+    def await_claims(self, newcomers: list[int]) -> None:
+        """Until every newcomer has a live controller, or `join_wait` s: an agent that steers
+        every robot, adopts or takes newcomers claims it on the world's decision, and steers it
+        from this very tick, as `tether sim` moves it (a newcomer no one claims holds still)."""
+        idle, until = bus.Idle(high=5e-3), time.monotonic() + self.timing.join_wait
+        while any(self.claims.owner(r) is None for r in newcomers) and time.monotonic() < until:
+            idle.busy() if self.service() else idle.wait()
+
+    def grow(self, state: WorldState) -> None:
+        """Keys, publishers and claims for the robots that joined; the info says who is in the group."""
+        n, total = self.scenario.robots, len(state.positions)
+        for i in range(len(self.rids), total):
+            rid = keys.rid(i, n)  # the run's naming stays the first robots' ('r012' for robot 12 of 32)
+            self.rids.append(rid)
+            self.routes[keys.command(self.run, rid)] = i
+            self.declared += bus.declare_keys(self.session, [keys.command(self.run, rid)])
+            self.readings.append(bus.publisher(self.session, keys.reading(self.run, rid)))
+        self.claims.robots = total
+        departed = tuple(np.flatnonzero(~present(state)).tolist())
+        self.info = replace(self.info, total=total, departed=departed)
+
     def publish(self, state: WorldState, held: np.ndarray) -> None:
         self.state_pub.put(
             State(
@@ -244,6 +328,7 @@ class World:
                 self.rejections.total,
                 state.target,
                 state.heading,
+                state.present,
             ).encode()
         )
 
@@ -253,10 +338,15 @@ class World:
         with self.stages.stage("encoding"):
             payloads = encode_readings(state.tick, sensed.readings)
         with self.stages.stage("publishing"):
-            for pub, payload in zip(self.readings, payloads):
-                pub.put(payload)
+            if state.present is None:
+                for pub, payload in zip(self.readings, payloads):
+                    pub.put(payload)
+            else:  # a robot that left gets no reading
+                for pub, payload, here in zip(self.readings, payloads, state.present):
+                    if here:
+                        pub.put(payload)
         with self.stages.stage("waiting"):
-            collector = self.collect(state.tick)
+            collector = self.collect(state.tick, state.present)
         held = collector.held()
         self.held_steps += len(held)
         with self.stages.stage("applying"):
@@ -299,12 +389,15 @@ def main(
             state, held = initial(scenario, world.setup), np.zeros(0, dtype=np.int64)
         else:
             state, held, world.held_steps = resume.state, resume.held, resume.held_steps
+            world.scheduled_done = state.tick  # the log's state of that tick has its joins and leaves
+            world.setup = fit(world.setup, len(state.positions))
+            world.grow(state)
             log.info("run %s resumes at tick %d of %d from %s", run, state.tick, ticks, resume.log)
         first = state.tick
         bus.settle()
         started = time.perf_counter()
         try:
-            world.wait_for_start(first)
+            world.wait_for_start(first, int(present(state).sum()))
             world.status("running", first)
             if on_progress is not None:  # tick `first` begins: the end of start-up
                 on_progress(first, ticks, 0.0)
@@ -313,6 +406,7 @@ def main(
             while True:
                 if timing.rate:  # a paced run: tick k starts no earlier than (k - first) / rate s after the first
                     time.sleep(max(0.0, started + (state.tick - first) / timing.rate - time.perf_counter()))
+                state = world.regroup(state)
                 state = world.retarget(state)
                 with world.stages.stage("publishing"):
                     world.publish(state, held)

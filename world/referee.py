@@ -17,7 +17,8 @@ class Claims:
     owns it; agents apply the same rule, so both sides agree without talking."""
 
     def __init__(self, run: str, robots: int):
-        self.run, self.robots = run, robots
+        self.run, self.robots = run, robots  # `robots` grows as robots join (§VII)
+        self.naming = robots  # the run's first robots, whose count fixes every robot id's width
         self.claimants: dict[int, set[str]] = {}
         self.owners: dict[int, str] = {}  # robot -> its owner, kept with every change
 
@@ -27,7 +28,7 @@ class Claims:
         if parsed is None or parsed.kind != keys.CLAIM or parsed.run != self.run:
             return None
         robot = parsed.robot
-        if robot is None or robot >= self.robots or parsed.rid != keys.rid(robot, self.robots):
+        if robot is None or robot >= self.robots or parsed.rid != keys.rid(robot, self.naming):
             return None  # not a robot of this run (or not its own key: 'r7' for 'r007')
         holders = self.claimants.setdefault(robot, set())
         (holders.add if alive else holders.discard)(parsed.name)
@@ -47,12 +48,26 @@ class Claims:
 class Collector:
     """The commands of one tick: the step of every robot whose claimant answered it, zero for the rest."""
 
-    def __init__(self, run: str, tick: int, dim: int, claims: Claims, routes: dict[str, int] | None = None):
-        """`routes`: command key -> robot index, for the run's own keys (others are parsed)."""
+    def __init__(
+        self,
+        run: str,
+        tick: int,
+        dim: int,
+        claims: Claims,
+        routes: dict[str, int] | None = None,
+        present: np.ndarray | None = None,
+    ):
+        """`routes`: command key -> robot index, for the run's own keys (others are parsed);
+        `present`: the robots in the group (None: all): one that left is neither waited for nor
+        steered."""
         self.run, self.tick, self.dim, self.claims, self.routes = run, tick, dim, claims, routes or {}
+        self.present = present
         self.steps = np.zeros((claims.robots, dim))
         self.answered = np.zeros(claims.robots, dtype=bool)
         self.expected = set(claims.owners)
+        if present is not None:
+            self.expected -= set(np.flatnonzero(~present).tolist())
+            self.answered[~present] = True  # never held: it is not in the group
 
     def offer(self, samples: list[tuple[str, bytes]]) -> list[WireError]:
         """Judge each (key, payload) in order and keep the accepted steps; the rejections, in order."""
@@ -87,8 +102,8 @@ class Collector:
             parsed = keys.parse(key)
             if parsed is None or parsed.kind != keys.COMMAND or parsed.run != self.run:
                 raise WireError(Rejection.UNKNOWN_KEY, "not a command key", key)
-            robots = self.claims.robots
-            if parsed.robot is None or parsed.robot >= robots or parsed.rid != keys.rid(parsed.robot, robots):
+            robots, naming = self.claims.robots, self.claims.naming
+            if parsed.robot is None or parsed.robot >= robots or parsed.rid != keys.rid(parsed.robot, naming):
                 raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid[:32]!r} in this run", key)
             robot = parsed.robot
         return robot
@@ -96,6 +111,8 @@ class Collector:
     def _judge(self, robot: int, key: str, tick: int, agent: str) -> None:
         """Raise the WireError that rejects a command of `tick` from `agent`, or take it: the
         robot has answered this tick."""
+        if self.present is not None and not self.present[robot]:
+            raise WireError(Rejection.UNKNOWN_ROBOT, f"robot {robot} has left the group", key)
         if tick != self.tick:
             raise WireError(Rejection.WRONG_TICK, f"answers tick {tick}, current is {self.tick}", key)
         owner = self.claims.owner(robot)

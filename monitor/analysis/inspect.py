@@ -31,6 +31,9 @@ class Series:
     frames: list = field(default_factory=list)
     leader_path: list = field(default_factory=list)
     lag: list = field(default_factory=list)
+    members: list = field(default_factory=list)  # robots in the group, per state (§VII)
+    member_ticks: list = field(default_factory=list)  # the tick of each of those states
+    groups: list = field(default_factory=list)  # the world's decisions on joins and leaves
     leader: int = -1
     first_tick: int | None = None
     dim: int = 2
@@ -43,7 +46,7 @@ def _stride(log: Log) -> int:
     return max(1, math.ceil((ticks + 1) * robots / MAX_POINTS))
 
 
-TOPICS = {world.STATE, world.CONNECTIVITY, world.STATUS, robots.VIOLATIONS, robots.STATS}
+TOPICS = {world.STATE, world.CONNECTIVITY, world.STATUS, world.GROUP, robots.VIOLATIONS, robots.STATS}
 
 
 def read(path: str | Path) -> tuple[dict, Series]:
@@ -58,8 +61,14 @@ def read(path: str | Path) -> tuple[dict, Series]:
             last_state = (state, positions)
             series.states += 1
             series.dim, series.leader = positions.shape[1], state.leader
+            series.members.append(len(positions) - len(set(state.departed)))
+            series.member_ticks.append(state.tick)
             if series.first_tick is None:
                 series.first_tick = state.tick
+            if state.departed:  # a robot that left the group is drawn no more (§VII)
+                positions = positions.copy()
+                positions[list(state.departed)] = float("nan")
+                last_state = (state, positions)
             if state.tick % stride == 0:
                 series.frame_ticks.append(state.tick)
                 series.frames.append(positions)
@@ -75,6 +84,8 @@ def read(path: str | Path) -> tuple[dict, Series]:
             if conn.lambda2_tick == conn.tick:  # λ2 computed on this tick
                 series.lambda2_ticks.append(conn.tick)
                 series.lambda2.append(conn.lambda2)
+        elif topic == world.GROUP:
+            series.groups.append(pb.GroupChange.FromString(message.data))
         elif topic == robots.VIOLATIONS:
             violators[pb.Violation.FromString(message.data).rid] += 1
         elif topic == world.STATUS:
@@ -133,6 +144,7 @@ def summarize(log: Log, series: Series, state, conn, violators: Counter, agents:
         "held_steps": state.held_steps if state else None,
         "rejected_messages": rejected,
         "agents": len(agents),
+        **group_summary(series),
         "bytes_per_tick": round(size / max(states, 1)),
         "channels": {
             t: {"messages": log.counts.get(t, 0), "encoding": c.message_encoding, "schema": log.schemas.get(t, "")}
@@ -145,6 +157,30 @@ def summarize(log: Log, series: Series, state, conn, violators: Counter, agents:
             if runinfo.SEGMENT in log.metadata
             else {}
         ),
+    }
+
+
+def group_summary(series: Series) -> dict:
+    """The open group (§VII): robots at the first and last state, joins and leaves applied,
+    refusals by reason, each decision with its tick."""
+    refused = Counter(g.reason for g in series.groups if not g.applied)
+    return {
+        "robots_start": series.members[0] if series.members else None,
+        "robots_end": series.members[-1] if series.members else None,
+        "joins": sum(g.applied and g.request == "join" for g in series.groups),
+        "leaves": sum(g.applied and g.request == "leave" for g in series.groups),
+        "refusals": dict(sorted(refused.items())),
+        "group_changes": [
+            {
+                "tick": g.tick,
+                "kind": g.request,
+                "applied": g.applied,
+                "robot": g.robot,
+                **({"reason": g.reason, "detail": g.detail} if not g.applied else {}),
+                "source": g.source,
+            }
+            for g in series.groups
+        ],
     }
 
 
@@ -181,6 +217,17 @@ def text(summary: dict) -> str:
             f"{summary['ticks']} of {summary['ticks_planned']}"
         )
     rows = [*_place(summary), *(f"  {label:<20} {summary[key]}" for key, label in LINES)]
+    if summary.get("group_changes"):
+        rows.append(
+            f"  {'robots start, end':<20} {summary['robots_start']}, {summary['robots_end']}: "
+            f"{summary['joins']} joined, {summary['leaves']} left, refused "
+            + (", ".join(f"{k} {v}" for k, v in summary["refusals"].items()) or "none")
+        )
+        rows += [
+            f"    tick {g['tick']}: {g['kind']} of robot {g['robot']} "
+            + ("applied" if g["applied"] else f"refused ({g['reason']}: {g['detail']})")
+            for g in summary["group_changes"][:20]
+        ]
     if summary["violators"]:
         rows.append("  violators            " + ", ".join(f"{r} ({n})" for r, n in summary["violators"].items()))
     rows.append("  channels:")

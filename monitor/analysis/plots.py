@@ -54,9 +54,15 @@ def _part(ax, series: Series, frames: np.ndarray, lo: int, hi: int, title: str) 
     ax.grid(True, linewidth=0.3, alpha=0.5)
 
 
+def stacked(frames: list) -> np.ndarray:
+    """(T, N, dim) positions of frames of a growing group (§VII): NaN where a robot was not in it."""
+    robots = max(len(f) for f in frames)
+    return np.stack([np.vstack([f, np.full((robots - len(f), f.shape[1]), np.nan)]) for f in frames])
+
+
 def trajectories(series: Series, out: Path, name: str) -> list[Path]:
     plt = _pyplot()
-    frames = np.stack(series.frames)
+    frames = stacked(series.frames)
     parts = _bounds(series)
     robots = frames.shape[1]
     note = " (x–y projection)" if series.dim == 3 else ""
@@ -110,6 +116,10 @@ def links(series: Series, out: Path, name: str, robots: int) -> Path:
         fontsize=11,
     )
     top.legend(loc="lower right", fontsize=8)
+    if len(set(series.members)) > 1:  # an open group (§VII): the robots beside the links
+        count = top.twinx()
+        count.step(series.member_ticks, series.members, color="tab:orange", where="post", linewidth=1.0)
+        count.set_ylabel("robots in the group", color="tab:orange")
     middle.plot(series.lambda2_ticks, series.lambda2, color="tab:green", linewidth=0.8)
     middle.set_ylabel("λ2")
     breaks = np.asarray(series.breaks)
@@ -131,7 +141,8 @@ def figures(series: Series, summary: dict, out: str | Path) -> list[Path]:
     if not series.frames or not series.ticks:
         raise TetherError(f"{summary['file']} holds no states to plot")
     name = summary.get("scenario") or summary.get("run") or "run"
-    return [*trajectories(series, out, name), links(series, out, name, int(summary.get("robots") or 0))]
+    robots = max(series.members, default=0) or int(summary.get("robots") or 0)  # an open group's most (§VII)
+    return [*trajectories(series, out, name), links(series, out, name, robots)]
 
 
 FIG6_COMPARE = "fig6-compare.png"
@@ -152,8 +163,8 @@ def compare(runs: list[tuple[str, Series]], out: str | Path, title: str = "links
         top.plot(ticks, series.links, linewidth=1.0, label=label)
         middle.plot(ticks, np.cumsum(series.breaks), linewidth=1.0, label=label)
         if series.leader >= 0 and series.frames:
-            frames = np.stack(series.frames)
-            lag = np.linalg.norm(frames[:, series.leader] - frames.mean(axis=1), axis=1)
+            frames = stacked(series.frames)
+            lag = np.linalg.norm(frames[:, series.leader] - np.nanmean(frames, axis=1), axis=1)
             bottom.plot(series.frame_ticks, lag, linewidth=1.0, label=label)
     top.set_ylabel("links")
     top.set_title(title, fontsize=11)

@@ -50,6 +50,18 @@ class _Open:
     steps: np.ndarray = field(init=False)
     agents: list[str] = field(init=False)
 
+    def grow(self, robots: int) -> None:
+        """Room for robots that joined (§VII)."""
+        more = robots - self.robots
+        if more > 0:
+            self.read = np.concatenate([self.read, np.zeros(more, dtype=bool)])
+            self.answered = np.concatenate([self.answered, np.zeros(more, dtype=bool)])
+            self.steps = np.vstack([self.steps, np.zeros((more, self.dim))])
+            self.agents += [""] * more
+            if self.taken is not None:
+                self.taken = np.concatenate([self.taken, np.zeros(more, dtype=bool)])
+            self.robots = robots
+
     def __post_init__(self) -> None:
         self.read = np.zeros(self.robots, dtype=bool)
         self.answered = np.zeros(self.robots, dtype=bool)
@@ -81,6 +93,14 @@ class Audit:
         self.latest = -1  # the latest state's tick
         self.audited = self.violations = self.unaudited = 0
         self.by_robot: Counter = Counter()
+        self.present: tuple[np.ndarray | None, int] = (None, robots)  # the latest state's group, its robots
+
+    def grow(self, robots: int) -> None:
+        """Robots joined the run (§VII): every open tick makes room for them."""
+        if robots > self.robots:
+            self.robots = robots
+            for book in self.open.values():
+                book.grow(robots)
 
     def _book(self, tick: int, count: int) -> _Open | None:
         """The open book of `tick` for `count` messages; None (all of them unaudited) once it is settled."""
@@ -133,15 +153,20 @@ class Audit:
             for robot, row in zip(mine.tolist(), rows.tolist()):
                 book.agents[robot] = agents[row]
 
-    def advance(self, tick: int, held: np.ndarray) -> list[Settled]:
+    def advance(self, tick: int, held: np.ndarray, present: np.ndarray | None = None) -> list[Settled]:
         """The world's state of `tick` arrived, with the robots it `held` still in the step of tick
         − 1: that tick is settled once every other robot's command is in; any tick LAG before is
-        settled now."""
+        settled now. `present`: the robots in the group (None: all); one that left sent nothing."""
         self.latest = max(self.latest, tick)
         book = self.open.get(tick - 1)
+        before, self.present = self.present, (present, self.robots if present is None else len(present))
         if book is not None:
             book.taken = np.ones(self.robots, dtype=bool)
             book.taken[np.asarray(held, dtype=np.int64)] = False
+            before, count = before  # the group of tick - 1: who was stepped
+            book.taken[count:] = False
+            if before is not None:
+                book.taken[:count] &= before
         return self.settle()
 
     def settle(self, every: bool = False) -> list[Settled]:

@@ -145,6 +145,18 @@ class Events:
             return []
         return [Event(WARNING, f"monitor dropped a message: {error}", "monitor/rejected")]
 
+    def group(self, change) -> list[Event]:
+        """A robot joined or left the group, or the world refused it (§VII)."""
+        who = f"robot {self.rids[change.robot]}" if 0 <= change.robot < len(self.rids) else "a robot"
+        if change.applied:
+            where = f" at {[round(x, 3) for x in change.position.tolist()]}" if change.kind == "join" else ""
+            verb = "joined the group" if change.kind == "join" else "left the group"
+            text = f"tick {change.tick}: {who} {verb}{where} ({change.members} robots; asked by {change.source})"
+            return [Event(INFO, text, "world/group")]
+        why = f"{change.reason}: {change.detail}; asked by {change.source}"
+        text = f"tick {change.tick}: {change.kind} of {who} refused ({why})"
+        return [Event(WARNING, text, "world/group")]
+
     def target(self, change) -> list[Event]:
         where = [round(x, 3) for x in change.target.tolist()]
         if change.accepted:

@@ -24,6 +24,7 @@ from tether.travel import Travel
 from tether.wire import (
     AgentStats,
     CommandsIn,
+    GroupChange,
     ReadingsIn,
     Rejection,
     Rejections,
@@ -37,6 +38,7 @@ from tether.wire import (
 )
 
 log = logging.getLogger("tether.monitor")
+MAX_JOIN = 100_000  # robots a state may add beyond those the monitor knows of (newcomers it was not told of)
 
 
 @dataclass(frozen=True)
@@ -59,12 +61,8 @@ class Monitor:
     def __init__(self, info: RunInfo, recording: Recording = Recording(), clock: Callable[[], int] = time.time_ns):
         self.info, self.recording, self.clock = info, recording, clock
         self.params = Params.from_dict(info.params)
-        self.rids = [keys.rid(i, info.robots) for i in range(info.robots)]
-        self.routes = {
-            key: (kind, i)
-            for i, rid in enumerate(self.rids)
-            for kind, key in ((keys.READING, keys.reading(info.run, rid)), (keys.COMMAND, keys.command(info.run, rid)))
-        }
+        self.rids: list[str] = []  # grows with the robots that join (§VII); shared with the events
+        self.routes: dict[str, tuple[str, int]] = {}
         self.audit = Audit(self.params, info.robots, info.dim)
         self.tally, self.travel = Tally(), Travel(info.robots)
         self.lambda2_every = recording.lambda2_every or lambda2_every(info.robots)
@@ -86,6 +84,19 @@ class Monitor:
         self.reached: list[tuple[int, np.ndarray]] = []
         self.reach = float((info.scenario.get("leader") or {}).get("reach") or REACH)
         self.span: list[int | None] = [None, None]  # clock (ns) at the first state and at the final status
+        self.groups: list[GroupChange] = []  # the world's decisions on joins and leaves
+        self.members = (info.known - len(info.departed), info.known - len(info.departed))  # at start, latest
+        self.grow(info.known)
+
+    def grow(self, robots: int) -> None:
+        """Routes, ids and audit for robots up to `robots` (newcomers keep the run's id width)."""
+        run = self.info.run
+        for i in range(len(self.rids), robots):
+            rid = keys.rid(i, self.info.robots)
+            self.rids.append(rid)
+            self.routes[keys.reading(run, rid)] = (keys.READING, i)
+            self.routes[keys.command(run, rid)] = (keys.COMMAND, i)
+        self.audit.grow(robots)
 
     def sampled(self, tick: int) -> bool:
         return tick % self.recording.every == 0
@@ -144,7 +155,7 @@ class Monitor:
         ticks, last = np.array(decoded.ticks, dtype=np.int64), self.last_tick
         wrong = ticks >= self.info.ticks
         if isinstance(decoded, ReadingsIn):
-            for b in np.flatnonzero(decoded.readings.counts >= self.info.robots).tolist():
+            for b in np.flatnonzero(decoded.readings.counts >= len(self.rids)).tolist():
                 out[b] = WireError(Rejection.SCHEMA, f"a reading of {decoded.readings.counts[b]} rows")
             if last >= 0:
                 wrong |= ticks != last
@@ -189,6 +200,8 @@ class Monitor:
                     raise WireError(Rejection.SCHEMA, f"stats of agent {stats.agent!r} on the key of {parsed.name!r}")
                 self.agents[stats.agent] = stats
                 return [self._entry(stats), *self._events(self.events.stats(stats))]
+            if parsed.kind == keys.REGROUP:
+                return self.on_group(GroupChange.decode(payload))
             if parsed.kind == keys.RETARGET:
                 change = TargetChange.decode(payload)
                 self.targets.append(change)
@@ -207,7 +220,7 @@ class Monitor:
             parsed = keys.parse(key)
             if parsed is None or parsed.kind != keys.CLAIM or parsed.run != self.info.run:
                 continue
-            if parsed.robot is None or parsed.robot >= self.info.robots or parsed.rid != self.rids[parsed.robot]:
+            if parsed.robot is None or parsed.robot >= len(self.rids) or parsed.rid != self.rids[parsed.robot]:
                 continue
             self.claimants.add(parsed.name)
             holders = self.holders.setdefault(parsed.robot, set())
@@ -223,7 +236,7 @@ class Monitor:
         return self._events(self.events.claims(changes, adopted, self.last_tick))
 
     def on_status(self, status: Status) -> list[r.Entry]:
-        if status.ticks != self.info.ticks or status.live > self.info.robots:
+        if status.ticks != self.info.ticks or status.live > len(self.rids):
             raise WireError(Rejection.SCHEMA, f"a status of {status.ticks} ticks, {status.live} live robots")
         if status.tick > self.info.ticks:
             raise WireError(Rejection.WRONG_TICK, f"a status at tick {status.tick} of {self.info.ticks}")
@@ -232,8 +245,19 @@ class Monitor:
             self.final, self.span[1] = status, self.clock()
         return out + self._events(self.events.status(status))
 
+    def on_group(self, change: GroupChange) -> list[r.Entry]:
+        """A join or leave the world applied or refused (§VII): newcomers get their routes."""
+        if change.robots > len(self.rids):
+            self.grow(change.robots)
+        self.groups.append(change)
+        if change.applied:
+            self.members = (self.members[0], change.members)
+        return [self._entry(change), *self._events(self.events.group(change))]
+
     def on_state(self, state: State) -> list[r.Entry]:
-        n = self.info.robots
+        if len(state.positions) > len(self.rids) and len(state.positions) <= self.info.known + MAX_JOIN:
+            self.grow(len(state.positions))  # (a decision on the newcomers that did not come)
+        n = len(self.rids)
         if state.positions.shape != (n, self.info.dim):
             raise WireError(Rejection.SCHEMA, f"positions of shape {state.positions.shape}")
         if not -1 <= state.leader < n or (len(state.held) and not 0 <= state.held.min() <= state.held.max() < n):
@@ -245,19 +269,20 @@ class Monitor:
             if state.tick > 0:
                 log.warning("recording from tick %d: the ticks before were not seen", state.tick)
         self.last_tick, self.positions, self.leader = state.tick, state.positions, state.leader
-        out = self._settled(self.audit.advance(state.tick, state.held))
+        out = self._settled(self.audit.advance(state.tick, state.held, state.present))
         c = check(
             state.tick,
             state.positions,
             self.params.d_max,
             self.previous,
             with_lambda2=state.tick % self.lambda2_every == 0,
+            present=state.present,
         )
         if c.lambda2 == c.lambda2:  # computed this tick (not NaN)
             self.lambda2 = (c.lambda2, c.tick)
         self.previous = c.pairs
         self.tally.add(c)
-        self.travel.add(state.positions, state.leader)
+        self.travel.add(state.positions, state.leader, state.present)
         out += self._arrival(state)
         if len(c.broken):
             log.warning("tick %d: %d links broke: %s", c.tick, len(c.broken), c.broken[:5].tolist())
@@ -275,10 +300,33 @@ class Monitor:
         out += [self._entry(state), self._entry(link)]
         if self.sampled(state.tick):  # a break gets its highlight below, not a full frame: at 10,000
             # robots nearly every tick has one, and a frame is megabytes
-            out.append(self._entry(r.Frame(state.tick, state.positions, state.leader, c.pairs)))
+            out.append(self._entry(_frame(state, c.pairs)))
         if len(c.broken):
             out.append(self._entry(r.Broken(state.tick, state.positions, c.broken)))
         return out + self._events(self.events.state(state.tick, c.broken, c.components, state.held, rejected))
+
+    def group_summary(self) -> dict:
+        """Robots at start and end, joins and leaves applied, refusals by reason (§VII)."""
+        applied = [g for g in self.groups if g.applied]
+        refused = Counter(g.reason for g in self.groups if not g.applied)
+        return {
+            "robots_start": self.members[0],
+            "robots_end": self.members[1],
+            "joins": sum(g.kind == "join" for g in applied),
+            "leaves": sum(g.kind == "leave" for g in applied),
+            "refusals": dict(sorted(refused.items())),
+            "group_changes": [
+                {
+                    "tick": g.tick,
+                    "kind": g.kind,
+                    "applied": g.applied,
+                    "robot": g.robot,
+                    **({"reason": g.reason, "detail": g.detail} if not g.applied else {}),
+                    "source": g.source,
+                }
+                for g in self.groups
+            ],
+        }
 
     def _arrival(self, state: State) -> list[r.Entry]:
         """The first tick the leader is within reach of its target (once per target)."""
@@ -358,6 +406,7 @@ class Monitor:
             **self.audit.to_json(),
             "violators": self.audit.violators(self.rids),
             "agents": len(self.agents),
+            **self.group_summary(),
             "targets": [
                 {
                     "tick": t.tick,
@@ -384,3 +433,14 @@ class Monitor:
                 "monitor": {"peak_rss_mb": round(peak_rss_mb(), 1)},
             },
         }
+
+
+def _frame(state: State, pairs: np.ndarray) -> r.Frame:
+    """The scene of a state: the robots in the group (§VII), their links, the leader."""
+    if state.present is None:
+        return r.Frame(state.tick, state.positions, state.leader, pairs)
+    kept = np.flatnonzero(state.present)
+    index = np.full(len(state.positions), -1, dtype=np.int64)
+    index[kept] = np.arange(len(kept))
+    leader = int(index[state.leader]) if state.leader >= 0 else -1
+    return r.Frame(state.tick, state.positions[kept], leader, index[pairs].reshape(-1, 2))

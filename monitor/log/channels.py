@@ -15,7 +15,7 @@ from google.protobuf import descriptor_pb2
 from tether.monitor.log import events, robots, tether_pb2, world
 from tether.monitor.log import records as r
 from tether.monitor.log.scene import SCENE, Scene
-from tether.wire import AgentStats, State, Status, TargetChange
+from tether.wire import AgentStats, GroupChange, State, Status, TargetChange
 
 
 def descriptor_set() -> bytes:
@@ -31,6 +31,7 @@ PROTO = {
     world.STATUS: "tether.WorldStatus",
     world.CONNECTIVITY: "tether.Connectivity",
     world.TARGET: "tether.TargetChange",
+    world.GROUP: "tether.GroupChange",
     robots.READINGS: "tether.Readings",
     robots.COMMANDS: "tether.Commands",
     robots.VIOLATIONS: "tether.Violation",
@@ -109,6 +110,8 @@ class Channels:
             return world.STATUS, world.status(m)
         if isinstance(m, TargetChange):
             return world.TARGET, world.target(m)
+        if isinstance(m, GroupChange):
+            return world.GROUP, world.group(m)
         if isinstance(m, AgentStats):
             return robots.STATS, robots.stats(m)
         raise TypeError(f"no channel records a {type(m).__name__}")

@@ -21,7 +21,17 @@ from tether.monitor.log.scene import SCENE
 log = logging.getLogger("tether.monitor")
 PORT = 8765  # Foxglove's own default
 TOPICS = frozenset(
-    {SCENE, events.EVENTS, world.STATE, world.STATUS, world.CONNECTIVITY, world.TARGET, robots.VIOLATIONS, robots.STATS}
+    {
+        SCENE,
+        events.EVENTS,
+        world.STATE,
+        world.STATUS,
+        world.CONNECTIVITY,
+        world.TARGET,
+        world.GROUP,
+        robots.VIOLATIONS,
+        robots.STATS,
+    }
 )  # the per-tick robots' records stay in the file
 BACKLOG = 64  # messages queued per viewer before its oldest are dropped
 STOP_WAIT = 2.0  # seconds the server may take to close its viewers' connections

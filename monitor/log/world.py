@@ -7,9 +7,10 @@ import numpy as np
 
 from tether.monitor.log import records as r
 from tether.monitor.log import tether_pb2 as pb
-from tether.wire import State, Status, TargetChange
+from tether.wire import GroupChange, State, Status, TargetChange
 
 STATE, STATUS, CONNECTIVITY, TARGET = "/world/state", "/world/status", "/monitor/connectivity", "/world/target"
+GROUP = "/world/group"
 
 
 def state(s: State) -> pb.WorldState:
@@ -23,7 +24,32 @@ def state(s: State) -> pb.WorldState:
         rejected=s.rejected,
         target=[] if s.target is None else s.target.tolist(),
         heading=[] if s.heading is None else s.heading.tolist(),
+        departed=[] if s.present is None else np.flatnonzero(~s.present).tolist(),
     )
+
+
+def group(g: GroupChange) -> pb.GroupChange:
+    return pb.GroupChange(
+        tick=g.tick,
+        request=g.kind,
+        applied=g.applied,
+        robot=g.robot,
+        position=g.position.tolist(),
+        reason=g.reason,
+        detail=g.detail,
+        source=g.source,
+        robots=g.robots,
+        members=g.members,
+    )
+
+
+def present(m: pb.WorldState) -> np.ndarray | None:
+    """The robots in the group of a decoded /world/state (None: all)."""
+    if not len(m.departed):
+        return None
+    mask = np.ones(len(m.positions) // max(m.dim, 1), dtype=bool)
+    mask[np.array(m.departed, dtype=np.int64)] = False
+    return mask
 
 
 def target(t: TargetChange) -> pb.TargetChange:

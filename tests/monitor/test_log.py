@@ -71,7 +71,7 @@ def test_every_channel_decodes_from_its_own_schema_record(logged):
     names = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
     assert names["/scene"] == "foxglove.SceneUpdate" and names["/monitor/events"] == "foxglove.Log"
     assert all(names[t] == n for t, n in channels.PROTO.items() if t in names)
-    assert set(channels.PROTO) - set(names) == {"/world/target"}  # no target changed in this run
+    assert set(channels.PROTO) - set(names) == {"/world/target", "/world/group"}  # no target, no join or leave
     assert [m.tick for m in seen["/world/state"]] == list(range(TICKS + 1))
     assert [m.tick for m in seen["/robots/readings"]] == list(range(TICKS))
     assert {v.rid for v in seen["/monitor/violations"]} == {"r007"}

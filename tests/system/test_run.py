@@ -114,3 +114,31 @@ def test_a_target_scenario_reaches_its_target_and_the_run_reports_the_tick(tmp_p
     assert f"reached                   tick {library[0]['tick']}: target [40.0, 30.0]" in shown.stdout
     events = [m.message for m in messages(out, "/monitor/events")]
     assert any(f"tick {library[0]['tick']}: the leader reached its target [40.0, 30.0]" in e for e in events), events
+
+
+def test_joins_and_leaves_over_the_bus_are_the_library_s(tmp_path):
+    """examples/scenarios/open-group.toml (§VII): robots join and leave while the leader travels;
+    `tether run` gives `tether sim`'s positions bit for bit, the same decisions, and the log and
+    `tether inspect` report them."""
+    scenario = ROOT / "examples" / "scenarios" / "open-group.toml"
+    library = simulate(resolve(str(scenario)), keep_positions=True)
+    out, summary = tmp_path / "open.mcap", tmp_path / "open.json"
+    tether("run", scenario, "--agents", 2, "--run", "open1", "--out", out, "--summary", summary, "--quiet")
+    states = messages(out, "/world/state")
+    assert [s.tick for s in states] == list(range(121))
+    for s in states:
+        logged = np.reshape(s.positions, (-1, s.dim)).copy()
+        logged[list(s.departed)] = np.nan
+        np.testing.assert_array_equal(logged, library.positions[s.tick][: len(logged)])
+        assert np.isnan(library.positions[s.tick][len(logged) :]).all()
+    result, expected = json.loads(summary.read_text()), library.summary()
+    for key in ("robots_start", "robots_end", "joins", "leaves", "refusals", "link_breaks", "disconnected_ticks"):
+        assert result[key] == expected[key], key
+    assert (result["robots_start"], result["robots_end"], result["joins"], result["leaves"]) == (8, 10, 3, 1)
+    assert result["refusals"] == {"departed": 1, "leader": 1, "out_of_range": 1, "unknown_robot": 1}
+    assert result["rejected_messages"] == 0 and result["violations"] == 0 and result["held_steps"] == 0
+    assert result["unaudited"] == 0
+    shown = tether("inspect", out).stdout
+    assert "robots start, end    8, 10: 3 joined, 1 left" in shown and "tick 40: leave of robot 7 applied" in shown
+    events = [m.message for m in messages(out, "/monitor/events")]
+    assert any("tick 10: robot r008 joined the group" in e for e in events), events

@@ -163,6 +163,9 @@ def agent(
         help="Take a share of the robots no one steers (within --robots if given), at join and whenever"
         " an agent leaves; the adopters deal them out among themselves.",
     ),
+    newcomers: bool = typer.Option(
+        False, "--newcomers", help="Steer the robots that join the run too (beside --robots), when no one else does."
+    ),
     listen: list[str] = LISTEN,
     connect: list[str] = CONNECT,
     mode: str | None = MODE,
@@ -192,6 +195,7 @@ def agent(
             options.seconds(info_timeout, "--info-timeout"),
             options.seconds(orphan_timeout, "--orphan-timeout"),
             adopt=adopt,
+            newcomers=newcomers,
         )
         logging.getLogger("tether.agent").info(
             "agent %s done: %d readings, %d commands, rejected %s",

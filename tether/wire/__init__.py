@@ -2,7 +2,7 @@
 
 from tether.wire import keys
 from tether.wire.codec import VERSION, Rejection
-from tether.wire.messages import AgentStats, RunInfo, State, Status, Target, TargetChange
+from tether.wire.messages import AgentStats, GroupChange, GroupRequest, RunInfo, State, Status, Target, TargetChange
 from tether.wire.rejections import Rejections
 from tether.wire.robots import (
     CommandsIn,
@@ -18,6 +18,8 @@ __all__ = [
     "VERSION",
     "AgentStats",
     "CommandsIn",
+    "GroupChange",
+    "GroupRequest",
     "ReadingsIn",
     "Rejection",
     "Rejections",

@@ -3,7 +3,7 @@
 Keys are grouped by the role that writes them, so router ACL rules can separate roles: the world
 puts `robot/**/reading` and `world/**`, agents put `robot/**/command` and `agent/**` and declare
 the `robot/**/claim/*` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
-live view, puts `monitor/*/target`.
+live view, puts `monitor/*/target`; whoever asks a robot to join or leave puts `request/*/group`.
 
 A robot's keys sit in its group of GROUP robots, `robot/g<index // GROUP>/<rid>/...`: zenoh's cost
 to declare a key grows with its siblings, so ten thousand robots in groups of 256 declare their
@@ -22,6 +22,7 @@ _ROBOT = re.compile(r"^r(\d{1,18})$")  # a longer id names no robot (int() of 5,
 
 READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS = "reading", "command", "claim", "state", "status", "info", "stats"
 MONITOR, TARGET, RETARGET, ALIVE, ADOPTER = "monitor", "target", "retarget", "alive", "adopt"
+REQUEST, REGROUP = "request", "group"
 GROUP = 256
 """Robots per key group (measured in bench/micro.py's `declarations`)."""
 
@@ -126,7 +127,7 @@ def everything(run: str) -> str:
 
 class Key(NamedTuple):
     """A concrete key of a run: its `kind` (READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS,
-    MONITOR, TARGET, RETARGET, ADOPTER, "world" for its liveliness token), the robot id and
+    MONITOR, TARGET, RETARGET, ADOPTER, REQUEST, REGROUP, "world" for its liveliness token), the robot id and
     index of a robot key, the agent of a claim, stats or agent key, the monitor's name of a
     monitor key."""
 
@@ -162,6 +163,10 @@ def parse(key: str) -> Key | None:
         return Key(run, STATS, name=parts[3])
     if group_ == "agent" and len(parts) == 5 and parts[4] == ADOPTER:
         return Key(run, ADOPTER, name=parts[3])
+    if group_ == "world" and len(parts) == 4 and parts[3] == REGROUP:
+        return Key(run, REGROUP)
+    if group_ == REQUEST and len(parts) == 5 and parts[4] == REGROUP:
+        return Key(run, REQUEST, name=parts[3])
     if group_ == "monitor" and len(parts) == 5 and parts[4] == ALIVE:
         return Key(run, MONITOR, name=parts[3])
     if group_ == "monitor" and len(parts) == 5 and parts[4] == TARGET:
@@ -181,3 +186,18 @@ def targets(run: str) -> str:
 def retargeted(run: str) -> str:
     """The world's decision on each new target: applied at a tick, or refused, and why."""
     return f"{ROOT}/{run}/world/target"
+
+
+def request(run: str, source: str) -> str:
+    """A request that a robot join or leave the group (§VII), from `source` (a `tether robots`
+    command, or a monitor forwarding a live viewer's)."""
+    return f"{ROOT}/{run}/{REQUEST}/{source}/{REGROUP}"
+
+
+def requests(run: str) -> str:
+    return f"{ROOT}/{run}/{REQUEST}/*/{REGROUP}"
+
+
+def regrouped(run: str) -> str:
+    """The world's decision on each join or leave: applied from a tick, or refused, and why."""
+    return f"{ROOT}/{run}/world/{REGROUP}"

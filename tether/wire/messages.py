@@ -35,7 +35,9 @@ class State:
     the leader's index (-1: none), the robots held still in the step that led here, the world's
     running totals, the leader's target location (None: it follows a heading) and its world-frame
     heading in force during `tick` (None: no leader, or a sender that does not say; a world
-    resumes from it, docs/protocol.md)."""
+    resumes from it, docs/protocol.md). In an open group (§VII) `positions` has a row for every
+    robot that ever was and `present` marks those in the group (None: all; on the wire, the
+    optional `departed` indices)."""
 
     tick: int
     positions: np.ndarray
@@ -45,8 +47,10 @@ class State:
     rejected: int = 0
     target: np.ndarray | None = None
     heading: np.ndarray | None = None
+    present: np.ndarray | None = None  # the robots in the group (None: all; §VII)
 
     def encode(self) -> bytes:
+        departed = b"" if self.present is None else np.flatnonzero(~self.present).astype("<i8").tobytes()
         return pack(
             "state",
             {
@@ -59,6 +63,7 @@ class State:
                 "rejected": self.rejected,
                 "target": b"" if self.target is None else to_bytes(self.target),
                 "heading": b"" if self.heading is None else to_bytes(self.heading),
+                **({"departed": departed} if departed else {}),
             },
         )
 
@@ -78,15 +83,25 @@ class State:
         heading = array(data, "heading", dim) if data.get("heading") else np.zeros((0, dim))  # optional
         if len(heading) > 1:
             raise WireError(Rejection.SCHEMA, f"field 'heading' holds {len(heading)} vectors")
+        positions = array(data, "positions", dim)
+        present = None
+        if data.get("departed"):  # optional: the robots that left the group (§VII)
+            gone = field(data, "departed", bytes)
+            indices = np.frombuffer(gone, "<i8") if len(gone) % 8 == 0 else np.zeros(0, "<i8")
+            if len(gone) % 8 or not len(indices) or indices.min() < 0 or indices.max() >= len(positions):
+                raise WireError(Rejection.SCHEMA, "field 'departed' is not robot indices of this state")
+            present = np.ones(len(positions), dtype=bool)
+            present[indices] = False
         return cls(
             _tick(data),
-            array(data, "positions", dim),
+            positions,
             leader,
             np.frombuffer(held, "<i8"),
             count(data, "held_steps"),
             count(data, "rejected"),
             target[0] if len(target) else None,
             heading[0] if len(heading) else None,
+            present,
         )
 
 
@@ -167,6 +182,13 @@ class RunInfo:
     scenario: dict
     world: str = ""
     resumed: dict = dc_field(default_factory=dict)
+    total: int = 0  # robots that ever were, newcomers included (0: `robots`; §VII)
+    departed: tuple = ()  # the robots that left the group
+
+    @property
+    def known(self) -> int:
+        """The robots of the run so far, those that joined included: robot indices are below it."""
+        return max(self.robots, self.total)
 
     def encode(self) -> bytes:
         return pack(
@@ -181,6 +203,8 @@ class RunInfo:
                 "scenario": self.scenario,
                 "world": self.world,
                 "resumed": dict(self.resumed),
+                "total": self.total,
+                "departed": list(self.departed),
             },
         )
 
@@ -204,7 +228,20 @@ class RunInfo:
             field(data, "scenario", dict),
             field(data, "world", str) if "world" in data else "",
             _resumed(data),
+            *_members(data, robots),
         )
+
+
+def _members(data: dict, robots: int) -> tuple[int, tuple]:
+    """Optional fields `total` (robots that ever were, >= robots) and `departed` of an info."""
+    total = count(data, "total") if "total" in data else 0
+    departed = field(data, "departed", list) if "departed" in data else []
+    known = max(robots, total)
+    if not (total == 0 or robots <= total <= MAX_ROBOTS) or not all(
+        type(r) is int and 0 <= r < known for r in departed
+    ):
+        raise WireError(Rejection.SCHEMA, "fields 'total' and 'departed' are not the run's robots")
+    return total, tuple(departed)
 
 
 def _resumed(data: dict) -> dict:
@@ -312,4 +349,110 @@ class TargetChange:
         target = np.frombuffer(raw, "<f8").astype(float)  # a refused target may be anything, NaN included
         return cls(
             _tick(data), target, field(data, "accepted", bool), field(data, "reason", str), field(data, "source", str)
+        )
+
+
+JOIN, LEAVE = "join", "leave"
+
+
+@dataclass(frozen=True, eq=False)
+class GroupRequest:
+    """A request that a robot join the group at `position` (world frame) or that robot `robot`
+    leave it (`split`: even a cut vertex), from `source`; the world judges it
+    (`tether.model.group`) at the start of its next tick."""
+
+    kind: str
+    position: np.ndarray = dc_field(default_factory=lambda: np.zeros(0))
+    robot: int = -1
+    split: bool = False
+    source: str = ""
+
+    def encode(self) -> bytes:
+        return pack(
+            "group_request",
+            {
+                "request": self.kind,
+                "position": to_bytes(self.position),
+                "robot": self.robot,
+                "split": self.split,
+                "source": self.source,
+            },
+        )
+
+    @classmethod
+    def decode(cls, payload: bytes) -> GroupRequest:
+        data = unpack(payload, "group_request")
+        kind = field(data, "request", str)
+        if kind not in (JOIN, LEAVE):
+            raise WireError(Rejection.SCHEMA, f"field 'request' must be 'join' or 'leave', got {kind[:32]!r}")
+        return cls(
+            kind,
+            _floats(data, "position"),
+            field(data, "robot", int),
+            field(data, "split", bool),
+            field(data, "source", str),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class GroupChange:
+    """The world's decision on a join or leave: applied from the start of `tick` (`applied`; a
+    newcomer's `robot` is the index it got), or refused for `reason` (tether.model.group.REASONS)
+    with `detail`; `robots` is the number of robots that ever were after it, `members` the
+    number present."""
+
+    tick: int
+    kind: str
+    applied: bool
+    robot: int
+    position: np.ndarray
+    reason: str
+    detail: str
+    source: str
+    robots: int
+    members: int
+
+    def encode(self) -> bytes:
+        return pack(
+            "regroup",
+            {
+                "tick": self.tick,
+                "request": self.kind,
+                "applied": self.applied,
+                "robot": self.robot,
+                "position": to_bytes(self.position),
+                "reason": self.reason,
+                "detail": self.detail,
+                "source": self.source,
+                "robots": self.robots,
+                "members": self.members,
+            },
+        )
+
+    @classmethod
+    def decode(cls, payload: bytes) -> GroupChange:
+        data = unpack(payload, "regroup")
+        kind = field(data, "request", str)
+        if kind not in (JOIN, LEAVE):
+            raise WireError(Rejection.SCHEMA, f"field 'request' must be 'join' or 'leave', got {kind[:32]!r}")
+        robots, robot = count(data, "robots"), field(data, "robot", int)
+        applied = field(data, "applied", bool)
+        if (
+            not 1 <= robots <= MAX_ROBOTS
+            or robot < -1
+            or (applied and robot >= robots)
+            or count(data, "members") > robots
+        ):
+            raise WireError(Rejection.SCHEMA, f"robot {robot} or members out of the run's {robots} robots")
+        return cls(
+            _tick(data),
+            kind,
+            applied,
+            robot,
+            _floats(data, "position"),
+            field(data, "reason", str),
+            field(data, "detail", str),
+            field(data, "source", str),
+            robots,
+            count(data, "members"),
         )
