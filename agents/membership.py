@@ -46,9 +46,10 @@ class Roster:
         self.naming = self.naming or self.robots
 
     def grow(self, robots: int, now: float) -> None:
-        """Robots joined: the run has `robots` now; each newcomer may be claimed at once."""
+        """Robots joined: the run has `robots` now; each newcomer may be claimed at once, by an
+        adopter only after `patience` (an agent that wants it gets there first)."""
         for robot in range(self.robots, robots):
-            self.unheld_since[robot] = now - self.patience
+            self.unheld_since[robot] = now if self.adopt else now - self.patience
         self.robots = max(self.robots, robots)
 
     def depart(self, robot: int) -> bool:

@@ -10,7 +10,7 @@ import typer
 
 import tether.blas  # noqa: F401 (first: it sets OpenBLAS's threads before numpy loads)
 from tether import __version__
-from tether.cli import inspect, nodes, runs
+from tether.cli import inspect, nodes, robots, runs
 
 app = typer.Typer(
     add_completion=False,
@@ -35,3 +35,4 @@ for command in (runs.run, runs.check, nodes.world, nodes.agent, nodes.monitor, n
     app.command()(command)
 app.command()(inspect.inspect)
 app.command()(runs.scenarios)
+app.add_typer(robots.app, name="robots")

@@ -1,0 +1,116 @@
+"""`tether robots join|leave` against a running world (the paper's §VII), with real processes: the
+world judges each request at its next tick and the command prints the decision; an agent is
+killed mid-run and an adopter takes its robots, newcomers included; the monitor's summary and
+`tether inspect` count every join, leave and refusal."""
+
+import json
+import signal
+import subprocess
+
+import numpy as np
+import pytest
+from conftest import EXAMPLES, messages, processes_of, reap, tether
+from conftest import logged as start
+
+from tether import bus
+from tether.launch import free_port
+from tether.model.group import cut_vertices, present_links
+from tether.wire import State, keys
+
+pytestmark = pytest.mark.process
+TICKS, RATE = 20000, 100  # the run is interrupted once the requests are in
+
+
+def latest_state(world_at: str, run: str) -> State:
+    """The world's state of a tick, taken from the bus."""
+    with bus.open_session(bus.config("peer", [], [world_at], None)) as session:
+        states = bus.subscriber(session, keys.state(run), capacity=64)
+        for _ in range(500):
+            sample = states.recv()
+            if sample is not None:
+                return State.decode(sample.payload.to_bytes())
+    raise AssertionError("no state from the world")
+
+
+def at_tick(proc, tick: int) -> int:
+    for line in proc.stdout:
+        parts = line.split()
+        if len(parts) == 4 and parts[0] == "progress" and int(parts[1]) >= tick:
+            return int(parts[1])
+    raise AssertionError(f"the world ended (exit {proc.wait()}) before tick {tick}")
+
+
+def robots(command, *args, check=True):
+    return tether("robots", command, "--timeout", 30, *args, check=check, timeout=120)
+
+
+def test_robots_join_and_leave_live_from_the_command_line_while_an_agent_is_adopted(tmp_path):
+    run, world_at = "live-robots", f"tcp/127.0.0.1:{free_port()}"
+    scenario, out = EXAMPLES / "open-group.toml", tmp_path / "robots.mcap"
+    world = start(
+        tmp_path / "world.log",
+        "world",
+        scenario,
+        "--ticks",
+        TICKS,
+        "--rate",
+        RATE,
+        "--run",
+        run,
+        "--listen",
+        world_at,
+        "--monitors",
+        1,
+        "--progress",
+        stdout=subprocess.PIPE,
+    )
+    common = ["--run", run, "--listen", "tcp/127.0.0.1:0", "--connect", world_at]
+    monitor = start(tmp_path / "monitor.log", "monitor", *common, "--out", out, "--summary", tmp_path / "m.json")
+    first = start(tmp_path / "agent0.log", "agent", *common, "--id", "a0")  # every robot, newcomers too
+    adopter = start(tmp_path / "agent1.log", "agent", *common, "--id", "a1", "--adopt")
+    via = ["--run", run, "--connect", world_at]
+    try:
+        at_tick(world, 100)  # the scenario's own joins and leaves are done
+        first.send_signal(signal.SIGKILL)  # the adopter takes every robot, and the newcomers after
+        assert first.wait(10) == -signal.SIGKILL
+        state = latest_state(world_at, run)
+        members = np.flatnonzero(state.present)
+        near = state.positions[members[-1]] + [1.0, 0.0]  # 1 unit from the last newcomer
+        shown = robots("join", *via, "--id", "cli1", "--", *near.tolist()).stdout
+        assert shown.startswith("robot 11 joined at") and "(11 robots in the group)" in shown, shown
+        shown = robots("join", *via, "--", *(state.positions[0] + [0.0, -2.0]).tolist()).stdout
+        assert shown.startswith("robot 12 joined at"), shown
+        far = robots("join", *via, "--", 500.0, 500.0, check=False)
+        assert far.returncode == 1 and "join refused at tick" in far.stderr and "(out_of_range)" in far.stderr
+        for index, reason in ((0, "leader"), (999, "unknown_robot")):
+            refused = robots("leave", *via, index, check=False)
+            assert refused.returncode == 1 and f"({reason})" in refused.stderr, refused.stderr
+        state = latest_state(world_at, run)
+        pairs = present_links(state.positions, state.present, 13.0)
+        cuts = set(cut_vertices(len(state.positions), pairs, np.flatnonzero(state.present)).tolist())
+        leaving = next(r for r in np.flatnonzero(state.present)[::-1] if r not in cuts and r != state.leader)
+        left = robots("leave", *via, int(leaving), check=False)  # (its links may change before its tick)
+        assert left.returncode == 0 or "(cut_vertex)" in left.stderr, left.stderr
+        world.send_signal(signal.SIGINT)  # the world ends the run (aborted), its monitor records the end
+        for _ in world.stdout:
+            pass
+        assert world.wait(60) == 3 and monitor.wait(60) == 3 and adopter.wait(60) == 0
+    finally:
+        reap(world, monitor, first, adopter)
+    summary = json.loads((tmp_path / "m.json").read_text())
+    live = [g for g in summary["group_changes"] if g["source"] != "scenario"]
+    assert [(g["kind"], g["applied"]) for g in live][:2] == [("join", True), ("join", True)]
+    assert live[0]["source"] == "cli1" and summary["robots_start"] == 8
+    gone = int(left.returncode == 0)
+    assert summary["joins"] == 5 and summary["leaves"] == 1 + gone and summary["robots_end"] == 12 - gone
+    refused = dict(summary["refusals"])
+    assert refused.pop("cut_vertex", 0) == 1 - gone
+    assert refused == {"departed": 1, "leader": 2, "out_of_range": 2, "unknown_robot": 2}
+    assert summary["disconnected_ticks"] == 0 and summary["violations"] == 0
+    # (the killed agent's last commands may come after its claims ended: not its claimant's any more)
+    assert set(summary["rejected_by_reason"]) <= {"not-claimant", "wrong-tick"}, summary["rejected_by_reason"]
+    shown = tether("inspect", out, check=False).stdout  # (exit 3: the run was interrupted)
+    assert f"robots start, end    8, {12 - gone}: 5 joined, {1 + gone} left" in shown, shown
+    stats = {s.agent: list(s.robots) for s in messages(out, "/agents/stats")}
+    assert set(stats) == {"a1"} and "r011" in stats["a1"]  # the adopter steers the killed agent's and the newcomers
+    assert processes_of(run) == []
