@@ -338,9 +338,13 @@ class Monitor:
         self.reached.append((state.tick, target.copy()))
         return self._events(self.events.arrived(state.tick, target))
 
-    def on_viewer(self, source: str, point: list[float], name: str) -> list[r.Entry]:
-        """A live viewer asked for a new target: the monitor forwards it to the world as `name`."""
-        return self._events(self.events.viewer(source, f"asked for target {point}; forwarded to the world by {name}"))
+    def on_viewer(self, source: str, point, name: str, kind: str = "target") -> list[r.Entry]:
+        """A live viewer asked for a new target (or a join or leave, §VII): the monitor forwards
+        it to the world as `name`."""
+        asked = {"target": f"target {point}", "join": f"a robot to join at {point}"}.get(
+            kind, f"robot {point[0]} to leave"
+        )
+        return self._events(self.events.viewer(source, f"asked for {asked}; forwarded to the world by {name}"))
 
     def on_refused(self, source: str, why: str) -> list[r.Entry]:
         return self._events(self.events.viewer(source, why, refused=True))

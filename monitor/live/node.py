@@ -24,7 +24,8 @@ from tether.monitor.log.recorder import Recorder
 from tether.monitor.log.runinfo import SUMMARY, metadata
 from tether.monitor.log.scene import Scene
 from tether.warm import warm
-from tether.wire import Target, keys
+from tether.wire import GroupRequest, Target, keys
+from tether.wire.messages import JOIN, LEAVE
 
 log = logging.getLogger("tether.monitor")
 BACKLOG_TICKS = 1024
@@ -113,6 +114,7 @@ def main(
         fifo = zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY)
         claims = session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True)
         forward = bus.publisher(session, keys.target(run, me)) if view is not None else None
+        regroup = bus.publisher(session, keys.request(run, me)) if view is not None else None
         token = session.liveliness().declare_token(keys.monitor(run, me))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         bus.settle()
@@ -133,6 +135,9 @@ def main(
                     for source, point in view.wanted():
                         forward.put(Target(np.array(point), f"{me} {source}").encode())
                         entries += monitor.on_viewer(source, point, me)
+                    for source, kind, what in view.requests():  # joins and leaves (§VII), judged by the world
+                        regroup.put(_request(kind, what, f"{me} {source}").encode())
+                        entries += monitor.on_viewer(source, what, me, kind)
                     for source, why in view.refusals():
                         entries += monitor.on_refused(source, why)
                 recorder.write(entries)
@@ -173,3 +178,11 @@ def main(
             summary.parent.mkdir(parents=True, exist_ok=True)
             summary.write_text(json.dumps(result, indent=2) + "\n")
         return result
+
+
+def _request(kind: str, what, source: str) -> GroupRequest:
+    """A viewer's join (a point) or leave ((robot, split)) as the wire's request."""
+    if kind == JOIN:
+        return GroupRequest(JOIN, np.array(what, dtype=float), source=source)
+    robot, split = what
+    return GroupRequest(LEAVE, robot=robot, split=split, source=source)

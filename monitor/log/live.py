@@ -37,6 +37,21 @@ BACKLOG = 64  # messages queued per viewer before its oldest are dropped
 STOP_WAIT = 2.0  # seconds the server may take to close its viewers' connections
 TARGET_TOPIC = "/leader/target"
 TARGET_ENCODING = "json"
+JOIN_TOPIC, LEAVE_TOPIC = "/robots/join", "/robots/leave"
+"""A viewer's requests that a robot join (a point, as on /leader/target) or leave ({"robot": N,
+"split": false}) the group (§VII); the monitor forwards them to the world, which judges them."""
+CLIENT_TOPICS = (TARGET_TOPIC, JOIN_TOPIC, LEAVE_TOPIC)
+
+
+def leave_of(message: dict) -> tuple[int, bool]:
+    """The robot and `split` flag of a /robots/leave message ({"robot": N, "split": bool}); ValueError
+    for anything else."""
+    if not isinstance(message, dict) or "robot" not in message:
+        raise ValueError('a leave message is a JSON object {"robot": N}')
+    robot, split = message["robot"], message.get("split", False)
+    if isinstance(robot, bool) or not isinstance(robot, int) or not isinstance(split, bool):
+        raise ValueError(f"a leave names a robot index and an optional split flag, got {message!r}")
+    return robot, split
 
 
 def target_of(message: dict, dim: int) -> list[float]:
@@ -69,30 +84,43 @@ class Listener(ServerListener):
     def __init__(self, view: LiveView, dim: int):
         self.view, self.dim = view, dim
         self.channels: dict[tuple[int, int], str] = {}
+        self.topics: dict[tuple[int, int], str] = {}
 
     def on_subscribe(self, client, channel) -> None:
         if channel.topic == SCENE:
             self.view.subscribed.set()
 
     def on_client_advertise(self, client, channel) -> None:
-        if channel.topic == TARGET_TOPIC and channel.encoding == TARGET_ENCODING:
+        if channel.topic in CLIENT_TOPICS and channel.encoding == TARGET_ENCODING:
             self.channels[client.id, channel.id] = channel.schema_name or ""
+            self.topics[client.id, channel.id] = channel.topic
         else:
             self.view.refused.put(
                 (
                     f"viewer {client.id}",
                     f"publishes {channel.topic!r} in {channel.encoding!r}: only "
-                    f"{TARGET_TOPIC!r} in {TARGET_ENCODING!r} is taken",
+                    f"{', '.join(map(repr, CLIENT_TOPICS))} in {TARGET_ENCODING!r} are taken",
                 )
             )
 
     def on_client_unadvertise(self, client, client_channel_id) -> None:
         self.channels.pop((client.id, client_channel_id), None)
+        self.topics.pop((client.id, client_channel_id), None)
 
     def on_message_data(self, client, client_channel_id, data) -> None:
         if (client.id, client_channel_id) not in self.channels:
             return
         source = f"viewer {client.id}"
+        topic = self.topics.get((client.id, client_channel_id), TARGET_TOPIC)
+        if topic != TARGET_TOPIC:
+            try:
+                message = json.loads(bytes(data))
+                wanted = ("join", target_of(message, self.dim)) if topic == JOIN_TOPIC else ("leave", leave_of(message))
+            except (ValueError, UnicodeDecodeError) as exc:
+                self.view.refused.put((source, f"sent an unreadable request on {topic}: {exc}"))
+                return
+            self.view.groups.put((source, *wanted))
+            return
         try:
             point = target_of(json.loads(bytes(data)), self.dim)
         except (ValueError, UnicodeDecodeError) as exc:
@@ -109,6 +137,9 @@ class LiveView:
         self.sink = Sink(self.context, TOPICS)
         self.targets: queue.SimpleQueue = queue.SimpleQueue()  # (source, [x, y, z])
         self.refused: queue.SimpleQueue = queue.SimpleQueue()  # (source, why)
+        self.groups: queue.SimpleQueue = (
+            queue.SimpleQueue()
+        )  # (source, "join", point) or (source, "leave", (robot, split))
         self.subscribed = threading.Event()
         self.server = foxglove.start_server(
             name=name,
@@ -135,6 +166,15 @@ class LiveView:
         while True:
             try:
                 out.append(self.targets.get_nowait())
+            except queue.Empty:
+                return out
+
+    def requests(self) -> list[tuple]:
+        """The joins and leaves viewers asked for since the last call."""
+        out = []
+        while True:
+            try:
+                out.append(self.groups.get_nowait())
             except queue.Empty:
                 return out
 

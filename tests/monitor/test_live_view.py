@@ -36,3 +36,31 @@ def test_the_live_address_is_loopback_unless_given():
     for bad in ("", "x", "host:", "1:99999"):
         with pytest.raises(OptionError, match="--live"):
             live(bad)
+
+
+def test_a_viewer_asks_robots_to_join_and_leave():
+    """/robots/join takes a point as /leader/target does, /robots/leave {"robot": N, "split": bool}
+    (§VII); what it cannot read is refused with its reason, and the world judges the rest."""
+    import json
+    import queue
+    from types import SimpleNamespace
+
+    from tether.monitor.log.live import JOIN_TOPIC, LEAVE_TOPIC, Listener, leave_of
+
+    view = SimpleNamespace(groups=queue.SimpleQueue(), refused=queue.SimpleQueue(), targets=queue.SimpleQueue())
+    listener = Listener(view, 2)  # type: ignore[arg-type]
+    client = SimpleNamespace(id=1)
+    for channel, topic in ((1, JOIN_TOPIC), (2, LEAVE_TOPIC)):
+        listener.on_client_advertise(client, SimpleNamespace(id=channel, topic=topic, encoding="json", schema_name=""))
+    for channel, message in ((1, {"x": 3, "y": 4}), (2, {"robot": 7}), (2, {"robot": 2, "split": True}), (2, [1])):
+        listener.on_message_data(client, channel, json.dumps(message).encode())
+    got = [view.groups.get_nowait() for _ in range(view.groups.qsize())]
+    assert got == [
+        ("viewer 1", "join", [3.0, 4.0]),
+        ("viewer 1", "leave", (7, False)),
+        ("viewer 1", "leave", (2, True)),
+    ]
+    assert "unreadable request on /robots/leave" in view.refused.get_nowait()[1]
+    for bad in ({"robot": "7"}, {"robot": True}, {"robot": 1, "split": 1}, {}):
+        with pytest.raises(ValueError):
+            leave_of(bad)
