@@ -41,10 +41,12 @@ class Checkpoint:
     targets: list
     cut_short: bool
     seconds: float
+    present: np.ndarray | None = None  # the robots in the group (None: all; §VII)
 
     def state(self) -> WorldState:
-        """The model's state at this tick: what the log's world held when it published it."""
-        return WorldState(self.tick, self.positions, self.heading, self.target)
+        """The model's state at this tick: what the log's world held when it published it (its
+        joins and leaves of that tick applied)."""
+        return WorldState(self.tick, self.positions, self.heading, self.target, self.present)
 
 
 def _live(changes: list[pb.TargetChange]) -> dict[int, np.ndarray]:
@@ -113,6 +115,7 @@ def checkpoint(path: str | Path) -> Checkpoint:
         later,
         log.cut_short,
         time.perf_counter() - started,
+        world.present(last),
     )
 
 

@@ -20,8 +20,9 @@ def resumed_scenario(ck: Checkpoint) -> Scenario:
     """The scenario a resumed world runs: the log's, with the live targets after the resumed tick
     scheduled at their ticks (so the continued run applies them as the original did)."""
     scenario = scenario_of(ck.path, ck.scenario, ck.targets)
-    if ck.positions.shape != (scenario.robots, scenario.dim):
+    if ck.positions.ndim != 2 or ck.positions.shape[1] != scenario.dim or len(ck.positions) < scenario.robots:
         raise LogError(f"{ck.path}: its last state has positions of shape {ck.positions.shape}, not its scenario's")
+    # (more rows than the scenario's robots: the newcomers that joined, §VII)
     return scenario
 
 

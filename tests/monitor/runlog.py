@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 
 from tether import law
-from tether.model import initial, observation, retarget, setup, transition
+from tether.model import fit, initial, observation, regroup, retarget, setup, transition
 from tether.monitor.live.handler import Monitor
 from tether.monitor.log.recorder import Recorder
 from tether.monitor.log.runinfo import SUMMARY, metadata
 from tether.monitor.log.scene import Scene
-from tether.wire import RunInfo, State, Status, TargetChange, encode_command, encode_readings, keys
+from tether.wire import GroupChange, RunInfo, State, Status, TargetChange, encode_command, encode_readings, keys
 
 RUN = "unit"
 
@@ -38,23 +38,39 @@ def run(scenario, ticks: int, live: dict | None = None, start=None, seed: int | 
     applied at its start; `start`: the state to begin from (a resumed run)."""
     world = setup(scenario, seed)
     state = initial(scenario, world) if start is None else start
+    world = fit(world, len(state.positions))  # (a resumed run's newcomers)
     n, live = scenario.robots, live or {}
     rids = [keys.rid(i, n) for i in range(n)]
     messages, states = [(state.tick, keys.status(RUN), Status("running", state.tick, ticks, n).encode())], {}
     while True:
+        if state.tick in scenario.request_ticks and state.tick > (-1 if start is None else start.tick):
+            joins, leaves, split = scenario.requests(state.tick)  # the scenario's joins and leaves (§VII)
+            world, state, decided = regroup(world, state, joins, leaves, split, "scenario")
+            members = len(state.positions) if state.present is None else int(state.present.sum())
+            for d in decided:
+                at = np.zeros(0) if d.position is None else d.position
+                change = GroupChange(
+                    d.tick, d.kind, d.applied, d.robot, at, d.reason, d.detail, d.source, len(state.positions), members
+                )
+                messages.append((state.tick, keys.regrouped(RUN), change.encode()))
+        rids += [keys.rid(i, n) for i in range(len(rids), len(state.positions))]
         if state.tick in live:
             state = retarget(world, state, np.asarray(live[state.tick], dtype=float))
             change = TargetChange(state.tick, state.target, True, "", "unit viewer")
             messages.append((state.tick, keys.retargeted(RUN), change.encode()))
         states[state.tick] = state
         leader = -1 if world.leader is None else world.leader
-        payload = State(state.tick, state.positions, leader, target=state.target, heading=state.heading).encode()
+        payload = State(
+            state.tick, state.positions, leader, target=state.target, heading=state.heading, present=state.present
+        ).encode()
         messages.append((state.tick, keys.state(RUN), payload))
         if state.tick >= ticks:
             break
         readings = observation(world, state).readings
         steps = law.steer(world.params, readings).steps
         for robot, payload in enumerate(encode_readings(state.tick, readings)):
+            if state.present is not None and not state.present[robot]:
+                continue  # a robot that left gets no reading, and sends no command
             messages.append((state.tick, keys.reading(RUN, rids[robot]), payload))
             messages.append((state.tick, keys.command(RUN, rids[robot]), encode_command(state.tick, steps[robot], "a")))
         state = transition(world, state, steps)

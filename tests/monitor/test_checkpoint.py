@@ -140,3 +140,26 @@ def test_a_scenario_given_again_must_be_the_log_s(tmp_path, scenario, whole):
     assert "it is scenario 'deadlock', the log's is 'paper'" in disagreement(resolve("deadlock"), logged, ticks=False)
     other = overridden(ck, targets=[[61, (LEADER + 1).tolist()]])
     assert "target at tick 61" in disagreement(other, logged, ticks=False)
+
+
+@pytest.mark.parametrize("tick", [10, 45, 100])
+def test_a_run_resumed_across_joins_and_leaves_goes_on_as_if_uninterrupted(tmp_path, tick):
+    """examples/scenarios/open-group.toml (§VII): a log cut before the state of tick + 1 resumes at
+    tick with the group of that tick (newcomers' rows, who left) and its joins and leaves applied;
+    the continued run, with the scenario's later joins and leaves, is the uninterrupted one."""
+    from pathlib import Path
+
+    scenario = resolve(str(Path(__file__).resolve().parents[2] / "examples" / "scenarios" / "open-group.toml"))
+    ticks = scenario.ticks
+    messages, states = run(scenario, ticks)
+    path = tmp_path / "crashed.mcap"
+    write(path, info_of(scenario, ticks), before(messages, tick + 1), closed=False)
+    ck = checkpoint(path)
+    start = ck.state()
+    assert same_state(start, states[tick])
+    assert (start.present is None) == (states[tick].present is None)
+    assert start.present is None or start.present.tobytes() == states[tick].present.tobytes()
+    _, again = run(resumed_scenario(ck), ticks, start=start)
+    for t in range(tick, ticks + 1):
+        assert same_state(again[t], states[t]), t
+    assert len(again[ticks].positions) == 11 and not again[ticks].present[7]
