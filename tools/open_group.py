@@ -3,9 +3,9 @@
 any problems [...] as long as they do not break the overall connectivity".
 
 For each bound mode, dimension and seed, a plan of joins and leaves is drawn as the run goes: at
-every REQUEST_EVERY ticks, JOINS newcomers each within 0.9 d_m of a random present robot, and
-LEAVES robots that are neither the leader nor a cut vertex of the present link graph
-(tether.model.group.cut_vertices). The plan is written into the scenario ([[join]], [[leave]])
+every REQUEST_EVERY ticks, newcomers each 0.3-0.9 d_m from a random robot that stays, and
+robots that are neither the leader nor a cut vertex of the present link graph
+(tether.model.group.cut_vertices), as many as SHARES says. The plan is written into the scenario ([[join]], [[leave]])
 and the whole run is then `tether sim`'s own (tether.sim.simulate), whose decisions, links,
 components and breaks are what this reports: a break is a link between two robots that both stay.
 
@@ -15,7 +15,7 @@ Writes docs/results/open-group.json, the tables between the open-group markers o
 docs/results.md and docs/figures/open-group.png (robots and links over time, one travel seed).
 
     .venv/bin/python tools/open_group.py [--seeds 0-4] [--ticks 400] [--travel-seeds 0-9]
-        [--travel-ticks 1500] [--jobs 2]"""
+        [--travel-ticks 1500] [--jobs 2] [--from-json]   (about 3 minutes on 2 cores)"""
 
 from __future__ import annotations
 
@@ -34,7 +34,9 @@ RESULTS, DOC, FIGURE = (
     ROOT / "docs" / "figures" / "open-group.png",
 )
 BEGIN, END = "<!-- open-group:begin -->", "<!-- open-group:end -->"
-REQUEST_EVERY, JOINS, LEAVES = 50, 2, 2
+REQUEST_EVERY = 50
+SHARES = ((3, 1), (1, 3))
+"""(joins, leaves) at each request tick: the first half of a run grows the group, the second shrinks it."""
 SCENARIOS = {2: "paper", 3: "paper-3d"}
 
 
@@ -51,15 +53,16 @@ def plan(scenario, ticks: int, rng: np.random.Generator) -> dict:
     joins, leaves = [], []
     for tick in range(ticks):
         if tick and tick % REQUEST_EVERY == 0:
+            joining, leaving = SHARES[2 * tick >= ticks]
             present = np.ones(len(state.positions), bool) if state.present is None else state.present
             members = np.flatnonzero(present)
             pairs = present_links(state.positions, present, params.d_max)
             cuts = set(cut_vertices(len(state.positions), pairs, members).tolist())
             free = [int(r) for r in members if r not in cuts and r != world.leader]
-            gone = sorted(rng.choice(free, size=min(LEAVES, len(free)), replace=False).tolist()) if free else []
-            points = []
-            for _ in range(JOINS):
-                anchor = state.positions[rng.choice(members)]
+            gone = sorted(rng.choice(free, size=min(leaving, len(free)), replace=False).tolist()) if free else []
+            points, staying = [], [r for r in members if r not in gone]  # (leaves apply first)
+            for _ in range(joining):
+                anchor = state.positions[rng.choice(staying)]
                 direction = rng.normal(size=scenario.dim)
                 points.append(anchor + direction / np.linalg.norm(direction) * rng.uniform(0.3, 0.9) * params.d_m)
             if gone:
@@ -143,14 +146,14 @@ def table(rows: list[dict]) -> str:
         out += [
             "",
             "| seed | joins | leaves | refused | disconnected ticks | breaks | leader path | free path | ratio "
-            "| leader path without joins and leaves |",
+            "| without joins and leaves: leader path, breaks |",
             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
         for r in sorted(travel, key=lambda r: r["seed"]):
             out.append(
                 f"| {r['seed']} | {r['joins']} | {r['leaves']} | {len(r['refused'])} | {r['disconnected_ticks']} | "
                 f"{r['link_breaks']} | {r['leader_path']} | {r['free_path']} | {r['path_ratio']} | "
-                f"{r['closed_leader_path']} |"
+                f"{r['closed_leader_path']}, {r['closed_breaks']} |"
             )
     return "\n".join(out)
 
@@ -189,7 +192,11 @@ def main() -> None:
     parser.add_argument("--travel-seeds", default="0-9")
     parser.add_argument("--travel-ticks", type=int, default=1500)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--from-json", action="store_true", help="Only write the tables again from the JSON.")
     args = parser.parse_args()
+    if args.from_json:
+        write(table(json.loads(RESULTS.read_text())))
+        return
     jobs = [
         ("claim", dim, bound, seed, args.ticks, None)
         for bound in args.bounds.split(",")
@@ -204,7 +211,11 @@ def main() -> None:
     travel = [r for r in rows if r["kind"] == "travel"]
     if travel:
         figure(min(travel, key=lambda r: r["seed"]))
-    text = table(rows)
+    write(table(rows))
+
+
+def write(text: str) -> None:
+    """The tables between the markers of docs/results.md, and on stdout."""
     doc = DOC.read_text()
     if BEGIN in doc and END in doc:
         head, rest = doc.split(BEGIN)
