@@ -300,7 +300,7 @@ class Monitor:
         out += [self._entry(state), self._entry(link)]
         if self.sampled(state.tick):  # a break gets its highlight below, not a full frame: at 10,000
             # robots nearly every tick has one, and a frame is megabytes
-            out.append(self._entry(_frame(state, c.pairs)))
+            out.append(self._entry(_frame(state, c.pairs, self.info.robots)))
         if len(c.broken):
             out.append(self._entry(r.Broken(state.tick, state.positions, c.broken)))
         return out + self._events(self.events.state(state.tick, c.broken, c.components, state.held, rejected))
@@ -439,12 +439,14 @@ class Monitor:
         }
 
 
-def _frame(state: State, pairs: np.ndarray) -> r.Frame:
-    """The scene of a state: the robots in the group (§VII), their links, the leader."""
+def _frame(state: State, pairs: np.ndarray, robots: int) -> r.Frame:
+    """The scene of a state: the robots in the group (§VII), their links, the leader (`robots`:
+    the run's first count, which names the robots)."""
     if state.present is None:
         return r.Frame(state.tick, state.positions, state.leader, pairs)
     kept = np.flatnonzero(state.present)
     index = np.full(len(state.positions), -1, dtype=np.int64)
     index[kept] = np.arange(len(kept))
     leader = int(index[state.leader]) if state.leader >= 0 else -1
-    return r.Frame(state.tick, state.positions[kept], leader, index[pairs].reshape(-1, 2))
+    rid = keys.rid(state.leader, robots) if state.leader >= 0 else ""
+    return r.Frame(state.tick, state.positions[kept], leader, index[pairs].reshape(-1, 2), rid)

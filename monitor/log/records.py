@@ -44,6 +44,7 @@ class Frame:
     positions: np.ndarray
     leader: int
     pairs: np.ndarray
+    rid: str = ""  # the leader's id, when rows are not robot indices (robots left the group, §VII)
 
 
 @dataclass(frozen=True, eq=False)

@@ -162,13 +162,14 @@ class Scene:
         entities = [_entity(ns, "robots", metadata=meta, tiled=[self._robot(followers), line])]
         if f.leader >= 0:
             x, y, z = xyz[f.leader].tolist()
+            rid = f.rid or self.rids[f.leader]
             entities.append(
                 _entity(
                     ns,
                     "leader",
-                    metadata={"rid": self.rids[f.leader]},
+                    metadata={"rid": rid},
                     spheres=[_ball((x, y, z), 1.6 * d, LEADER)],
-                    texts=[_text((x, y, z + 1.5 * d), f"leader {self.rids[f.leader]}", 1.2)],
+                    texts=[_text((x, y, z + 1.5 * d), f"leader {rid}", 1.2)],
                 )
             )
         if self.ranges:

@@ -138,3 +138,31 @@ def test_a_late_monitor_says_from_which_tick_it_recorded(strict):
     }
     assert summary["links_initial"] == links[12] != links[0]
     assert summary["audited"] == strict.robots * (TICKS - 12)
+
+
+def test_the_monitor_follows_robots_that_join_and_leave():
+    """examples/scenarios/open-group.toml's traffic (§VII): the monitor grows its routes for the
+    newcomers, audits every step (each tick settles without waiting for robots that left or were
+    not there yet), checks connectivity over present robots, draws only them with the leader's own
+    id, and counts joins, leaves and refusals by reason."""
+    from pathlib import Path
+
+    import runlog
+
+    scenario = resolve(str(Path(__file__).resolve().parents[2] / "examples" / "scenarios" / "open-group.toml"))
+    messages, states = runlog.run(scenario, scenario.ticks)
+    monitor = Monitor(runlog.info_of(scenario, scenario.ticks))
+    entries = feed(monitor, [(key, payload) for _, key, payload in messages])
+    summary = monitor.summary("x.mcap")
+    assert (summary["robots_start"], summary["robots_end"], summary["joins"], summary["leaves"]) == (8, 10, 3, 1)
+    assert summary["refusals"] == {"departed": 1, "leader": 1, "out_of_range": 1, "unknown_robot": 1}
+    assert summary["rejected_messages"] == 0 and summary["violations"] == 0 and summary["unaudited"] == 0
+    assert summary["audited"] == sum(
+        int(s.present.sum()) if s.present is not None else len(s.positions) for t, s in states.items() if t < 120
+    )
+    assert summary["disconnected_ticks"] == 0 and summary["link_breaks"] == 0
+    frames = {f.tick: f for f in of(entries, r.Frame)}
+    assert len(frames[0].positions) == 8 and len(frames[40].positions) == 9 and len(frames[120].positions) == 10
+    assert frames[120].rid == "r000" and frames[120].leader == 0
+    events = [e.message for e in of(entries, r.Event)]
+    assert any("tick 40: robot r007 left the group (9 robots; asked by scenario)" in e for e in events), events
