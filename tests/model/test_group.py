@@ -179,3 +179,9 @@ def test_scenario_join_leave_fields_checked():
         assert exc.value.field == field
     again = from_dict(from_dict(SCENARIO).to_dict())
     assert again.requests(20) == ([], [3, 1], (False, False)) and len(again.joins) == 1
+
+
+def test_one_split_flag_per_leave():
+    group = g.Group(np.array([[0.0, 0.0], [0.8, 0.0]]), np.array([True, True]))
+    with pytest.raises(ValueError, match="split flags"):
+        g.regroup(group, 0, leaves=[1], split=(), d_max=D_MAX, d_m=D_M)

@@ -247,6 +247,8 @@ def regroup(
     positions, present = group.positions, group.present.copy()
     decisions: list[Decision] = []
     splits = split if isinstance(split, tuple) else (split,) * len(leaves)
+    if len(splits) != len(leaves):
+        raise ValueError(f"{len(splits)} split flags for {len(leaves)} leaves")
     for robot, force in zip(leaves, splits):
         current = Group(positions, present, group.leader)
         try:
