@@ -100,3 +100,47 @@ def test_keys_separate_roles_and_parse_back():
 def test_names_are_single_chunks(bad):
     with pytest.raises(ValueError):
         keys.check_name(bad)
+
+
+def test_the_open_group_s_messages_round_trip_and_bad_ones_are_rejected():
+    """§VII: a state's departed robots, an info's robots that ever were, a request and a decision."""
+    from tether.wire import GroupChange, GroupRequest
+
+    present = np.array([True, False, True, True])
+    back = State.decode(State(7, np.zeros((4, 2)), 0, present=present).encode())
+    assert back.present.tolist() == present.tolist()
+    assert State.decode(State(7, np.zeros((4, 2)), 0).encode()).present is None
+    with pytest.raises(WireError, match="departed"):
+        State.decode(pack("state", {**_state_fields(), "departed": np.array([9], "<i8").tobytes()}))
+    info = RunInfo("r", 3, 2, 10, 1, {"d_max": 13.0}, {"name": "x"}, total=5, departed=(1, 4))
+    assert RunInfo.decode(info.encode()) == info and info.known == 5
+    with pytest.raises(WireError, match="total"):
+        RunInfo.decode(RunInfo("r", 3, 2, 10, 1, {"d_max": 13.0}, {}, total=5, departed=(5,)).encode())
+    join = GroupRequest("join", np.array([1.0, 2.0]), source="cli")
+    got = GroupRequest.decode(join.encode())
+    assert (got.kind, got.position.tolist(), got.source) == ("join", [1.0, 2.0], "cli")
+    leave = GroupRequest.decode(GroupRequest("leave", robot=3, split=True).encode())
+    assert (leave.kind, leave.robot, leave.split) == ("leave", 3, True)
+    with pytest.raises(WireError):
+        GroupRequest.decode(pack("group_request", {"request": "stay", "position": b"", "robot": 1, "split": False}))
+    change = GroupChange(5, "leave", False, 99, np.zeros(0), "unknown_robot", "no robot 99", "cli", 10, 9)
+    again = GroupChange.decode(change.encode())
+    assert (again.tick, again.robot, again.reason, again.members) == (5, 99, "unknown_robot", 9)
+    with pytest.raises(WireError):  # an applied decision names a robot of the run
+        GroupChange.decode(GroupChange(5, "join", True, 10, np.zeros(2), "", "", "", 10, 10).encode())
+    assert keys.parse(keys.request("r", "cli")).kind == keys.REQUEST
+    assert keys.parse(keys.regrouped("r")).kind == keys.REGROUP
+
+
+def _state_fields() -> dict:
+    return {
+        "tick": 1,
+        "dim": 2,
+        "positions": np.zeros((2, 2)).tobytes(),
+        "leader": -1,
+        "held": b"",
+        "held_steps": 0,
+        "rejected": 0,
+        "target": b"",
+        "heading": b"",
+    }
