@@ -164,6 +164,11 @@ def check(
             f"ok: {s.name}: {s.dim}D, {s.robots} robots, {s.initial_links} links at tick 0 (connected), "
             f"{s.ticks} ticks, seed {s.seed}, bound {s.params.bound}, cost {s.params.cost}, noise {s.noise}, "
             f"{leader}"
+            + (  # an open group (§VII): judged at their ticks, not here
+                f", {sum(len(p) for _, p in s.joins)} joins and {sum(len(r) for _, r, _ in s.leaves)} leaves scheduled"
+                if s.joins or s.leaves
+                else ""
+            )
         )
 
 
