@@ -15,7 +15,8 @@ Writes docs/results/open-group.json, the tables between the open-group markers o
 docs/results.md and docs/figures/open-group.png (robots and links over time, one travel seed).
 
     .venv/bin/python tools/open_group.py [--seeds 0-4] [--ticks 400] [--travel-seeds 0-9]
-        [--travel-ticks 1500] [--jobs 2] [--from-json]   (about 3 minutes on 2 cores)"""
+        [--travel-ticks 1500] [--jobs 2] [--from-json]   (about 3 minutes on 2 cores)
+    .venv/bin/python tools/open_group.py --scale        (the world's judging at 10,000 robots)"""
 
 from __future__ import annotations
 
@@ -116,6 +117,34 @@ def one(job: tuple) -> dict:
     return row
 
 
+def scale(robots: int = 10_000, joins: int = 100, leaves: int = 10) -> dict:
+    """Seconds the world's judging takes at scale (tether.model.regroup, in process): `joins`
+    newcomers in one tick in a group of `robots` (the `large` scenario), then `leaves` leaves."""
+    from tether.model import initial, regroup, setup
+    from tether.scenario import resolve
+
+    scenario = resolve("large", robots=robots)
+    world = setup(scenario)
+    state = initial(scenario, world)
+    rng = np.random.default_rng(22)
+    anchors = state.positions[rng.choice(robots, joins)]
+    directions = rng.normal(size=anchors.shape)
+    points = anchors + 0.5 * world.params.d_m * directions / np.linalg.norm(directions, axis=1)[:, None]
+    started = time.perf_counter()
+    world, state, joined = regroup(world, state, list(points), ())
+    middle = time.perf_counter()
+    _, _, left = regroup(world, state, (), [int(r) for r in rng.choice(robots, leaves, replace=False)])
+    ended = time.perf_counter()
+    return {
+        "robots": robots,
+        "joins": sum(d.applied for d in joined),
+        "join_seconds": round(middle - started, 3),
+        "leaves": sum(d.applied for d in left),
+        "refused_leaves": sorted(d.reason for d in left if not d.applied),
+        "leave_seconds": round(ended - middle, 3),
+    }
+
+
 def seeds(text: str) -> list[int]:
     lo, _, hi = text.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))
@@ -193,7 +222,11 @@ def main() -> None:
     parser.add_argument("--travel-ticks", type=int, default=1500)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--from-json", action="store_true", help="Only write the tables again from the JSON.")
+    parser.add_argument("--scale", action="store_true", help="Only time 100 joins and 10 leaves at 10,000 robots.")
     args = parser.parse_args()
+    if args.scale:
+        print(json.dumps(scale()))
+        return
     if args.from_json:
         write(table(json.loads(RESULTS.read_text())))
         return
