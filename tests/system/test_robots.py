@@ -15,6 +15,8 @@ from conftest import logged as start
 from tether import bus
 from tether.launch import free_port
 from tether.model.group import cut_vertices, present_links
+from tether.scenario import resolve
+from tether.sim import simulate
 from tether.wire import State, keys
 
 pytestmark = pytest.mark.process
@@ -114,3 +116,59 @@ def test_robots_join_and_leave_live_from_the_command_line_while_an_agent_is_adop
     stats = {s.agent: list(s.robots) for s in messages(out, "/agents/stats")}
     assert set(stats) == {"a1"} and "r011" in stats["a1"]  # the adopter steers the killed agent's and the newcomers
     assert processes_of(run) == []
+
+
+def test_a_world_killed_between_joins_and_leaves_resumes_as_the_library_run(tmp_path):
+    """examples/scenarios/open-group.toml's world killed with SIGKILL after its first joins and
+    resumed from its monitor's log (`tether world --resume`): the newcomers' rows, their keys and
+    claims come back, the later leave and join apply at their ticks, and every state of both logs
+    is `tether sim`'s, bit for bit."""
+    scenario = EXAMPLES / "open-group.toml"
+    reference = simulate(resolve(str(scenario)), keep_positions=True).positions
+    run, first, second = "resume-open", tmp_path / "first.mcap", tmp_path / "second.mcap"
+
+    def crew(folder: str, world_at: str, out, *world_args, rate=()):
+        (tmp_path / folder).mkdir()
+        world = start(
+            tmp_path / folder / "world.log",
+            "world",
+            *world_args,
+            *rate,
+            "--listen",
+            world_at,
+            "--monitors",
+            1,
+            "--progress",
+            stdout=subprocess.PIPE,
+        )
+        common = ["--run", run, "--listen", "tcp/127.0.0.1:0", "--connect", world_at, "--orphan-timeout", 1]
+        monitor = start(tmp_path / folder / "monitor.log", "monitor", *common, "--out", out)
+        agent = start(tmp_path / folder / "agent.log", "agent", *common)  # every robot, newcomers too
+        return world, monitor, agent
+
+    world, monitor, agent = crew(
+        "a", f"tcp/127.0.0.1:{free_port()}", first, scenario, "--run", run, rate=("--rate", 10)
+    )
+    try:
+        killed = at_tick(world, 20)
+        world.send_signal(signal.SIGKILL)
+        assert world.wait(10) == -signal.SIGKILL and monitor.wait(30) == 3 and agent.wait(30) == 0
+    finally:
+        reap(world, monitor, agent)
+    assert killed < 40, "the leave of tick 40 came before the kill"
+    world, monitor, agent = crew("b", f"tcp/127.0.0.1:{free_port()}", second, "--resume", first)
+    try:
+        for _ in world.stdout:
+            pass
+        assert world.wait(120) == 0 and monitor.wait(60) == 0 and agent.wait(30) == 0
+    finally:
+        reap(world, monitor, agent)
+    a, b = messages(first, "/world/state"), messages(second, "/world/state")
+    assert a[-1].tick >= 10 and b[0].tick == a[-1].tick and b[-1].tick == 120
+    for s in a + b:
+        logged = np.reshape(s.positions, (-1, s.dim)).copy()
+        logged[list(s.departed)] = np.nan
+        np.testing.assert_array_equal(logged, reference[s.tick][: len(logged)])
+    changes = [(g.tick, g.request, g.applied) for g in messages(second, "/world/group")]
+    assert (40, "leave", True) in changes and (60, "join", True) in changes
+    assert len(b[-1].positions) // 2 == 11 and list(b[-1].departed) == [7]
