@@ -10,7 +10,7 @@ import typer
 
 import tether.blas  # noqa: F401 (first: it sets OpenBLAS's threads before numpy loads)
 from tether import __version__
-from tether.cli import inspect, laws, nodes, runs
+from tether.cli import inspect, laws, nodes, robots, runs
 
 app = typer.Typer(
     add_completion=False,
@@ -38,3 +38,4 @@ app.command()(runs.scenarios)
 app.command("check-law")(laws.check_law)
 app.command()(laws.laws)
 app.command()(laws.sweep)
+app.add_typer(robots.app, name="robots")

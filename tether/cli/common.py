@@ -217,6 +217,9 @@ def summary_text(result: dict, extra: tuple[str, ...] = ()) -> str:
     law = result.get("law") or {}
     named = [("law", f"{law['name']} {law['version']} {law['params'] or ''}".rstrip())] if law else []
     rows = named + [(k, result[k]) for k in travel if k in result] + [("reached", r) for r in reached]
+    if result.get("joins") or result.get("leaves") or result.get("refusals"):  # an open group (§VII)
+        rows += [(k, result[k]) for k in ("robots_start", "robots_end", "joins", "leaves")]
+        rows.append(("refusals", ", ".join(f"{k} {v}" for k, v in result["refusals"].items()) or 0))
     rows += [(k, result[k]) for k in rest if k in result and (k != "law_faults" or result[k])]
     said = [f"  NOT REPRODUCIBLE: {result['not_reproducible']}"] if result.get("not_reproducible") else []
     return "\n".join([*(f"  {k:<25} {v}" for k, v in rows), *said])

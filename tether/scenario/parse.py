@@ -14,7 +14,21 @@ from tether.scenario import checks
 from tether.scenario.generators import lattice, scatter
 from tether.scenario.model import DEFAULT_TICKS, Scenario
 
-TOP = ("name", "dim", "ticks", "seed", "body_frames", "noise", "params", "positions", "generator", "leader", "law")
+TOP = (
+    "name",
+    "dim",
+    "ticks",
+    "seed",
+    "body_frames",
+    "noise",
+    "params",
+    "positions",
+    "generator",
+    "leader",
+    "join",
+    "leave",
+    "law",
+)
 LAW = ("name", "params")
 LEADER = ("index", "heading", "turns", "arena", "target", "reach", "targets")
 GENERATORS = {
@@ -119,6 +133,8 @@ def _build(data) -> Scenario:
         body_frames=top.get("body_frames", "random"),
         noise=top.get("noise", "uniform"),
         law=law_of(top.get("law")),
+        joins=top.get("join", ()),
+        leaves=top.get("leave", ()),
     )
 
 
