@@ -18,12 +18,15 @@ from tether.model import WorldState, initial, observation, retarget, setup, tran
 from tether.model.course import check_target
 from tether.profile import Stages
 from tether.warm import warm
-from tether.wire import Rejections, RunInfo, State, Status, Target, TargetChange, encode_readings, keys
+from tether.wire import Recorded, Rejections, RunInfo, State, Status, Target, TargetChange, encode_readings, keys
+from tether.wire.codec import Rejection
 from tether.world.referee import Claims, Collector
 
 log = logging.getLogger("tether.world")
 OWNER_WAIT = 1.0  # seconds a world waits for another world of its run to answer before it serves it
 SERVICE_EVERY = 5e-3  # seconds between looks at queries and claims while a tick waits for its commands
+LAG = 8  # ticks a monitor the world waits for may be behind: tick k starts once it has recorded k - LAG
+LAG_WARN_EVERY = 10.0  # seconds between warnings while the world waits for a monitor
 
 
 @dataclass(frozen=True)
@@ -34,6 +37,7 @@ class Timing:
     linger: float = 0.3  # seconds to keep the session open after the last message
     drain_timeout: float = 600.0  # seconds to wait for the monitors to take in the whole run
     rate: float | None = None  # ticks per second at most (None: as fast as the commands come)
+    lag: int = LAG  # with monitors: tick k starts once every monitor that records has recorded k - lag
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,6 +82,8 @@ class World:
         self.claims = Claims(run, n)
         self.rejections = Rejections(log)
         self.monitors: set[str] = set()
+        self.recorded: dict[str, int] = {}  # the last tick each live monitor said it recorded
+        self.lag_max = 0  # the most ticks a monitor the world waits for was behind a tick's start
         self.held_steps = 0
         self.stages = Stages()
         self.routes = {keys.command(run, rid): i for i, rid in enumerate(self.rids)}
@@ -94,6 +100,7 @@ class World:
         )
         self.queries = session.declare_queryable(keys.info(run), zenoh.handlers.FifoChannel(1024))
         self.targets = bus.subscriber(session, keys.targets(run), capacity=1024)
+        self.recorded_sub = bus.subscriber(session, keys.recordeds(run), capacity=1024)
         self.target_pub = bus.publisher(session, keys.retargeted(run))
         self.token = session.liveliness().declare_token(keys.world_alive(run))
 
@@ -135,8 +142,42 @@ class World:
             key = keys.parse(str(sample.key_expr))
             if key is not None and key.kind == keys.MONITOR:
                 (self.monitors.add if sample.kind == zenoh.SampleKind.PUT else self.monitors.discard)(key.name)
+                if sample.kind != zenoh.SampleKind.PUT:
+                    self.recorded.pop(key.name, None)
+            busy = True
+        for sample in bus.drain(self.recorded_sub):
+            self.on_recorded(str(sample.key_expr), sample.payload.to_bytes())
             busy = True
         return busy
+
+    def on_recorded(self, key_expr: str, payload: bytes) -> None:
+        key = keys.parse(key_expr)
+        try:
+            if key is None or key.kind != keys.RECORDED:
+                raise WireError(Rejection.UNKNOWN_KEY, "not a monitor's recorded key", key_expr)
+            tick = Recorded.decode(payload).tick
+        except WireError as exc:
+            self.rejections.add(WireError(exc.reason, exc.detail, key_expr))
+            return
+        if key.name in self.monitors:  # (a monitor's last word may come after its token has gone)
+            self.recorded[key.name] = max(tick, self.recorded.get(key.name, tick))
+
+    def keep_up(self, tick: int) -> None:
+        """With --monitors, start `tick` only once every live monitor that records has recorded
+        tick − lag: a monitor slower than the world holds the run back by `lag` ticks at most, so
+        what waits in its queues stays bounded (docs/protocol.md, "Tick semantics"). A monitor
+        counts from the first tick it says it recorded; one that leaves is no longer waited for."""
+        if not self.timing.monitors:
+            return
+        self.service()
+        idle, warned = bus.Idle(high=1e-3), time.monotonic()
+        while behind := {m: t for m, t in self.recorded.items() if t < tick - self.timing.lag}:
+            if time.monotonic() - warned > LAG_WARN_EVERY:
+                log.warning("tick %d waits for monitors %s (recorded ticks %s)", tick, sorted(behind), behind)
+                warned = time.monotonic()
+            idle.busy() if self.service() else idle.wait()
+        if self.recorded:
+            self.lag_max = max(self.lag_max, tick - min(self.recorded.values()))
 
     def claim(self, sample, collector: Collector | None) -> None:
         robot = self.claims.update(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
@@ -153,7 +194,7 @@ class World:
             dict(self.rejections.counts),
             reason,
             seconds,
-            self.stages.report(),
+            {**self.stages.report(), "monitor_lag_max": self.lag_max},
         )
         self.status_pub.put(status.encode())
         return status
@@ -318,6 +359,8 @@ def main(
                     world.publish(state, held)
                 if state.tick >= ticks:
                     break
+                with world.stages.stage("monitors"):
+                    world.keep_up(state.tick)
                 state, held = world.step(state)
                 if on_progress is not None and time.perf_counter() - shown > 0.5:
                     shown = time.perf_counter()

@@ -25,6 +25,7 @@ from tether.wire import (
     AgentStats,
     CommandsIn,
     ReadingsIn,
+    Recorded,
     Rejection,
     Rejections,
     RunInfo,
@@ -189,6 +190,9 @@ class Monitor:
                     raise WireError(Rejection.SCHEMA, f"stats of agent {stats.agent!r} on the key of {parsed.name!r}")
                 self.agents[stats.agent] = stats
                 return [self._entry(stats), *self._events(self.events.stats(stats))]
+            if parsed.kind == keys.RECORDED:  # a monitor's word to the world: checked, not logged
+                Recorded.decode(payload)
+                return []
             if parsed.kind == keys.RETARGET:
                 change = TargetChange.decode(payload)
                 self.targets.append(change)

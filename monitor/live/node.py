@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -24,12 +25,13 @@ from tether.monitor.log.recorder import Recorder
 from tether.monitor.log.runinfo import SUMMARY, metadata
 from tether.monitor.log.scene import Scene
 from tether.warm import warm
-from tether.wire import Target, keys
+from tether.wire import Recorded, Target, keys
 
 log = logging.getLogger("tether.monitor")
 BACKLOG_TICKS = 1024
 WAKE = 2e-3  # seconds the loop sleeps at most with nothing arriving
 FLUSH_EVERY = 0.5  # seconds between chunks written to disk: what a SIGKILL can lose
+THROTTLE = "TETHER_MONITOR_THROTTLE"  # (tests) seconds this monitor sleeps per tick it records: a slow monitor
 
 
 def backlog(robots: int, ticks: int = BACKLOG_TICKS) -> int:
@@ -114,6 +116,8 @@ def main(
         claims = session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True)
         forward = bus.publisher(session, keys.target(run, me)) if view is not None else None
         token = session.liveliness().declare_token(keys.monitor(run, me))
+        said = bus.publisher(session, keys.recorded(run, me))  # the last tick recorded, for the world's lag
+        throttle, told, backlog_max = float(os.environ.get(THROTTLE) or 0.0), -1, 0
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         bus.settle()
         until, cpu_from, cpu_to, opened = None, None, None, False
@@ -136,6 +140,12 @@ def main(
                     for source, why in view.refusals():
                         entries += monitor.on_refused(source, why)
                 recorder.write(entries)
+                backlog_max = max(backlog_max, len(traffic.items))
+                if monitor.last_tick > told:
+                    if throttle:
+                        time.sleep(throttle * (monitor.last_tick - told if told >= 0 else 1))
+                    told = monitor.last_tick
+                    said.put(Recorded(told).encode())
                 if monitor.final is not None and until is None:
                     until = time.monotonic() + grace
                     cpu_to = time.process_time()  # the run's cost ends with its final status, not with the
@@ -162,6 +172,7 @@ def main(
                 result["segment"] = {**segment, "gap": segments.gap(segment, monitor.first_tick)}
             now = time.process_time()
             result["profile"]["monitor"]["cpu_seconds"] = round((cpu_to or now) - (cpu_from or now), 6)
+            result["profile"]["monitor"]["backlog_max"] = backlog_max  # the most samples waiting in its queue
             recorder.metadata(SUMMARY, result)
             recorder.close()
             if view is not None:

@@ -100,3 +100,20 @@ def test_keys_separate_roles_and_parse_back():
 def test_names_are_single_chunks(bad):
     with pytest.raises(ValueError):
         keys.check_name(bad)
+
+
+def test_a_monitors_recorded_tick_round_trips_and_is_checked():
+    from tether.wire import Recorded
+
+    assert Recorded.decode(Recorded(17).encode()) == Recorded(17)
+    key = keys.parse(keys.recorded("r", "m1"))
+    assert key is not None and (key.kind, key.name) == (keys.RECORDED, "m1")
+    for bad, reason in [
+        (pack("recorded", {"tick": -1}), Rejection.SCHEMA),
+        (pack("recorded", {"tick": True}), Rejection.SCHEMA),
+        (pack("status", {"tick": 1}), Rejection.SCHEMA),
+        (b"\xc1", Rejection.UNDECODABLE),
+    ]:
+        with pytest.raises(WireError) as exc:
+            Recorded.decode(bad)
+        assert exc.value.reason == reason

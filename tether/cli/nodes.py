@@ -64,7 +64,12 @@ def world(
     zenoh_config_file: Path | None = ZCONF,
     deadline: float = DEADLINE,
     start_timeout: float = typer.Option(30.0, "--start-timeout", help="Seconds to wait for every robot's controller."),
-    monitors: int = typer.Option(0, "--monitors", help="Monitors to wait for before tick 0."),
+    monitors: int = typer.Option(
+        0, "--monitors", help="Monitors to wait for before tick 0, and then to keep within --monitor-lag ticks of."
+    ),
+    monitor_lag: int = typer.Option(
+        8, "--monitor-lag", help="With --monitors: tick k starts once every monitor has recorded tick k - LAG."
+    ),
     rate: float | None = typer.Option(
         None, "--rate", help="Ticks per second at most, e.g. 10 for a run in real time (default: as fast as it goes)."
     ),
@@ -99,6 +104,7 @@ def world(
             options.seconds(start_timeout, "--start-timeout"),
             options.count(monitors, "--monitors", 0),
             rate=None if rate is None else options.rate(rate, "--rate"),
+            lag=options.count(monitor_lag, "--monitor-lag", 1),
         )
         options.outputs(summary=summary)
         conf = zenoh_config(mode, listen, connect, zenoh_config_file)

@@ -2,7 +2,7 @@
 
 from tether.wire import keys
 from tether.wire.codec import VERSION, Rejection
-from tether.wire.messages import AgentStats, RunInfo, State, Status, Target, TargetChange
+from tether.wire.messages import AgentStats, Recorded, RunInfo, State, Status, Target, TargetChange
 from tether.wire.rejections import Rejections
 from tether.wire.robots import (
     CommandsIn,
@@ -19,6 +19,7 @@ __all__ = [
     "AgentStats",
     "CommandsIn",
     "ReadingsIn",
+    "Recorded",
     "Rejection",
     "Rejections",
     "RunInfo",

@@ -3,7 +3,7 @@
 Keys are grouped by the role that writes them, so router ACL rules can separate roles: the world
 puts `robot/**/reading` and `world/**`, agents put `robot/**/command` and `agent/**` and declare
 the `robot/**/claim/*` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
-live view, puts `monitor/*/target`.
+live view, puts `monitor/*/target`; it puts the last tick it recorded on `monitor/*/recorded`.
 
 A robot's keys sit in its group of GROUP robots, `robot/g<index // GROUP>/<rid>/...`: zenoh's cost
 to declare a key grows with its siblings, so ten thousand robots in groups of 256 declare their
@@ -22,6 +22,7 @@ _ROBOT = re.compile(r"^r(\d{1,18})$")  # a longer id names no robot (int() of 5,
 
 READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS = "reading", "command", "claim", "state", "status", "info", "stats"
 MONITOR, TARGET, RETARGET, ALIVE, ADOPTER = "monitor", "target", "retarget", "alive", "adopt"
+RECORDED = "recorded"
 GROUP = 256
 """Robots per key group (measured in bench/micro.py's `declarations`)."""
 
@@ -120,13 +121,22 @@ def monitors(run: str) -> str:
     return f"{ROOT}/{run}/monitor/*/alive"
 
 
+def recorded(run: str, name: str) -> str:
+    """The last tick monitor `name` has recorded; a world with --monitors keeps within its lag of it."""
+    return f"{ROOT}/{run}/monitor/{name}/recorded"
+
+
+def recordeds(run: str) -> str:
+    return f"{ROOT}/{run}/monitor/*/recorded"
+
+
 def everything(run: str) -> str:
     return f"{ROOT}/{run}/**"
 
 
 class Key(NamedTuple):
     """A concrete key of a run: its `kind` (READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS,
-    MONITOR, TARGET, RETARGET, ADOPTER, "world" for its liveliness token), the robot id and
+    MONITOR, TARGET, RETARGET, ADOPTER, RECORDED, "world" for its liveliness token), the robot id and
     index of a robot key, the agent of a claim, stats or agent key, the monitor's name of a
     monitor key."""
 
@@ -164,6 +174,8 @@ def parse(key: str) -> Key | None:
         return Key(run, ADOPTER, name=parts[3])
     if group_ == "monitor" and len(parts) == 5 and parts[4] == ALIVE:
         return Key(run, MONITOR, name=parts[3])
+    if group_ == "monitor" and len(parts) == 5 and parts[4] == RECORDED:
+        return Key(run, RECORDED, name=parts[3])
     if group_ == "monitor" and len(parts) == 5 and parts[4] == TARGET:
         return Key(run, TARGET, name=parts[3])
     return None

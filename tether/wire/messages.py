@@ -280,6 +280,21 @@ class Target:
         return cls(_floats(data, "target"), field(data, "source", str))
 
 
+@dataclass(frozen=True)
+class Recorded:
+    """The last tick a monitor has recorded (taken in its state and written it): a world told to
+    wait for its monitors starts tick k only once each has recorded tick k − lag (docs/protocol.md)."""
+
+    tick: int
+
+    def encode(self) -> bytes:
+        return pack("recorded", {"tick": self.tick})
+
+    @classmethod
+    def decode(cls, payload: bytes) -> Recorded:
+        return cls(_tick(unpack(payload, "recorded")))
+
+
 @dataclass(frozen=True, eq=False)
 class TargetChange:
     """The world's decision on a new target: applied from the start of `tick` (`accepted`), or
