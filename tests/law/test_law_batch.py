@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 from law_strategies import batches, params, reading2, reading3
 
 from tether import law
-from tether.law import corner, kernel
+from tether.law import corner
+from tether.law.rows import unit_directions
 from tether.model import initial, observation, setup, transition
 from tether.params import BOUND_MODES, Params
 from tether.readings import NEGATIVE, NON_FINITE, Readings, problems
@@ -113,7 +114,7 @@ def test_3d_batches_large_enough_for_the_corner_screen(data, deg):
     flags = law.steer(p, readings, corners=True).corners
     for b in range(len(readings)):
         one = readings.reading(b)
-        units = kernel.unit_directions(one.bearings)
+        units = unit_directions(one.bearings)
         assert bool(flags[b]) == (len(units) > 0 and corner.cone_apex(units) < corner.threshold(p))
     assert_each_alone(p, readings)
 

@@ -14,7 +14,8 @@ from law_strategies import batches, params, reading2
 
 from tether import geometry, law
 from tether.conformance import check_connected, check_determinism, check_links_kept, check_steering_contract, run
-from tether.law import Decisions, kernel
+from tether.law import Decisions
+from tether.law.steps import limit
 from tether.params import Params
 from tether.readings import Readings
 from tether.scenario import Scenario, builtin, lattice, scatter
@@ -142,7 +143,7 @@ def test_a_lone_follower_that_moves_is_caught():
 def test_a_law_over_v_max_is_caught():
     fast = Params(gain=1.0, v_max=0.05)
     with pytest.raises(AssertionError, match="v_max"):
-        check_steering_contract(altered(lambda p, r, d: kernel.limit(d.desired, d.bounds)), fast, AT_THE_BOUND)
+        check_steering_contract(altered(lambda p, r, d: limit(d.desired, d.bounds)), fast, AT_THE_BOUND)
 
 
 def test_a_law_with_non_finite_or_misshapen_steps_is_caught():
@@ -154,7 +155,7 @@ def test_a_law_with_non_finite_or_misshapen_steps_is_caught():
 
 def test_a_law_that_is_not_rotation_equivariant_is_caught():
     def world_frame(p, r, d):  # a fixed body-frame nudge, kept within the bound
-        return kernel.limit(d.steps * 0.5 + np.array([1e-3, 0.0]), d.bounds)
+        return limit(d.steps * 0.5 + np.array([1e-3, 0.0]), d.bounds)
 
     with pytest.raises(AssertionError, match="rotation-equivariant"):
         check_steering_contract(altered(world_frame), BOUNDED, AT_THE_BOUND)

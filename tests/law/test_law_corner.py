@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 from law_strategies import reading2, reading3, unit
 
 from tether import law
-from tether.law import corner, kernel
+from tether.law import corner
+from tether.law.rows import unit_directions
 from tether.params import Params
 from tether.readings import Readings
 
@@ -103,7 +104,7 @@ def test_2d_corners_equal_the_reference_gap():
     for _ in range(300):
         angles = rng.uniform(-math.pi, math.pi, int(rng.integers(1, 7))) * rng.choice([0.1, 0.5, 1.0])
         bearings.append([(a,) for a in angles])
-        sets.append(kernel.unit_directions(angles[:, None]))
+        sets.append(unit_directions(angles[:, None]))
     expected = [ref.apex_2d(b) < ref.threshold(P) for b in bearings]
     assert flags(sets) == expected
     assert 0 < sum(expected) < len(expected)
@@ -145,7 +146,7 @@ def test_corner_3d_agrees_with_2d_in_a_plane(angles):
     """The 3D apex is 2·acos of the cone's cosine, which near an apex of 0 is ill-conditioned: k
     ulps of error in the cosine are √(2k·1.1e-16) in the half-angle (16 ulps: 6e-8). Corner
     decisions compare the apex with thresholds near π, where acos is well conditioned."""
-    flat = kernel.unit_directions(np.array(angles)[:, None])
+    flat = unit_directions(np.array(angles)[:, None])
     apex_flat = apex2(flat)
     apex_3d = corner.cone_apex(np.hstack([flat, np.zeros((len(flat), 1))]))
     if apex_flat < math.pi - 1e-5:

@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 from law_strategies import reading2, reading_of, single, unit
 
 from tether import law
-from tether.law import kernel
 from tether.law.costs import exact_target, farthest_target, spacing_cost
+from tether.law.rows import unit_directions
 from tether.params import Params
 
 P = Params()
@@ -129,7 +129,7 @@ def test_spacing_cost_is_cost_4():
 @settings(max_examples=30, deadline=None)
 @given(single(2, most=6, clustered=False, leader=False))
 def test_exact_target_is_no_worse_than_obvious_points(reading):
-    x = reading.ranges[:, None] * kernel.unit_directions(reading.bearings)
+    x = reading.ranges[:, None] * unit_directions(reading.bearings)
     if len(x) == 0:
         return
     target = exact_target(x, D0)
@@ -211,7 +211,7 @@ def test_the_leader_ignores_the_cost():
 def test_followers_desire_the_exact_targets_of_their_own_neighbours():
     x = np.array([[4.0, 9.0], [-11.0, 2.0], [3.0, -6.0], [12.0, 1.0]])
     reading = reading_of(x)
-    seen = reading.ranges[:, None] * kernel.unit_directions(reading.bearings)
+    seen = reading.ranges[:, None] * unit_directions(reading.bearings)
     exact = law.steer(Params(cost="exact", bound="corner-all"), reading).desired[0]
     farthest = law.steer(Params(cost="farthest", bound="corner-all"), reading).desired[0]
     np.testing.assert_allclose(exact, exact_target(seen, D0), atol=1e-12)

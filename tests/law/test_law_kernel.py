@@ -1,4 +1,5 @@
-"""Closed forms of tether.law.kernel: unit directions, eq. 14, eq. 3, limit, the leader's step, the
+"""Closed forms of the law's compiled kernels (tether.law.rows, steps, bounds, safe): unit directions,
+eq. 14, eq. 3, limit, the leader's step, the
 canonical order, and the error bound of a measured position (eq. S1,
 S2 of docs/safe-bound.md) with the radii of mode 'safe'."""
 
@@ -13,7 +14,11 @@ from hypothesis import strategies as st
 from law_strategies import reading2, reading3
 
 from tether import law
-from tether.law import kernel
+from tether.law import bounds, rows
+from tether.law.bounds import chord, position_error
+from tether.law.rows import norms, unit_directions
+from tether.law.safe import safe_radii
+from tether.law.steps import gradient, leader_steps, limit
 from tether.params import Params
 from tether.readings import Readings
 
@@ -26,7 +31,7 @@ def unit_vector(phi: float, theta: float) -> np.ndarray:
 
 
 def positions(readings: Readings) -> np.ndarray:
-    return readings.ranges[:, None] * kernel.unit_directions(readings.bearings)
+    return readings.ranges[:, None] * unit_directions(readings.bearings)
 
 
 # ---------------------------------------------------------------- directions and rows
@@ -38,19 +43,19 @@ def test_unit_directions_and_positions_2d_and_3d():
     x = positions(reading3([2.0, 5.0, 1.0], [[0.0, math.pi / 2], [math.pi / 2, math.pi / 2], [1.0, 0.0]]))
     np.testing.assert_allclose(x, [[2, 0, 0], [0, 5, 0], [0, 0, 1]], atol=1e-15)
     assert positions(reading2([], [])).shape == (0, 2)
-    assert kernel.unit_directions(np.zeros((0, 2))).shape == (0, 3)
+    assert unit_directions(np.zeros((0, 2))).shape == (0, 3)
 
 
 def test_norms():
     v = np.array([[3.0, 4.0], [0.0, 0.0], [-1.0, 1.0]])
-    np.testing.assert_array_equal(kernel.norms(v), [5.0, 0.0, math.sqrt(2.0)])
+    np.testing.assert_array_equal(norms(v), [5.0, 0.0, math.sqrt(2.0)])
     w = np.array([[1.0, 2.0, 2.0]])
-    assert kernel.norms(w).tolist() == [3.0]
+    assert norms(w).tolist() == [3.0]
 
 
 def test_canonical_orders_each_reading_by_range_then_bearing():
     readings = Readings.concat([reading2([9.0, 3.0, 9.0], [50.0, 10.0, -20.0]), reading2([4.0, 1.0], [0.0, 0.0])], 2)
-    ordered = kernel.canonical(readings)
+    ordered, _, _ = rows.ordered(readings)
     assert ordered.ranges.tolist() == [3.0, 9.0, 9.0, 1.0, 4.0]
     np.testing.assert_allclose(np.degrees(ordered.bearings[:, 0]), [10.0, -20.0, 50.0, 0.0, 0.0])
     assert ordered.offsets.tolist() == readings.offsets.tolist()
@@ -61,7 +66,7 @@ def test_canonical_orders_each_reading_by_range_then_bearing():
 
 def test_gradient_is_eq_14():
     readings = reading2([10.0, 4.0], [0.0, -90.0])
-    v = kernel.gradient(readings, kernel.unit_directions(readings.bearings), P)
+    v = gradient(readings, unit_directions(readings.bearings), P)
     np.testing.assert_allclose(v[0], 2 * P.gain * np.array([10 - D0, -(4 - D0)]), atol=1e-15)
     np.testing.assert_allclose(law.steer(P, readings).desired[0], v[0], atol=1e-15)
 
@@ -73,7 +78,7 @@ def test_gradient_at_zero_range_uses_the_bearing():
 
 def test_gradient_3d_and_of_an_empty_reading():
     readings = Readings.concat([reading3([12.0], [[0.0, 0.0]]), reading3([], np.zeros((0, 2)))], 3)
-    v = kernel.gradient(readings, kernel.unit_directions(readings.bearings), P)
+    v = gradient(readings, unit_directions(readings.bearings), P)
     np.testing.assert_allclose(v, [[0.0, 0.0, 2 * P.gain * (12.0 - D0)], [0.0, 0.0, 0.0]], atol=1e-15)
 
 
@@ -82,7 +87,7 @@ def test_gradient_3d_and_of_an_empty_reading():
 
 def test_eq3_arithmetic():
     def eq3(ranges, params=P):
-        return float(kernel.eq3(reading2(ranges, [0.0] * len(ranges)), params)[0])
+        return float(bounds.eq3(reading2(ranges, [0.0] * len(ranges)), params)[0])
 
     assert eq3([3.0, 7.0, 5.0]) == pytest.approx((P.d_m - 7.0) / 2 - P.margin)
     assert eq3([P.d_m]) == 0.0
@@ -92,29 +97,29 @@ def test_eq3_arithmetic():
     assert eq3([4.0], no_margin) == (no_margin.d_m - 4.0) / 2
     mixed = Readings.concat([reading2([3.0], [0.0]), reading2([], []), reading2([12.0, 1.0], [0.0, 1.0])], 2)
     np.testing.assert_allclose(
-        kernel.eq3(mixed, P), [(P.d_m - 3) / 2 - P.margin, P.d_m / 2, (P.d_m - 12) / 2 - P.margin]
+        bounds.eq3(mixed, P), [(P.d_m - 3) / 2 - P.margin, P.d_m / 2, (P.d_m - 12) / 2 - P.margin]
     )
 
 
 def test_limit_scales_to_length():
-    np.testing.assert_allclose(kernel.limit(np.array([[3.0, 4.0]]), 1.0), [[0.6, 0.8]])
-    assert kernel.norms(kernel.limit(np.array([[0.1, 0.7]]), 0.3))[0] <= 0.3
-    np.testing.assert_array_equal(kernel.limit(np.array([[3.0, 4.0]]), 0.0), [[0.0, 0.0]])
-    np.testing.assert_array_equal(kernel.limit(np.array([[3.0, 4.0]]), math.inf), [[3.0, 4.0]])
-    np.testing.assert_array_equal(kernel.limit(np.array([[0.3, 0.4]]), 1.0), [[0.3, 0.4]])
-    np.testing.assert_allclose(kernel.limit(np.array([[3.0, 4.0], [3.0, 4.0]]), [1.0, 10.0]), [[0.6, 0.8], [3.0, 4.0]])
-    assert kernel.limit(np.zeros((0, 3)), 1.0).shape == (0, 3)
+    np.testing.assert_allclose(limit(np.array([[3.0, 4.0]]), 1.0), [[0.6, 0.8]])
+    assert norms(limit(np.array([[0.1, 0.7]]), 0.3))[0] <= 0.3
+    np.testing.assert_array_equal(limit(np.array([[3.0, 4.0]]), 0.0), [[0.0, 0.0]])
+    np.testing.assert_array_equal(limit(np.array([[3.0, 4.0]]), math.inf), [[3.0, 4.0]])
+    np.testing.assert_array_equal(limit(np.array([[0.3, 0.4]]), 1.0), [[0.3, 0.4]])
+    np.testing.assert_allclose(limit(np.array([[3.0, 4.0], [3.0, 4.0]]), [1.0, 10.0]), [[0.6, 0.8], [3.0, 4.0]])
+    assert limit(np.zeros((0, 3)), 1.0).shape == (0, 3)
 
 
 def test_limit_never_longer_than_the_length_and_row_by_row_the_same():
     rng = np.random.default_rng(3)
     v = rng.normal(size=(400, 3)) * rng.choice([1e-3, 1.0, 1e3], size=(400, 1))
     lengths = rng.choice([0.0, 0.01, 0.5, 1.0, 2.0, math.inf], size=400)
-    rows = kernel.limit(v, lengths)
-    assert (kernel.norms(rows) <= lengths).all()  # the norm the law uses, √((x² + y²) + z²)
+    rows = limit(v, lengths)
+    assert (norms(rows) <= lengths).all()  # the norm the law uses, √((x² + y²) + z²)
     for row, vector, length in zip(rows, v, lengths):
-        assert row.tobytes() == kernel.limit(vector[None], length)[0].tobytes()
-        if kernel.norms(vector[None])[0] > length > 0:
+        assert row.tobytes() == limit(vector[None], length)[0].tobytes()
+        if norms(vector[None])[0] > length > 0:
             np.testing.assert_allclose(row, vector * length / np.linalg.norm(vector), rtol=1e-14)
 
 
@@ -122,11 +127,9 @@ def test_limit_never_longer_than_the_length_and_row_by_row_the_same():
 
 
 def test_leader_steps():
-    np.testing.assert_allclose(kernel.leader_steps(np.array([[3.0, 4.0]]), P), [[0.18, 0.24]])
-    assert kernel.leader_steps(np.zeros((1, 3)), P).tolist() == [[0.0, 0.0, 0.0]]
-    np.testing.assert_allclose(
-        kernel.leader_steps(np.array([[0.0, 0.0, 0.5]]), Params(leader_speed=2.0)), [[0, 0, 2.0]]
-    )
+    np.testing.assert_allclose(leader_steps(np.array([[3.0, 4.0]]), P), [[0.18, 0.24]])
+    assert leader_steps(np.zeros((1, 3)), P).tolist() == [[0.0, 0.0, 0.0]]
+    np.testing.assert_allclose(leader_steps(np.array([[0.0, 0.0, 0.5]]), Params(leader_speed=2.0)), [[0, 0, 2.0]])
 
 
 # ---------------------------------------------------------------- the error of x̂ (eq. S1, S2)
@@ -134,13 +137,13 @@ def test_leader_steps():
 
 def test_chord_2d():
     for deg in (0.0, 1.0, 12.0, 45.0, 89.0):
-        assert kernel.chord(2, math.radians(deg)) == pytest.approx(2 * math.sin(math.radians(deg) / 2), abs=1e-15)
+        assert chord(2, math.radians(deg)) == pytest.approx(2 * math.sin(math.radians(deg) / 2), abs=1e-15)
 
 
 @pytest.mark.parametrize("deg", [1.0, 12.0, 45.0, 89.0])
 def test_chord_3d_is_the_exact_worst_case(deg):
     d = math.radians(deg)
-    chi = kernel.chord(3, d)
+    chi = chord(3, d)
     assert chi == pytest.approx(2 * math.sin(d / 2) * math.sqrt(1 + math.cos(d / 2) ** 2), abs=1e-15)
     assert chi <= 2 * math.sin(d) + 1e-15  # the issue's bound is valid (Δθ < 109.47°) but looser
     theta = np.linspace(0.0, math.pi, 1801)[:, None, None]
@@ -183,12 +186,12 @@ def test_position_error_bounds_the_measured_position(dim, r, phi, theta, er, ea,
     else:
         x = r * unit_vector(phi, theta)
         bearings = np.array([[phi + ea * params.angle_error, theta + eb * params.angle_error]])
-    x_hat = r_hat * kernel.unit_directions(bearings)[0]
-    assert np.linalg.norm(x_hat - x) <= kernel.position_error(np.array([r_hat]), params, dim)[0] + 1e-12
+    x_hat = r_hat * unit_directions(bearings)[0]
+    assert np.linalg.norm(x_hat - x) <= position_error(np.array([r_hat]), params, dim)[0] + 1e-12
 
 
 def test_position_error_closed_form():
-    e = kernel.position_error(np.array([0.0, 10.0]), P, 2)
+    e = position_error(np.array([0.0, 10.0]), P, 2)
     chi = 2 * math.sin(P.angle_error / 2)
     np.testing.assert_allclose(e, [P.range_error + P.range_error * chi, P.range_error + (10.0 + P.range_error) * chi])
 
@@ -203,9 +206,9 @@ def disk(params: Params, r: float, dim: int = 2) -> float:
 
 def test_safe_radii_arithmetic():
     ranges = [0.0, 12.0, P.d_m, P.d_max + P.range_error]
-    b, d = kernel.safe_radii(np.array(ranges), P, 2)
+    b, d = safe_radii(np.array(ranges), P, 2)
     np.testing.assert_allclose(b, [P.d_m / 2 - P.margin, (P.d_m - 12.0) / 2 - P.margin, 0.0, 0.0])
     np.testing.assert_allclose(d, [disk(P, r) for r in ranges])
-    _, d3 = kernel.safe_radii(np.array(ranges), P, 3)
+    _, d3 = safe_radii(np.array(ranges), P, 3)
     np.testing.assert_allclose(d3, [disk(P, r, 3) for r in ranges])
-    assert kernel.safe_radii(np.array([5.0]), P, 3)[1][0] < kernel.safe_radii(np.array([5.0]), P, 2)[1][0]
+    assert safe_radii(np.array([5.0]), P, 3)[1][0] < safe_radii(np.array([5.0]), P, 2)[1][0]

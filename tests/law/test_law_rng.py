@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tether import geometry, law
-from tether.law import kernel
+from tether.law import rngbound, rows, safe
 from tether.model.sensing import body_frames, observe, to_world
 from tether.params import Params
 from tether.readings import Readings
@@ -56,10 +56,10 @@ def reading_of(positions: np.ndarray, i: int, params: Params, rng: np.random.Gen
 
 
 def kept_of(readings: Readings, params: Params) -> np.ndarray:
-    ordered, units, x = kernel.ordered(readings)  # rows in the law's order: row a is readings' order[a]
-    order = kernel._canonical(readings.offsets, readings.ranges, readings.bearings)
+    ordered, units, x = rows.ordered(readings)  # rows in the law's order: row a is readings' order[a]
+    order = rows.canonical(readings.offsets, readings.ranges, readings.bearings)
     kept = np.empty(len(order), dtype=bool)
-    kept[order] = kernel.certify(ordered, units, x, params)
+    kept[order] = rngbound.certify(ordered, units, x, params)
     return kept
 
 
@@ -151,13 +151,13 @@ def test_the_certificates_release_links_of_a_dense_group():
     params = Params(bound="rng", follower_certificate="joint")
     frames = body_frames(32, 2, "aligned", rng)
     sensed = observe(positions, frames, params, rng, noise="extreme")
-    ordered, units, x = kernel.ordered(sensed.readings)
-    kept = kernel.certify(ordered, units, x, params)
+    ordered, units, x = rows.ordered(sensed.readings)
+    kept = rngbound.certify(ordered, units, x, params)
     assert kept.mean() < 0.5
     for b in range(len(ordered)):  # rows are sorted by range: the first is the nearest
         lo, hi = ordered.offsets[b], ordered.offsets[b + 1]
         assert hi == lo or kept[lo]
-    alone = kernel.certify(ordered, units, x, Params(bound="rng"))  # the followers keep every link
+    alone = rngbound.certify(ordered, units, x, Params(bound="rng"))  # the followers keep every link
     assert alone[~np.repeat(ordered.leaders, ordered.counts)].all()
 
 
@@ -170,11 +170,11 @@ def test_the_cap_admits_every_step_the_safe_rule_admits(seed, dim, angle):
     ranges = rng.uniform(0.0, params.d_max + params.range_error, count)
     bearings = rng.uniform(-math.pi, math.pi, (count, dim - 1))
     readings = Readings.one(ranges, bearings, dim=dim)
-    ordered, units, x = kernel.ordered(readings)
+    ordered, units, x = rows.ordered(readings)
     steps = rng.normal(size=(1, dim)) * rng.choice([0.1, 1.0, 4.0])
     kept = np.ones(count, dtype=bool)
-    if kernel.safe_admits(ordered, x, steps, params, 0.0)[0]:
-        assert kernel.cap_admits(ordered, units, kept, steps, params, 1e-12)[0]
+    if safe.safe_admits(ordered, x, steps, params, 0.0)[0]:
+        assert rngbound.cap_admits(ordered, units, kept, steps, params, 1e-12)[0]
 
 
 @pytest.mark.parametrize("rule", ["cap", "safe", "eq3"])
@@ -185,7 +185,7 @@ def test_the_audit_takes_the_law_s_steps_and_refuses_longer_ones(rule):
     sensed = observe(positions, body_frames(24, 2, "random", rng), params, rng, noise="uniform")
     decided = law.steer(params, sensed.readings)
     assert law.admissible(params, sensed.readings, decided.steps).all()
-    bounded = (decided.bounds < kernel.norms(decided.desired) - 1e-6) & (decided.bounds > 0)
+    bounded = (decided.bounds < rows.norms(decided.desired) - 1e-6) & (decided.bounds > 0)
     assert bounded.any()
     longer = law.admissible(params, sensed.readings, decided.steps * 1.05 + 1e-3 * np.sign(decided.steps))
     assert not longer[bounded].all()

@@ -16,7 +16,10 @@ from hypothesis import strategies as st
 from law_strategies import batches, reading2, reading3
 
 from tether import law
-from tether.law import kernel
+from tether.law.bounds import position_error
+from tether.law.rows import unit_directions
+from tether.law.safe import safe_radii
+from tether.law.steps import limit
 from tether.params import BOUND_MODES, Params
 from tether.readings import Readings
 
@@ -133,7 +136,7 @@ def test_follower_toward_a_neighbour_at_d_m():
 def test_3d_neighbour_at_d_m_on_the_axis():
     up = reading3([P.d_m], [[0.0, 0.0]])
     rho = disk(P, P.d_m, dim=3)
-    assert rho == pytest.approx(kernel.safe_radii(np.array([P.d_m]), P, 3)[1][0])
+    assert rho == pytest.approx(safe_radii(np.array([P.d_m]), P, 3)[1][0])
     lo, hi = P.d_m / 2 - rho, P.d_m / 2 + rho
 
     def go(speed, goal=(0.0, 0.0, 1.0)):
@@ -194,7 +197,7 @@ def test_alpha_is_the_largest_admissible_fraction(dim, data, speed, gain, v_max)
     readings = data.draw(batches(dim, most=6, size=3, min_size=1))
     d = law.steer(params, readings)
     assert law.admissible(params, readings, d.steps, tolerance=1e-12).all()
-    capped = d.desired if v_max is None else kernel.limit(d.desired, v_max)
+    capped = d.desired if v_max is None else limit(d.desired, v_max)
     for b in range(len(readings)):
         v = capped[b]
         length = float(np.linalg.norm(v))
@@ -265,13 +268,13 @@ def test_the_worst_pair_is_tight(dim):
         x, bearings = r * np.array([1.0, 0.0]), np.array([[d]])
     else:
         x, bearings = r * unit_vector(0.0, math.pi / 2 - d / 2), np.array([[d, math.pi / 2 + d / 2]])
-    x_hat = r_hat * kernel.unit_directions(bearings)[0]
+    x_hat = r_hat * unit_directions(bearings)[0]
     error = float(np.linalg.norm(x_hat - x))
-    e = kernel.position_error(np.array([r_hat]), P, dim)[0]
+    e = position_error(np.array([r_hat]), P, dim)[0]
     assert error <= e
     if dim == 3:
         assert error > P.range_error + (r_hat + P.range_error) * 2 * math.sin(d / 2)
-    rho = kernel.safe_radii(np.array([r_hat]), P, dim)[1][0]
+    rho = safe_radii(np.array([r_hat]), P, dim)[1][0]
     centre = x_hat / 2
     far = centre + rho * (centre - x / 2) / np.linalg.norm(centre - x / 2)
     length = float(np.linalg.norm(far))

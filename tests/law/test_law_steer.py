@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from law_strategies import batches, params, reading2, reading3, unit
 
 from tether import law
-from tether.law import kernel
+from tether.law.steps import limit
 from tether.params import Params
 from tether.readings import Readings
 
@@ -123,8 +123,8 @@ def test_other_modes_are_limit_of_desired_by_bound_then_v_max(data, dim):
     p = data.draw(params(bounds=("strict", "corner", "corner-all")))
     readings = data.draw(batches(dim, most=6, size=6))
     d = law.steer(p, readings)
-    expected = kernel.limit(d.desired, d.bounds)
+    expected = limit(d.desired, d.bounds)
     if p.v_max is not None:
-        expected = kernel.limit(expected, p.v_max)
+        expected = limit(expected, p.v_max)
     assert d.steps.tobytes() == expected.tobytes()
     assert law.admissible(p, readings, d.steps, tolerance=0.0).all()

@@ -39,8 +39,8 @@ def test_make_lint_passes_and_catches_a_core_module_importing_a_process(tmp_path
 
     clean = lint()
     assert clean.returncode == 0, clean.stdout[-2000:] + clean.stderr[-2000:]
-    kernel = repo / "tether" / "law" / "kernel.py"
+    kernel = repo / "tether" / "law" / "rows.py"
     kernel.write_text(kernel.read_text() + "\n\nfrom tether.agents.controller import Controller  # noqa: E402, F401\n")
     broken = lint()
     assert broken.returncode != 0
-    assert "tether.law.kernel -> tether.agents.controller" in broken.stdout + broken.stderr
+    assert "tether.law.rows -> tether.agents.controller" in broken.stdout + broken.stderr

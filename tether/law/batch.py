@@ -5,17 +5,19 @@ reading is steered from itself alone, in its own body frame (robot at the origin
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from tether.law import corner, costs, kernel
+from tether.law import corner, costs
+from tether.law.bounds import SCALAR, eq3, scalar
+from tether.law.decide import decide
+from tether.law.rngbound import cap_admits, cap_lengths, certify
+from tether.law.rows import norms, ordered
+from tether.law.safe import safe_admits, safe_lengths
+from tether.law.steps import gradient, leader_steps, limit
 from tether.params import Params
 from tether.readings import Readings
-
-SCALAR = {"strict": kernel.STRICT, "corner": kernel.CORNER, "corner-all": kernel.CORNER_ALL}
-"""The modes whose bound is one length per reading (all but 'safe')."""
 
 TOLERANCE = 1e-9
 """Slack of `admissible` on every bound it checks."""
@@ -44,7 +46,7 @@ class _Neighbours:
 
 
 def _neighbours(readings: Readings) -> _Neighbours:
-    return _Neighbours(*kernel.ordered(readings))
+    return _Neighbours(*ordered(readings))
 
 
 def _corners(params: Params, n: _Neighbours, wanted: bool) -> np.ndarray:
@@ -58,28 +60,15 @@ def _desired(params: Params, n: _Neighbours) -> np.ndarray:
     desired = np.zeros((len(readings), readings.dim))
     followers = ~readings.leaders & readings.filled
     if params.cost == "gradient":
-        desired[followers] = kernel.gradient(readings, n.units, params)[followers]
+        desired[followers] = gradient(readings, n.units, params)[followers]
     else:
         for b in np.flatnonzero(followers):
             lo = readings.starts[b]
             x = n.x[lo : lo + readings.counts[b]]
             desired[b] = costs.exact_target(x, params.d0) if params.cost == "exact" else costs.farthest_target(x)
     if readings.leaders.any():
-        desired[readings.leaders] = kernel.leader_steps(readings.goals[readings.leaders], params)
+        desired[readings.leaders] = leader_steps(readings.goals[readings.leaders], params)
     return desired
-
-
-def _bounds(params: Params, readings: Readings, corners: np.ndarray) -> np.ndarray:
-    """The scalar bound per reading in the modes other than 'safe': eq. 3 for all ('strict');
-    none for corner followers, eq. 3 for the leader ('corner', eq. 10); none for any corner
-    ('corner-all', eq. 10 literally). A follower with nothing in range stays still: 0."""
-    applied = kernel.eq3(readings, params)
-    applied[~readings.leaders & ~readings.filled] = 0.0
-    if params.bound == "corner-all":
-        applied[corners] = math.inf
-    elif params.bound == "corner":
-        applied[corners & ~readings.leaders] = math.inf
-    return applied
 
 
 def _alone(params: Params, readings: Readings, bounds: np.ndarray) -> np.ndarray:
@@ -93,16 +82,16 @@ def _safe(params: Params, n: _Neighbours, desired: np.ndarray) -> tuple[np.ndarr
     star-shaped about 0, so capping after α could leave it), then α·v with α = safe_length / |v|;
     bound = α·|v|. With no neighbour: the leader's step limited to d_m/2 (eq. 3), a follower's to 0."""
     readings = n.readings
-    capped = desired if params.v_max is None else kernel.limit(desired, params.v_max)
-    full = kernel.norms(capped)
+    capped = desired if params.v_max is None else limit(desired, params.v_max)
+    full = norms(capped)
     steps = capped.copy()
     bounds = np.empty(len(readings))
     empty = ~readings.filled
     if empty.any():
         applied = np.where(readings.leaders[empty], params.d_m / 2.0, 0.0)
-        steps[empty] = kernel.limit(capped[empty], applied)
+        steps[empty] = limit(capped[empty], applied)
         bounds[empty] = np.minimum(applied, full[empty])
-    allowed = kernel.safe_lengths(readings, capped, n.x, params)
+    allowed = safe_lengths(readings, capped, n.x, params)
     bounds[readings.filled] = allowed[readings.filled]
     scaled = readings.filled & (allowed != full)  # full == 0 → allowed == 0: never scaled
     steps[scaled] = capped[scaled] * (allowed[scaled] / full[scaled])[:, None]
@@ -115,15 +104,15 @@ def _rng(params: Params, n: _Neighbours, desired: np.ndarray) -> tuple[np.ndarra
     (`cap`, `safe` or eq. 3); as in 'safe', the desired step is capped at v_max first. With no
     neighbour: the leader's step limited to d_m/2 (eq. 3), a follower's to 0."""
     readings = n.readings
-    kept = kernel.certify(readings, n.units, n.x, params)
-    capped = desired if params.v_max is None else kernel.limit(desired, params.v_max)
-    full = kernel.norms(capped)
+    kept = certify(readings, n.units, n.x, params)
+    capped = desired if params.v_max is None else limit(desired, params.v_max)
+    full = norms(capped)
     if params.step_rule == "eq3":
-        bounds = np.minimum(kernel.eq3(readings, params, kept), full)
+        bounds = np.minimum(eq3(readings, params, kept), full)
     elif params.step_rule == "safe":
-        bounds = kernel.safe_lengths(readings, capped, n.x, params, kept)
+        bounds = safe_lengths(readings, capped, n.x, params, kept)
     else:
-        bounds = kernel.cap_lengths(readings, capped, n.units, kept, params)
+        bounds = cap_lengths(readings, capped, n.units, kept, params)
     empty = ~readings.filled
     bounds[empty] = np.minimum(np.where(readings.leaders[empty], params.d_m / 2.0, 0.0), full[empty])
     steps = capped.copy()
@@ -138,7 +127,7 @@ def steer(params: Params, readings: Readings, corners: bool = False) -> Decision
     n = _neighbours(readings)
     flags = _corners(params, n, corners)
     if params.cost == "gradient" and params.bound in SCALAR:
-        steps, desired, bounds = kernel.decide(n.readings, n.units, flags, params, SCALAR[params.bound])
+        steps, desired, bounds = decide(n.readings, n.units, flags, params, SCALAR[params.bound])
         return Decisions(steps, desired, bounds, flags)
     desired = _desired(params, n)
     if params.bound == "safe":
@@ -146,10 +135,10 @@ def steer(params: Params, readings: Readings, corners: bool = False) -> Decision
     elif params.bound == "rng":
         steps, bounds = _rng(params, n, desired)
     else:
-        bounds = _bounds(params, n.readings, flags)
-        steps = kernel.limit(desired, bounds)
+        bounds = scalar(n.readings, flags, params, SCALAR[params.bound])
+        steps = limit(desired, bounds)
         if params.v_max is not None:
-            steps = kernel.limit(steps, params.v_max)
+            steps = limit(steps, params.v_max)
     return Decisions(steps, desired, bounds, flags)
 
 
@@ -162,12 +151,13 @@ def admissible(params: Params, readings: Readings, steps: np.ndarray, tolerance:
         raise ValueError(f"steps of shape {steps.shape} for {len(readings)} {readings.dim}D readings")
     n = _neighbours(readings)
     if params.bound == "safe":
-        return kernel.safe_admits(n.readings, n.x, steps, params, tolerance)
+        return safe_admits(n.readings, n.x, steps, params, tolerance)
     if params.bound == "rng":
-        kept = kernel.certify(n.readings, n.units, n.x, params)
+        kept = certify(n.readings, n.units, n.x, params)
         if params.step_rule == "cap":
-            return kernel.cap_admits(n.readings, n.units, kept, steps, params, tolerance)
+            return cap_admits(n.readings, n.units, kept, steps, params, tolerance)
         if params.step_rule == "safe":
-            return kernel.safe_admits(n.readings, n.x, steps, params, tolerance, kept)
-        return kernel.norms(steps) <= _alone(params, n.readings, kernel.eq3(n.readings, params, kept)) + tolerance
-    return kernel.norms(steps) <= _bounds(params, n.readings, _corners(params, n, False)) + tolerance
+            return safe_admits(n.readings, n.x, steps, params, tolerance, kept)
+        return norms(steps) <= _alone(params, n.readings, eq3(n.readings, params, kept)) + tolerance
+    bounds = scalar(n.readings, _corners(params, n, False), params, SCALAR[params.bound])
+    return norms(steps) <= bounds + tolerance

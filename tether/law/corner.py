@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from tether.compiled import compiled
-from tether.law.kernel import norms
+from tether.law.rows import norms
 from tether.params import Params
 from tether.readings import Readings
 

@@ -86,7 +86,7 @@ def _sense(positions, frames, pairs, range_errors, angle_errors, draws):
     robot's rows are then sorted by src + draw in float64: numpy's argsort(src + draws, "stable")
     exactly (by draw; equal sums in row order). Returns each robot's first row and, in that order,
     (dim + 1, rows) values: the range max(0, ‖v‖ + e_r) of v = R_srcᵀ(x_dst − x_src), v₀, v₁ and in
-    3D the zenith's cosine clip(v₂ / max(‖v‖, 1e-300), −1, 1) (to_body's, kernel.norms's and
+    3D the zenith's cosine clip(v₂ / max(‖v‖, 1e-300), −1, 1) (to_body's, law.rows.norms's and
     numpy's float64 operations, in their order); and the angle errors. None if a pair names a
     robot out of range."""
     robots, dim = positions.shape
