@@ -9,10 +9,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tether import law
+from tether import fused, law
 from tether.connectivity import Connectivity, Tally, check
 from tether.model import initial, observation, setup, transition
 from tether.model.course import arrived
+from tether.model.world import moved
 from tether.travel import Travel
 
 
@@ -57,10 +58,12 @@ def simulate(
     on_tick: Callable[[Connectivity], None] | None = None,
     noise: str | None = None,
     corners: bool = False,
+    fuse: bool = True,
 ) -> Result:
     """Run `ticks` steps; connectivity is checked on every state from tick 0 to tick `ticks`.
     `lambda2`: compute λ2 too, on every tick (True) or every n-th tick (n); `corners`: count the
-    corner robots (eq. 9) of every tick in every mode."""
+    corner robots (eq. 9) of every tick in every mode. `fuse`: take the fused tick where it
+    applies (`tether.fused`, the same trajectory bit for bit), else the composed one."""
     ticks = scenario.ticks if ticks is None else ticks
     world = setup(scenario, seed, noise)
     state = initial(scenario, world)
@@ -68,6 +71,7 @@ def simulate(
     trail = [state.positions.copy()] if keep_positions else None
     previous, leader = None, -1 if world.leader is None else world.leader
     reach = None if world.course is None else world.course.reach
+    fast = fuse and fused.eligible(world.params, scenario.dim)
     started = time.perf_counter()
     for _ in range(ticks + 1):
         c = check(
@@ -97,10 +101,15 @@ def simulate(
             break
         if state.heading is not None:
             result.headings.append(state.heading)
-        decisions = law.steer(world.params, observation(world, state, c.pairs).readings, corners=corners)
+        if fast:  # the same floats in two compiled calls (tether.fused)
+            positions, count = fused.tick(world, state, c.pairs, corners)
+            state = moved(world, state, positions)
+        else:
+            decisions = law.steer(world.params, observation(world, state, c.pairs).readings, corners=corners)
+            count = int(decisions.corners.sum())
+            state = transition(world, state, decisions.steps)
         if corners:
-            result.corners.append(int(decisions.corners.sum()))
-        state = transition(world, state, decisions.steps)
+            result.corners.append(count)
         if trail is not None:
             trail.append(state.positions.copy())
     result.wall_seconds = time.perf_counter() - started

@@ -93,7 +93,11 @@ def observation(world: Setup, state: WorldState, pairs: np.ndarray | None = None
 
 def transition(world: Setup, state: WorldState, steps: np.ndarray) -> WorldState:
     """Apply every robot's body-frame step at once (rows of zeros for robots held still)."""
-    positions = state.positions + to_world(world.frames, steps)
+    return moved(world, state, state.positions + to_world(world.frames, steps))
+
+
+def moved(world: Setup, state: WorldState, positions: np.ndarray) -> WorldState:
+    """The state after `state`'s tick, its robots at `positions` (the leader's next heading)."""
     if world.course is None:
         return WorldState(state.tick + 1, positions, None)
     heading, target = next_heading(world.course, state.tick + 1, positions[world.leader], state.heading, state.target)
