@@ -1,7 +1,10 @@
 """`make bench`: for each swarm size, tether (a real `tether run`, recording everything), tether
 with the lean log (LEAN), the bare run (world and agents alone, no monitor: bench/bare.py), the
-ceiling (raw zenoh lockstep of the same pattern) and the floor (in process, no bus), each in
-fresh processes, medians of --repeats runs, with each process's CPU time over the ticks. Writes
+ceiling (raw zenoh lockstep of the same pattern, with a monitor role: bench/ceiling.py), the lean
+ceiling (the minimal lockstep outside the project, no monitor: bench/lean.py), the floor (in
+process, no bus, with λ2) and `tether sim` (in process, as the command runs it), each in fresh
+processes, medians of --repeats runs, with each process's CPU time over the ticks, its peak RSS,
+the monitor's RSS growth per tick and how far behind the world it was. Writes
 bench/results/bench.json and bench/results/bench.md.
 
     python -m bench [--sizes 32,256,1024,10000] [--repeats 3] [--agents 2] [--quick]"""
@@ -21,13 +24,16 @@ from importlib import metadata
 from pathlib import Path
 
 import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
-from bench import bare, ceiling, scenario_args, work
-from bench.rss import Sampler
+from bench import bare, ceiling, lean, scenario_args, work
+from bench.rss import Sampler, growth
 
 RESULTS = Path(__file__).resolve().parent / "results"
-TICKS = {32: 400, 256: 300, 1024: 300, 10000: 50}  # long enough that the first ticks do not weigh
+TICKS = {32: 400, 256: 300, 1024: 300, 10000: 60}  # long enough that the first ticks do not weigh
 TARGETS = {32: 0.6, 256: 0.5, 1024: 0.5, 10000: 0.5}  # tether ÷ ceiling targets (docs/performance.md)
 DECIMATE_FROM = 5000  # from this size on, the per-robot mirror and /scene are recorded every 10th tick
+
+
+SIM_TICKS = {32: 4633}  # `tether sim paper` runs the whole course
 
 
 def ticks_for(robots: int, quick: bool) -> int:
@@ -69,6 +75,7 @@ def tether_run(robots: int, agents: int, ticks: int, recording: list[str] = ()) 
         sampler = Sampler(proc.pid)
         _, err = proc.communicate(timeout=3600)
         peaks = sampler.stop()
+        series = sampler.series
         if proc.returncode != 0:  # the logs go with the temporary directory: keep their ends
             tails = "".join(
                 f"\n--- {log.name}\n" + log.read_text(errors="replace")[-1500:]
@@ -88,6 +95,13 @@ def tether_run(robots: int, agents: int, ticks: int, recording: list[str] = ()) 
         )
         result["complete"] = complete
         result["startup_seconds"] = result.get("startup_seconds") or result["wall_seconds"] - result["world_seconds"]
+        first, seconds = result["startup_seconds"], result["world_seconds"]  # the world's ticks, since launch
+        result["monitor_rss_growth_mb_per_tick"] = growth(
+            series, first + 0.25 * seconds, first + seconds, result.get("ticks_per_second") or 0.0
+        )  # after a quarter of the run (warm-up: the log's first chunks, the first states)
+        world = result.get("profile", {}).get("world", {})
+        result["monitor_lag_max"] = world.get("monitor_lag_max")
+        result["monitor_wait_ms_per_tick"] = 1e3 * world.get("monitors_seconds", 0.0) / max(1, result["ticks"])
         if not complete:
             print(
                 f"warning: incomplete run (phase {result['phase']}, {result['agents']} agents, "
@@ -124,6 +138,22 @@ def floor(robots: int, ticks: int) -> dict:
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=3600)
     if proc.returncode != 0:
         raise RuntimeError(f"floor failed: {proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def sim_run(robots: int, ticks: int) -> dict:
+    """`tether sim` as the command runs it (no λ2), in a fresh process: the in-process floor users sweep with."""
+    code = (
+        "import json\nfrom tether.scenario import resolve\nfrom tether.sim import simulate\n"
+        f"s = resolve({scenario_args(robots)[0]!r}" + (f", robots={robots})" if robots != 32 else ")") + "\n"
+        "simulate(s, ticks=3)\n"  # (loads the compiled kernels, as the command's first tick would)
+        f"r = simulate(s, ticks={ticks})\n"
+        "print(json.dumps({'ticks': r.ticks, 'seconds': r.wall_seconds,"
+        " 'ticks_per_second': r.ticks / r.wall_seconds}))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=3600)
+    if proc.returncode != 0:
+        raise RuntimeError(f"sim failed: {proc.stderr[-2000:]}")
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
@@ -177,15 +207,20 @@ def median_of(runs: list[dict], key: str) -> float:
 
 def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
     ticks = ticks_for(robots, quick)
-    runs = {"tether": [], "lean": [], "bare": [], "ceiling": [], "floor": [], "work": []}
+    runs: dict[str, list[dict]] = {
+        "tether": [], "lean": [], "bare": [], "ceiling": [], "lean_ceiling": [], "floor": [], "sim": [], "work": []
+    }  # fmt: skip
     for k in range(repeats):  # interleaved, so drift on a shared machine hits all of them alike
         runs["ceiling"].append(ceiling.run(robots, agents, ticks))
+        if lean.available():
+            runs["lean_ceiling"].append(lean.run(robots, agents, ticks))
         runs["tether"].append(tether_run(robots, agents, ticks))
         if robots < DECIMATE_FROM:  # from there on, the default run already records lean
             runs["lean"].append(tether_run(robots, agents, ticks, LEAN))
         if robots < DECIMATE_FROM or k == 0:  # one bare run at the largest sizes (start-up takes minutes)
             runs["bare"].append(bare.run(robots, agents, ticks))
         runs["floor"].append(floor(robots, ticks))
+        runs["sim"].append(sim_run(robots, SIM_TICKS.get(robots, ticks) if not quick else ticks))
         runs["work"].append(work_run(robots, agents, ticks))
         log(
             f"  N={robots} run {k + 1}/{repeats}: "
@@ -198,7 +233,13 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         )
     if not runs["lean"]:
         runs["lean"] = runs["tether"]
-    rate = {name: median_of(runs[name], RATE.get(name, "ticks_per_second")) for name in runs if name != "work"}
+    rate = {
+        name: median_of(runs[name], RATE.get(name, "ticks_per_second")) if runs[name] else float("nan")
+        for name in runs
+        if name != "work"
+    }
+    growths = [g for r in runs["tether"] if (g := r["monitor_rss_growth_mb_per_tick"]) is not None]
+    lags = [r["monitor_lag_max"] for r in runs["tether"] + runs["lean"] if r.get("monitor_lag_max") is not None]
     cpu = {name: median_of(runs[name], "cpu_ms_per_tick") for name in ("tether", "lean", "ceiling")}
     peaks: dict[str, float] = {}
     for r in runs["tether"] + runs["lean"]:
@@ -227,6 +268,13 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         "bare_ticks_per_second": rate["bare"],
         "bare_runs": len(runs["bare"]),
         "tether_over_ceiling": rate["tether"] / rate["ceiling"],
+        "lean_ceiling_ticks_per_second": rate["lean_ceiling"],
+        "sim_ticks_per_second": rate["sim"],
+        "tether_over_lean_ceiling": rate["tether"] / rate["lean_ceiling"],
+        "sim_over_lean_ceiling": rate["sim"] / rate["lean_ceiling"],
+        "monitor_rss_growth_mb_per_tick": statistics.median(growths) if growths else None,
+        "monitor_lag_max": max(lags) if lags else None,
+        "monitor_wait_ms_per_tick": median_of(runs["tether"], "monitor_wait_ms_per_tick"),
         "lean_over_ceiling": rate["lean"] / rate["ceiling"],
         "bare_over_ceiling": rate["bare"] / rate["ceiling"],
         "tether_over_floor": rate["tether"] / rate["floor"],
@@ -268,8 +316,31 @@ def breakdown(runs: list[dict]) -> dict:
     return {k: round(statistics.median(row.get(k, 0.0) for row in rows), 3) for k in names}
 
 
+def _value(value, digits: int = 2) -> str:
+    return "–" if value is None or value != value else f"{value:.{digits}f}"
+
+
 def table(rows: list[dict]) -> str:
     lines = [
+        "The issue's rows (issue 24; same-run ratios, medians): tether ÷ the lean ceiling (no monitor, "
+        "../shared/bench/ceiling), `tether sim` ÷ the lean ceiling, the monitor's RSS growth per tick after "
+        "a quarter of the run, the ticks recorded per second, start-up (launch to the world's first tick), and "
+        "the monitor's lag (the most ticks it was behind a tick's start; the world waits at --monitor-lag):",
+        "",
+        "| N | tether ticks/s | lean ceiling ticks/s | tether ÷ lean ceiling | sim ticks/s | sim ÷ lean ceiling | "
+        "monitor RSS MB/tick | recorded ticks/s | start-up s | monitor lag max | world waits for it, ms/tick |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['robots']} | {r['tether_ticks_per_second']:.1f} | {_value(r['lean_ceiling_ticks_per_second'], 1)} | "
+            f"{_value(r['tether_over_lean_ceiling'])} | {_value(r['sim_ticks_per_second'], 1)} | "
+            f"{_value(r['sim_over_lean_ceiling'])} | {_value(r['monitor_rss_growth_mb_per_tick'], 3)} | "
+            f"{r['tether_ticks_per_second']:.1f} | {r['startup_seconds']:.1f} | "
+            f"{'–' if r['monitor_lag_max'] is None else r['monitor_lag_max']} | {r['monitor_wait_ms_per_tick']:.2f} |"
+        )
+    lines += [
+        "",
         "| N | ticks | tether ticks/s | tether's world alone | lean-log ticks/s | bare ticks/s | ceiling ticks/s | "
         "floor ticks/s | tether ÷ ceiling | lean ÷ ceiling | bare ÷ ceiling | tether ÷ floor | µs per robot-tick | "
         "start-up s | complete |",

@@ -1,9 +1,12 @@
 """Peak memory of every process in a process tree, sampled from /proc while it runs (VmHWM is
-the kernel's own high-water mark, so sampling late still sees the peak)."""
+the kernel's own high-water mark, so sampling late still sees the peak), and the monitor's
+resident memory over time (VmRSS), from which `growth` tells how it grows per tick."""
 
 from __future__ import annotations
 
+import statistics
 import threading
+import time
 from pathlib import Path
 
 
@@ -41,14 +44,24 @@ def role(pid: int) -> str | None:
     return None
 
 
-def high_water_mb(pid: int) -> float | None:
+def high_water_mb(pid: int, field: str = "VmHWM") -> float | None:
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmHWM:"):
+            if line.startswith(f"{field}:"):
                 return int(line.split()[1]) / 1024.0
     except OSError:
         return None
     return None
+
+
+def growth(series: list[tuple[float, float]], start: float, end: float, rate: float) -> float | None:
+    """MB per tick of a process's RSS (t seconds since launch, MB) between `start` and `end` s after
+    launch (least-squares slope, in MB/s, over `rate` ticks/s); None with fewer than 4 samples."""
+    inside = [(t, mb) for t, mb in series if start <= t <= end]
+    if len(inside) < 4 or not rate:
+        return None
+    slope = statistics.linear_regression([t for t, _ in inside], [mb for _, mb in inside]).slope
+    return slope / rate
 
 
 class Sampler:
@@ -56,6 +69,8 @@ class Sampler:
 
     def __init__(self, root: int, period: float = 0.25):
         self.root, self.period, self.peaks = root, period, {}
+        self.series: list[tuple[float, float]] = []  # (seconds since start, the monitor's VmRSS MB)
+        self.started = time.perf_counter()
         self.stopped = threading.Event()
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
@@ -66,6 +81,8 @@ class Sampler:
                 name, mb = role(pid), high_water_mb(pid)
                 if name and mb:
                     self.peaks[name] = max(self.peaks.get(name, 0.0), mb)
+                if name == "monitor" and (now := high_water_mb(pid, "VmRSS")):
+                    self.series.append((time.perf_counter() - self.started, now))
 
     def stop(self) -> dict:
         self.stopped.set()
