@@ -212,8 +212,8 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
     }  # fmt: skip
     for k in range(repeats):  # interleaved, so drift on a shared machine hits all of them alike
         runs["ceiling"].append(ceiling.run(robots, agents, ticks))
-        if lean.available():
-            runs["lean_ceiling"].append(lean.run(robots, agents, ticks))
+        if lean.available() and (measured := lean.run(robots, agents, ticks)) is not None:
+            runs["lean_ceiling"].append(measured)
         runs["tether"].append(tether_run(robots, agents, ticks))
         if robots < DECIMATE_FROM:  # from there on, the default run already records lean
             runs["lean"].append(tether_run(robots, agents, ticks, LEAN))
@@ -234,7 +234,7 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
     if not runs["lean"]:
         runs["lean"] = runs["tether"]
     rate = {
-        name: median_of(runs[name], RATE.get(name, "ticks_per_second")) if runs[name] else float("nan")
+        name: median_of(runs[name], RATE.get(name, "ticks_per_second")) if runs[name] else None
         for name in runs
         if name != "work"
     }
@@ -270,8 +270,8 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         "tether_over_ceiling": rate["tether"] / rate["ceiling"],
         "lean_ceiling_ticks_per_second": rate["lean_ceiling"],
         "sim_ticks_per_second": rate["sim"],
-        "tether_over_lean_ceiling": rate["tether"] / rate["lean_ceiling"],
-        "sim_over_lean_ceiling": rate["sim"] / rate["lean_ceiling"],
+        "tether_over_lean_ceiling": rate["tether"] / rate["lean_ceiling"] if rate["lean_ceiling"] else None,
+        "sim_over_lean_ceiling": rate["sim"] / rate["lean_ceiling"] if rate["lean_ceiling"] else None,
         "monitor_rss_growth_mb_per_tick": statistics.median(growths) if growths else None,
         "monitor_lag_max": max(lags) if lags else None,
         "monitor_wait_ms_per_tick": median_of(runs["tether"], "monitor_wait_ms_per_tick"),
@@ -427,13 +427,14 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     log = lambda text: print(text, file=sys.stderr, flush=True)  # noqa: E731
-    rows = []
+    rows: list[dict] = []
+    args.out.mkdir(parents=True, exist_ok=True)
     for robots in (int(n) for n in args.sizes.split(",")):
         log(f"N = {robots}")
         rows.append(measure(robots, args.agents, args.repeats, args.quick, log))
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "bench.json").write_text(json.dumps({"machine": machine(), "results": rows}, indent=1) + "\n")
-    (args.out / "bench.md").write_text(table(rows) + "\n")
+        # after each size, so that a size that fails leaves the others' results
+        (args.out / "bench.json").write_text(json.dumps({"machine": machine(), "results": rows}, indent=1) + "\n")
+        (args.out / "bench.md").write_text(table(rows) + "\n")
     print(table(rows))
 
 
