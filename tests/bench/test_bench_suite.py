@@ -34,5 +34,14 @@ def test_a_quick_bench_measures_every_variant_and_writes_its_tables(tmp_path):
     assert 0 < row["bound"]["bound"] <= 1 and row["tether_over_bound"] == pytest.approx(
         row["tether_over_ceiling"] / row["bound"]["bound"]
     )
+    (sim,) = row["runs"]["sim"]  # `tether sim` as the command runs it
+    assert sim["ticks"] == 100 and row["sim_ticks_per_second"] == sim["ticks_per_second"] > 0
+    assert 0 <= row["monitor_lag_max"] <= 8 and row["monitor_wait_ms_per_tick"] >= 0  # the world's --monitor-lag
+    assert row["peak_rss_mb"]["world"] > 0 and row["peak_rss_mb"]["monitor"] > 0 and row["peak_rss_mb"]["agent"] > 0
+    if row["runs"]["lean_ceiling"]:  # ../shared/bench/ceiling, where this machine has it
+        assert row["tether_over_lean_ceiling"] == pytest.approx(
+            row["tether_ticks_per_second"] / row["lean_ceiling_ticks_per_second"]
+        )
     table = (tmp_path / "bench.md").read_text()
     assert "bare ÷ ceiling" in table and "| 32 | 100 |" in table and "tether ÷ bound" in table
+    assert "tether ÷ lean ceiling" in table and "monitor RSS MB/tick" in table
