@@ -1,14 +1,15 @@
 """Load (or compile, the first time) every compiled kernel a process will call, before it joins a
 run: the law in each bound mode, the sensing and the geometry, and the wire's codecs, in 2D and
-3D. Compiled code is cached on disk (numba's `cache=True`): `make` and the Docker image run
-`python -m tether.warm` once, so a process only loads the kernels (well under a second) instead of
-compiling them (seconds) on its first tick, which would miss the tick's deadline."""
+3D, and `tether sim`'s fused tick. Compiled code is cached on disk (numba's `cache=True`): `make`
+and the Docker image run `python -m tether.warm` once, so a process only loads the kernels (well
+under a second) instead of compiling them (seconds) on its first tick, which would miss the tick's
+deadline."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from tether import law
+from tether import fused, law
 from tether.params import BOUND_MODES, Params
 from tether.readings import Readings
 from tether.wire import decode_commands, decode_readings, encode_command, encode_commands, encode_readings
@@ -48,8 +49,10 @@ def warm() -> None:
         scenario = resolve(name)
         world = setup(scenario)
         state = initial(scenario, world)
-        check(0, state.positions, scenario.params.d_max, None)
+        c = check(0, state.positions, scenario.params.d_max, None)
         transition(world, state, law.steer(scenario.params, observation(world, state).readings).steps)
+        if fused.eligible(scenario.params, scenario.dim):  # `tether sim`'s tick
+            fused.tick(world, state, c.pairs, corners=True)
 
 
 if __name__ == "__main__":
