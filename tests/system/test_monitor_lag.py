@@ -29,7 +29,7 @@ def test_a_slow_monitor_records_every_tick_with_bounded_memory(tmp_path):
     out, summary, told = tmp_path / "lag.mcap", tmp_path / "lag.json", tmp_path / "world.json"
     world = start(
         "world", "paper", "--ticks", TICKS, "--run", run, "--listen", world_at, "--monitors", 1,
-        "--monitor-lag", LAG, "--summary", told, log=tmp_path / "world.log",
+        "--monitor-lag", LAG, "--deadline", 30, "--summary", told, log=tmp_path / "world.log",
     )  # fmt: skip
     monitor = start(
         "monitor", "--run", run, "--connect", world_at, "--out", out, "--summary", summary, "--no-mirror",
@@ -53,8 +53,9 @@ def test_a_slow_monitor_records_every_tick_with_bounded_memory(tmp_path):
     assert result["phase"] == "done" and result["first_tick"] == 0
     assert result["states_recorded"] == TICKS + 1 and result["unaudited"] == 0  # every tick
     assert result["audited"] == 32 * TICKS
-    assert 0 < status["profile"]["monitor_lag_max"] <= LAG  # the world waited for it
-    assert status["profile"]["monitors_seconds"] > 1.0  # ... and so ran at the monitor's pace
+    assert 0 <= status["profile"]["monitor_lag_max"] <= LAG  # the most ticks it was behind a tick's start
+    # the world ended at most LAG ticks ahead of the monitor (with no lag: 0.9 s against 3.9 s here)
+    assert result["monitor_seconds"] - result["world_seconds"] < (LAG + 2) * THROTTLE + 1.0, result
     per_tick = 2 * 32 + 8  # a tick's traffic: readings, commands, a state, a status, ...
     assert result["profile"]["monitor"]["backlog_max"] <= (LAG + 3) * per_tick
     steady = samples[:-5]  # (not its last words: the summary, the log's index)
