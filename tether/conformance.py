@@ -239,7 +239,7 @@ def _bearings_of(units: np.ndarray) -> np.ndarray:
 def transformed(readings: Readings, matrix: np.ndarray) -> Readings:
     """The readings as a robot whose body frame is turned by the orthogonal `matrix` (a rotation
     or a mirror) senses them: every bearing and goal mapped by it."""
-    from tether.law.kernel import unit_directions
+    from tether.law.rows import unit_directions
 
     units = unit_directions(readings.bearings) @ matrix.T
     return Readings(

@@ -244,7 +244,7 @@ def own(mode: str) -> Chosen:
 def positions(readings: Readings) -> np.ndarray:
     """Every row's relative position x̂ = r̂·û in its robot's body frame (T, dim) (eq. 2), in the
     rows' own order: the helper most laws start from."""
-    from tether.law.kernel import unit_directions
+    from tether.law.rows import unit_directions
 
     return readings.ranges[:, None] * unit_directions(readings.bearings)
 

@@ -9,11 +9,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from tether import law, laws
+from tether import fused, law, laws
 from tether.connectivity import Connectivity, Tally, check
 from tether.model import initial, observation, regroup, setup, transition
 from tether.model.course import arrived
 from tether.model.group import Decision, tally
+from tether.model.world import moved
 from tether.travel import Travel
 
 
@@ -66,10 +67,12 @@ def simulate(
     on_tick: Callable[[Connectivity], None] | None = None,
     noise: str | None = None,
     corners: bool = False,
+    fuse: bool = True,
 ) -> Result:
     """Run `ticks` steps; connectivity is checked on every state from tick 0 to tick `ticks`.
     `lambda2`: compute λ2 too, on every tick (True) or every n-th tick (n); `corners`: count the
-    corner robots (eq. 9) of every tick in every mode."""
+    corner robots (eq. 9) of every tick in every mode. `fuse`: take the fused tick where it
+    applies (`tether.fused`, the same trajectory bit for bit), else the composed one."""
     ticks = scenario.ticks if ticks is None else ticks
     world = setup(scenario, seed, noise)
     state = initial(scenario, world)
@@ -78,6 +81,8 @@ def simulate(
     trail: list | None = [] if keep_positions else None
     previous, leader = None, -1 if world.leader is None else world.leader
     reach = None if world.course is None else world.course.reach
+    # the fused tick computes tether's own scalar modes over a fixed group (tether.fused)
+    fast = fuse and chosen.builtin and not scenario.request_ticks and fused.eligible(world.params, scenario.dim)
     started = time.perf_counter()
     regroups = scenario.request_ticks
     for _ in range(ticks + 1):
@@ -116,6 +121,12 @@ def simulate(
             break
         if state.heading is not None:
             result.headings.append(state.heading)
+        if fast:  # the same floats in two compiled calls (tether.fused)
+            positions, count = fused.tick(world, state, c.pairs, corners)
+            state = moved(world, state, positions)
+            if corners:
+                result.corners.append(count)
+            continue
         readings = observation(world, state, c.pairs).readings
         if chosen.builtin:
             decisions = law.steer(world.params, readings, corners=corners)

@@ -27,6 +27,7 @@ from tether.wire import (
     CommandsIn,
     GroupChange,
     ReadingsIn,
+    Recorded,
     Rejection,
     Rejections,
     RunInfo,
@@ -203,6 +204,9 @@ class Monitor:
                 return [self._entry(stats), *self._events(self.events.stats(stats))]
             if parsed.kind == keys.REGROUP:
                 return self.on_group(GroupChange.decode(payload))
+            if parsed.kind == keys.RECORDED:  # a monitor's word to the world: checked, not logged
+                Recorded.decode(payload)
+                return []
             if parsed.kind == keys.RETARGET:
                 change = TargetChange.decode(payload)
                 self.targets.append(change)

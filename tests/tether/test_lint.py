@@ -28,7 +28,7 @@ def test_the_import_contracts_catch_a_core_module_importing_a_process(tmp_path):
     """`make test` runs `make lint` itself (once): here only the import contracts run, on a copy of
     the tree whose core imports a process, and must name that import."""
     repo = copy_of_the_repo(tmp_path / "repo")
-    kernel = repo / "tether" / "law" / "kernel.py"
+    kernel = repo / "tether" / "law" / "rows.py"
     kernel.write_text(kernel.read_text() + "\n\nfrom tether.agents.controller import Controller  # noqa: E402, F401\n")
     broken = subprocess.run(
         [sys.executable, str(repo / "tools" / "lint_imports.py"), str(repo)],
@@ -38,4 +38,4 @@ def test_the_import_contracts_catch_a_core_module_importing_a_process(tmp_path):
         timeout=300,
     )
     assert broken.returncode != 0
-    assert "tether.law.kernel -> tether.agents.controller" in broken.stdout + broken.stderr
+    assert "tether.law.rows -> tether.agents.controller" in broken.stdout + broken.stderr

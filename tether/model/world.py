@@ -154,7 +154,11 @@ def transition(world: Setup, state: WorldState, steps: np.ndarray) -> WorldState
     that left does not move)."""
     if state.present is not None:
         steps = np.where(state.present[:, None], steps, 0.0)
-    positions = state.positions + to_world(world.frames, steps)
+    return moved(world, state, state.positions + to_world(world.frames, steps))
+
+
+def moved(world: Setup, state: WorldState, positions: np.ndarray) -> WorldState:
+    """The state after `state`'s tick, its robots at `positions` (the leader's next heading)."""
     if world.course is None:
         return WorldState(state.tick + 1, positions, None, None, state.present)
     heading, target = next_heading(world.course, state.tick + 1, positions[world.leader], state.heading, state.target)

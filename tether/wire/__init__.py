@@ -2,7 +2,17 @@
 
 from tether.wire import keys
 from tether.wire.codec import VERSION, Rejection
-from tether.wire.messages import AgentStats, GroupChange, GroupRequest, RunInfo, State, Status, Target, TargetChange
+from tether.wire.messages import (
+    AgentStats,
+    GroupChange,
+    GroupRequest,
+    Recorded,
+    RunInfo,
+    State,
+    Status,
+    Target,
+    TargetChange,
+)
 from tether.wire.rejections import Rejections
 from tether.wire.robots import (
     CommandsIn,
@@ -21,6 +31,7 @@ __all__ = [
     "GroupChange",
     "GroupRequest",
     "ReadingsIn",
+    "Recorded",
     "Rejection",
     "Rejections",
     "RunInfo",
