@@ -14,6 +14,7 @@ from tether.errors import WireError
 from tether.params import Params
 from tether.readings import Readings
 from tether.wire import Rejection, decode_readings, encode_commands
+from tether.wire.robots import too_many, too_many_rows
 
 Steer = Callable[[Params, Readings], np.ndarray]
 Result = bytes | WireError
@@ -67,10 +68,11 @@ class Controller:
             results[places[j]] = exc
         keep = np.ones(len(decoded.index), dtype=bool)
         counts = decoded.readings.counts
+        over = too_many_rows(counts, self.robots) if self.robots is not None else np.zeros(len(counts), dtype=bool)
         for b, (j, tick) in enumerate(zip(decoded.index, decoded.ticks)):
             rid = items[places[j]][0]
-            if self.robots is not None and counts[b] >= self.robots:
-                results[places[j]] = WireError(Rejection.SCHEMA, f"a reading of {counts[b]} rows")
+            if over[b]:
+                results[places[j]] = too_many(int(counts[b]))
                 keep[b] = False
             elif self.last[rid] >= 0 and tick != self.last[rid] + 1:
                 results[places[j]] = WireError(Rejection.WRONG_TICK, f"tick {tick} after tick {self.last[rid]}")

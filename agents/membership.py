@@ -1,12 +1,17 @@
 """Which robots an agent steers, decided from what every agent can see: the claim tokens of the
-run (`robot/<group>/<rid>/claim/<agent>`) and the adopters' tokens (`agent/<id>/adopt`). No agent
-talks to another; each applies the same rules to the same tokens, so they agree once the tokens
-have reached them all, and the world (which applies the first rule too) agrees with them:
+run (`robot/<group>/<rid>/claim/<agent>`, `.../claim/<agent>/adopt`) and the adopters' tokens
+(`agent/<id>/adopt`). No agent talks to another; each applies the rules of `tether.wire.claims` to
+the same tokens, so they agree once the tokens have reached them all, and the world and the monitor
+(which apply its owner rule too) agree with them:
 
-- a robot held by several agents is owned by the smallest agent id; the others release it;
-- an agent claims the robots it wants (`--robots`, or all) that no one holds;
-- an adopter (`--adopt`) claims only its share of them: the adopters, sorted by id, deal the
-  robots no one holds out in index order, one each in turn.
+- a robot held by several agents is owned by a given claimant before an adopter, then by the
+  smallest agent id; the others stop answering for it and release it;
+- an agent given robots (`--robots`, or all) claims those no other given claim holds, at once
+  when only adopters hold them;
+- an adopter (`--adopt`) claims its share of the pool, the robots no given claim holds: the
+  adopters, sorted by id, take contiguous blocks of it (`claims.deal`), so their shares differ by
+  one robot at most. When the adopters or the pool change, an adopter claims its new share and
+  hands a robot over only once the adopter it is dealt to holds it, so no robot goes unsteered.
 
 A robot no one has held for `patience` seconds is an orphan (a robot whose agent left, or whose
 host vanished: its tokens vanish with the session); at join, the settled view counts at once."""
@@ -15,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from tether.wire import keys
+from tether.wire import claims, keys
 
 PATIENCE = 0.5
 """Seconds a robot must stay unheld before it is claimed, after the join: a rival's claim that
@@ -29,15 +34,16 @@ class Roster:
     run: str
     robots: int
     agent: str
-    wanted: frozenset[int] | None = None  # robots it steers when free (None: every robot)
+    wanted: frozenset[int] | None = None  # robots it steers (None: every robot)
     adopt: bool = False
     patience: float = PATIENCE
-    holders: dict[int, set[str]] = field(default_factory=dict)
+    others: claims.Holders = field(init=False)  # the other agents' live claims
     adopters: set[str] = field(default_factory=set)
     mine: set[int] = field(default_factory=set)
     unheld_since: dict[int, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        self.others = claims.Holders(self.run, self.robots)
         if self.adopt:
             self.adopters.add(self.agent)
 
@@ -50,47 +56,69 @@ class Roster:
             if parsed.name != self.agent:
                 (self.adopters.add if alive else self.adopters.discard)(parsed.name)
             return None
-        robot = parsed.robot
-        if parsed.kind != keys.CLAIM or robot is None or robot >= self.robots:
+        claim = claims.parse(key, self.run, self.robots)
+        if claim is None:
             return None
-        if parsed.rid != keys.rid(robot, self.robots):
-            return None
-        holders = self.holders.setdefault(robot, set())
-        (holders.add if alive else holders.discard)(parsed.name)
-        if holders - {self.agent}:
-            self.unheld_since.pop(robot, None)
-        elif robot not in self.mine:
-            self.unheld_since.setdefault(robot, now)
-        return robot
+        if claim.agent != self.agent:  # (its own tokens, echoed, say nothing new)
+            self.others.apply(claim, alive)
+        if self.others.holding(claim.robot):
+            self.unheld_since.pop(claim.robot, None)
+        elif claim.robot not in self.mine:
+            self.unheld_since.setdefault(claim.robot, now)
+        return claim.robot
+
+    def holders(self, robot: int) -> dict[str, bool]:
+        """The live claimants of `robot` (agent -> adopted), this agent among them if it holds it."""
+        out = dict(self.others.holding(robot))
+        if robot in self.mine:
+            out[self.agent] = self.adopt
+        return out
 
     def owner(self, robot: int) -> str | None:
-        holders = self.holders.get(robot, set()) | ({self.agent} if robot in self.mine else set())
-        return min(holders) if holders else None
+        return claims.owner(self.holders(robot))
 
-    def _free(self, now: float, settled: bool) -> list[int]:
-        """The robots no one holds (nor this agent), unheld for `patience` s unless `settled`."""
+    def dealt(self) -> dict[int, str]:
+        """robot -> the adopter it is dealt to, over the pool (the robots no given claim holds)."""
+        pool = [r for r in range(self.robots) if not self.others.given(r)]
+        return {r: a for a, share in claims.deal(pool, self.adopters).items() for r in share}
+
+    def _ready(self, robot: int, now: float, settled: bool) -> bool:
+        """Whether a robot not held here may be claimed now: at once if someone holds it (the rule
+        settles the contest), else once it has been unheld for `patience` s (or the view is `settled`)."""
+        if self.others.holding(robot):
+            return True
+        since = self.unheld_since.setdefault(robot, now)
+        return settled or now - since >= self.patience
+
+    def to_claim(self, now: float, settled: bool = False) -> list[int]:
+        """The robots to claim now: the given ones no other given claim holds, or an adopter's
+        share. `settled`: the view has just been gathered (at join), so no patience is needed."""
+        dealt = self.dealt() if self.adopt else {}
         out = []
         for robot in range(self.robots):
-            if robot in self.mine or self.holders.get(robot):
+            if robot in self.mine or (self.wanted is not None and robot not in self.wanted):
                 continue
-            since = self.unheld_since.setdefault(robot, now)
-            if settled or now - since >= self.patience:
+            if self.adopt and dealt.get(robot) != self.agent:
+                continue
+            if not self.adopt and self.others.given(robot):
+                continue  # another given claim (the smaller id keeps a robot both claim at once)
+            if self._ready(robot, now, settled):
                 out.append(robot)
         return out
 
-    def to_claim(self, now: float, settled: bool = False) -> list[int]:
-        """The robots to claim now: the wanted ones no one holds, and an adopter's share of the
-        others. `settled`: the view has just been gathered (at join), so no patience is needed."""
-        free = [r for r in self._free(now, settled) if self.wanted is None or r in self.wanted]
-        if not self.adopt:
-            return free
-        dealers = sorted(self.adopters)
-        rank = dealers.index(self.agent)
-        return [r for k, r in enumerate(free) if k % len(dealers) == rank]
-
     def to_release(self) -> list[int]:
-        """This agent's robots that a smaller agent id holds too."""
-        return sorted(r for r in self.mine if self.owner(r) != self.agent)
+        """This agent's robots it gives up: those another owns by the rule; for an adopter also
+        those dealt to another adopter that holds them already."""
+        dealt = self.dealt() if self.adopt else {}
+        return [robot for robot in sorted(self.mine) if self._yields(robot, dealt)]
+
+    def _yields(self, robot: int, dealt: dict[int, str]) -> bool:
+        if not self.adopt:
+            return claims.owner(self.holders(robot)) != self.agent
+        if self.others.given(robot):
+            return True
+        to = dealt.get(robot, self.agent)
+        return to != self.agent and to in self.others.holding(robot)
 
     def claimed(self, robots: list[int]) -> None:
         self.mine.update(robots)
@@ -100,5 +128,5 @@ class Roster:
     def released(self, robots: list[int], now: float) -> None:
         for robot in robots:
             self.mine.discard(robot)
-            if not self.holders.get(robot):
+            if not self.others.holding(robot):
                 self.unheld_since[robot] = now

@@ -34,8 +34,8 @@ class Bus:
     """This agent's ends of the run: a readings subscriber per key group it steers robots in, and
     per robot a command publisher and a claim token."""
 
-    def __init__(self, session: zenoh.Session, run: str, robots: int, agent: str):
-        self.session, self.run, self.robots, self.agent = session, run, robots, agent
+    def __init__(self, session: zenoh.Session, run: str, robots: int, agent: str, adopt: bool = False):
+        self.session, self.run, self.robots, self.agent, self.adopt = session, run, robots, agent, adopt
         self.groups: dict[str, object] = {}
         self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
         self.publishers: dict[int, zenoh.Publisher] = {}
@@ -49,7 +49,7 @@ class Bus:
         self.resubscribe()
         for robot in robots:  # tokens last: the world may count the robot once its token is seen
             self.tokens[robot] = self.session.liveliness().declare_token(
-                keys.claim(self.run, self.rids[robot], self.agent)
+                keys.claim(self.run, self.rids[robot], self.agent, self.adopt)
             )
 
     def release(self, robots: list[int]) -> None:
@@ -106,21 +106,22 @@ class Agent:
 
     def __init__(self, session: zenoh.Session, info, roster: Roster, controller: Controller, watch):
         self.session, self.info, self.roster, self.controller, self.watch = session, info, roster, controller, watch
-        self.bus = Bus(session, info.run, info.robots, roster.agent)
+        self.bus = Bus(session, info.run, info.robots, roster.agent, roster.adopt)
+        self.yielded: set[int] = set()  # robots held here that another owns: steered, not answered
         self.rejections, self.readings, self.commands, self.stages = Rejections(log), 0, 0, Stages()
         self.bell: bus.Pump | None = None
         self.bell_group = ""
         self.pending: list = []  # samples the bell held when it moved
 
     def membership(self, settled: bool = False) -> None:
-        """Take in the liveliness samples; release what a smaller id holds, claim what is free."""
+        """Take in the liveliness samples; release what another owns, claim what is free or dealt here."""
         now = time.monotonic()
         for handler in self.watch:
             for sample in bus.drain(handler):
                 self.roster.seen(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT, now)
         lost = self.roster.to_release()
         if lost:
-            log.warning("robots %s are also claimed by a smaller agent id, which owns them; releasing", lost[:8])
+            log.info("robots %s are owned or dealt to another agent; releasing", lost[:8])
             self.bus.release(lost)
             self.roster.released(lost, now)
             for robot in lost:
@@ -136,6 +137,7 @@ class Agent:
             )
         if lost or gained:
             self.ring()
+        self.yielded = {r for r in self.roster.mine if self.roster.owner(r) != self.roster.agent}
 
     def ring(self) -> None:
         """Put the bell on the key group of the highest robot steered here: a `bus.Pump` on that
@@ -191,7 +193,7 @@ class Agent:
             for (robot, key), result in zip(where, results):
                 if isinstance(result, WireError):
                     self.rejections.add(WireError(result.reason, result.detail, key))
-                else:
+                elif robot not in self.yielded:
                     self.bus.publishers[robot].put(result)
                     self.commands += 1
 

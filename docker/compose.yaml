@@ -4,10 +4,9 @@
 #   docker compose -f docker/compose.yaml up --build                   # two agents
 #   docker compose -f docker/compose.yaml up --build --scale agent=4   # four
 # Each agent replica runs `tether agent --adopt` with no fixed robots and its own id (from its zenoh
-# session): the adopters deal the robots no one steers out among themselves when they join, and an
-# agent's robots among the others when it leaves (docs/reliability.md). Adopters that join within a
-# second of each other share the robots; one that joins after every robot is steered stands by
-# until an agent leaves, and then adopts its share of that agent's robots.
+# session): the adopters that see each other split the robots within one robot, whenever each
+# joins, and again when one leaves (docs/protocol.md, "Claims and membership"; measured in
+# docs/reliability.md). An agent started with `--robots` steers those before any adopter.
 name: tether
 x-tether: &tether
   build:

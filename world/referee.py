@@ -9,33 +9,22 @@ from __future__ import annotations
 import numpy as np
 
 from tether.errors import WireError
-from tether.wire import Rejection, decode_commands, keys
+from tether.wire import Rejection, claims, decode_commands, keys
 
 
 class Claims:
-    """Live liveliness claims per robot. When two agents claim one robot, the smaller agent id
-    owns it; agents apply the same rule, so both sides agree without talking."""
+    """Live liveliness claims per robot and each robot's owner, by the rule every process applies
+    (`tether.wire.claims.owner`: a given claim before an adopted one, then the smallest agent id)."""
 
     def __init__(self, run: str, robots: int):
         self.run, self.robots = run, robots
-        self.claimants: dict[int, set[str]] = {}
-        self.owners: dict[int, str] = {}  # robot -> its owner, kept with every change
+        self.holders = claims.Holders(run, robots)
+        self.owners = self.holders.owners  # robot -> its owner, kept with every change
 
     def update(self, key: str, alive: bool) -> int | None:
         """Apply one liveliness sample; returns the robot it concerns (None if not a claim)."""
-        parsed = keys.parse(key)
-        if parsed is None or parsed.kind != keys.CLAIM or parsed.run != self.run:
-            return None
-        robot = parsed.robot
-        if robot is None or robot >= self.robots or parsed.rid != keys.rid(robot, self.robots):
-            return None  # not a robot of this run (or not its own key: 'r7' for 'r007')
-        holders = self.claimants.setdefault(robot, set())
-        (holders.add if alive else holders.discard)(parsed.name)
-        if holders:
-            self.owners[robot] = min(holders)
-        else:
-            self.owners.pop(robot, None)
-        return robot
+        claim = self.holders.update(key, alive)
+        return None if claim is None else claim.robot
 
     def owner(self, robot: int) -> str | None:
         return self.owners.get(robot)
@@ -87,10 +76,9 @@ class Collector:
             parsed = keys.parse(key)
             if parsed is None or parsed.kind != keys.COMMAND or parsed.run != self.run:
                 raise WireError(Rejection.UNKNOWN_KEY, "not a command key", key)
-            robots = self.claims.robots
-            if parsed.robot is None or parsed.robot >= robots or parsed.rid != keys.rid(parsed.robot, robots):
+            robot = keys.robot_of(parsed, self.claims.robots)
+            if robot is None:
                 raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid[:32]!r} in this run", key)
-            robot = parsed.robot
         return robot
 
     def _judge(self, robot: int, key: str, tick: int, agent: str) -> None:

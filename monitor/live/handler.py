@@ -31,10 +31,12 @@ from tether.wire import (
     State,
     Status,
     TargetChange,
+    claims,
     decode_commands,
     decode_readings,
     keys,
 )
+from tether.wire.robots import too_many, too_many_rows
 
 log = logging.getLogger("tether.monitor")
 
@@ -79,8 +81,8 @@ class Monitor:
         self.first_tick: int | None = None
         self.last_tick = -1
         self.claimants: set[str] = set()
-        self.holders: dict[int, set[str]] = {}  # robot -> its live claimants
-        self.owners: dict[int, str] = {}  # robot -> the smallest of them, which owns it
+        self.holders = claims.Holders(info.run, info.robots)  # the live claims, as the world keeps them
+        self.owners = self.holders.owners  # robot -> its owner (tether.wire.claims.owner)
         self.steered: set[int] = set()  # robots ever claimed
         self.targets: list[TargetChange] = []
         self.reached: list[tuple[int, np.ndarray]] = []
@@ -144,8 +146,8 @@ class Monitor:
         ticks, last = np.array(decoded.ticks, dtype=np.int64), self.last_tick
         wrong = ticks >= self.info.ticks
         if isinstance(decoded, ReadingsIn):
-            for b in np.flatnonzero(decoded.readings.counts >= self.info.robots).tolist():
-                out[b] = WireError(Rejection.SCHEMA, f"a reading of {decoded.readings.counts[b]} rows")
+            for b in np.flatnonzero(too_many_rows(decoded.readings.counts, self.info.robots)).tolist():
+                out[b] = too_many(int(decoded.readings.counts[b]))
             if last >= 0:
                 wrong |= ticks != last
         elif last >= 0:
@@ -204,22 +206,15 @@ class Monitor:
         changes: dict[str, tuple[list[int], list[int]]] = {}
         adopted: dict[str, list[int]] = {}
         for key, alive in samples:
-            parsed = keys.parse(key)
-            if parsed is None or parsed.kind != keys.CLAIM or parsed.run != self.info.run:
+            claim = claims.parse(key, self.info.run, self.info.robots)
+            if claim is None:
                 continue
-            if parsed.robot is None or parsed.robot >= self.info.robots or parsed.rid != self.rids[parsed.robot]:
-                continue
-            self.claimants.add(parsed.name)
-            holders = self.holders.setdefault(parsed.robot, set())
-            if alive and parsed.robot in self.steered and not holders:  # its agent had left: an adoption
-                adopted.setdefault(parsed.name, []).append(parsed.robot)
-            self.steered.add(parsed.robot)
-            (holders.add if alive else holders.discard)(parsed.name)
-            if holders:
-                self.owners[parsed.robot] = min(holders)
-            else:
-                self.owners.pop(parsed.robot, None)
-            changes.setdefault(parsed.name, ([], []))[0 if alive else 1].append(parsed.robot)
+            self.claimants.add(claim.agent)
+            if alive and claim.robot in self.steered and not self.holders.holding(claim.robot):
+                adopted.setdefault(claim.agent, []).append(claim.robot)  # its agent had left: an adoption
+            self.steered.add(claim.robot)
+            self.holders.apply(claim, alive)
+            changes.setdefault(claim.agent, ([], []))[0 if alive else 1].append(claim.robot)
         return self._events(self.events.claims(changes, adopted, self.last_tick))
 
     def on_status(self, status: Status) -> list[r.Entry]:

@@ -2,7 +2,7 @@
 
 Keys are grouped by the role that writes them, so router ACL rules can separate roles: the world
 puts `robot/**/reading` and `world/**`, agents put `robot/**/command` and `agent/**` and declare
-the `robot/**/claim/*` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
+the `robot/**/claim/**` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
 live view, puts `monitor/*/target`.
 
 A robot's keys sit in its group of GROUP robots, `robot/g<index // GROUP>/<rid>/...`: zenoh's cost
@@ -62,13 +62,25 @@ def command(run: str, rid_: str) -> str:
     return f"{_robot(run, rid_)}/command"
 
 
-def claim(run: str, rid_: str, agent: str) -> str:
-    """Liveliness token an agent holds while it steers robot `rid_`."""
-    return f"{_robot(run, rid_)}/claim/{agent}"
+def claim(run: str, rid_: str, agent: str, adopted: bool = False) -> str:
+    """Liveliness token an agent holds while it steers robot `rid_`: `claim/<agent>` for a robot it
+    was given (`--robots`, or every robot), `claim/<agent>/adopt` for one it adopted (a given robot
+    goes before an adopted one: `tether.wire.claims.owner`)."""
+    return f"{_robot(run, rid_)}/claim/{agent}" + (f"/{ADOPTER}" if adopted else "")
 
 
 def claims(run: str) -> str:
-    return f"{ROOT}/{run}/robot/*/*/claim/*"
+    return f"{ROOT}/{run}/robot/*/*/claim/**"
+
+
+def robot_of(parsed: Key, robots: int) -> int | None:
+    """The robot index a parsed robot key names in a run of `robots` robots, or None when it names
+    none: an index out of range, or not the robot's own id ('r7' for 'r007'). The one check of a
+    robot key the world, the agents and the monitor apply."""
+    robot = parsed.robot
+    if robot is None or not 0 <= robot < robots or parsed.rid != rid(robot, robots):
+        return None
+    return robot
 
 
 def commands(run: str) -> str:
@@ -128,13 +140,14 @@ class Key(NamedTuple):
     """A concrete key of a run: its `kind` (READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS,
     MONITOR, TARGET, RETARGET, ADOPTER, "world" for its liveliness token), the robot id and
     index of a robot key, the agent of a claim, stats or agent key, the monitor's name of a
-    monitor key."""
+    monitor key; `adopted` for an adopter's claim."""
 
     run: str
     kind: str
     rid: str = ""
     robot: int | None = None
     name: str = ""
+    adopted: bool = False
 
 
 def parse(key: str) -> Key | None:
@@ -150,6 +163,8 @@ def parse(key: str) -> Key | None:
             return Key(run, parts[5], parts[4], robot_index(parts[4]))
         if len(parts) == 7 and parts[5] == CLAIM:
             return Key(run, CLAIM, parts[4], robot_index(parts[4]), parts[6])
+        if len(parts) == 8 and parts[5] == CLAIM and parts[7] == ADOPTER:
+            return Key(run, CLAIM, parts[4], robot_index(parts[4]), parts[6], True)
         return None
     group_ = branch
     if group_ == "world" and len(parts) == 4 and parts[3] in (STATE, STATUS, INFO):

@@ -24,6 +24,17 @@ _STEPS = {2: struct.Struct("<2d"), 3: struct.Struct("<3d")}
 _REASON = {values.NON_FINITE: Rejection.NON_FINITE, values.NEGATIVE: Rejection.SCHEMA}
 
 
+def too_many_rows(counts: np.ndarray, robots: int) -> np.ndarray:
+    """Where a reading of `counts` rows is no robot's in a run of `robots` robots: a robot senses
+    the others at most, `robots` - 1 rows (the one row limit the agents and the monitor apply)."""
+    return np.asarray(counts) >= robots
+
+
+def too_many(count: int) -> WireError:
+    """The rejection of a reading `too_many_rows` refuses."""
+    return WireError(Rejection.SCHEMA, f"a reading of {count} rows")
+
+
 def encode_readings(tick: int, readings: Readings) -> list[bytes]:
     """Robot i's `reading` of `tick` for each reading i: a map of `tick`, `dim`, `ranges`,
     `bearings` (little-endian float64 bytes) and, for the leader alone, `goal`; the bytes of

@@ -1,0 +1,69 @@
+"""The claims rules of the wire contract (tether.wire.claims), the one home the world, the agents
+and the monitor import: parsing a claim, a robot's owner, the adopters' deal."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from tether.wire import claims, keys
+from tether.wire.robots import too_many_rows
+
+RUN, N = "c", 12
+
+
+def test_a_claim_key_names_its_robot_agent_and_kind():
+    rid = keys.rid(7, N)
+    assert claims.parse(keys.claim(RUN, rid, "a1"), RUN, N) == claims.Claim(7, "a1", False)
+    assert claims.parse(keys.claim(RUN, rid, "a1", adopted=True), RUN, N) == claims.Claim(7, "a1", True)
+    for key in (
+        keys.claim("other", rid, "a1"),
+        keys.claim(RUN, "r7", "a1"),  # not robot 7's own id
+        keys.claim(RUN, keys.rid(N, N + 1), "a1"),  # out of range
+        keys.claim(RUN, rid, "a1") + "/more",
+        keys.reading(RUN, rid),
+    ):
+        assert claims.parse(key, RUN, N) is None, key
+
+
+def test_the_robot_key_check():
+    assert keys.robot_of(keys.parse(keys.command(RUN, "r011")), N) == 11
+    assert keys.robot_of(keys.parse(keys.command(RUN, "r012")), N) is None
+    assert keys.robot_of(keys.parse(keys.command(RUN, "r11")), N) is None
+
+
+def test_a_given_claim_goes_before_an_adopted_one_then_the_smallest_id():
+    assert claims.owner({"a": True, "z": False, "y": False}) == "y"
+    assert claims.owner({"b": True, "a": True}) == "a"
+    assert claims.owner({}) is None
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("pool", [0, 1, 7, 32, 33])
+def test_the_deal_splits_within_one_whatever_the_ids(n, pool):
+    names = [f"a{k}" for k in range(n)]
+    robots = list(range(0, 2 * pool, 2))
+    first = claims.deal(robots, names)
+    for order in itertools.islice(itertools.permutations(names), 6):
+        assert claims.deal(list(reversed(robots)), order) == first
+    sizes = [len(share) for share in first.values()]
+    assert max(sizes) - min(sizes) <= 1
+    assert sorted(r for share in first.values() for r in share) == robots
+
+
+def test_holders_keep_each_robots_owner():
+    h = claims.Holders(RUN, N)
+    rid = keys.rid(3, N)
+    h.update(keys.claim(RUN, rid, "a0", adopted=True), True)
+    assert h.owner(3) == "a0" and not h.given(3)
+    h.update(keys.claim(RUN, rid, "b9"), True)
+    assert h.owner(3) == "b9" and h.given(3)
+    h.update(keys.claim(RUN, rid, "b9"), False)
+    assert h.owner(3) == "a0"
+    h.update(keys.claim(RUN, rid, "a0", adopted=True), False)
+    assert h.owner(3) is None and h.owners == {}
+    assert h.update(keys.claim(RUN, "r3", "a0"), True) is None
+
+
+def test_a_reading_has_fewer_rows_than_there_are_robots():
+    assert too_many_rows(np.array([0, 11, 12, 40]), N).tolist() == [False, False, True, True]

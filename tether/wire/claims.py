@@ -1,0 +1,92 @@
+"""Who steers which robot: the one home of the rules the world (`tether.world.referee`), the agents
+(`tether.agents.membership`) and the monitor (`tether.monitor.live.handler`) apply to a run's claim
+tokens, so that they agree without talking.
+
+- A claim is a liveliness token `robot/<group>/<rid>/claim/<agent>` (a robot the agent was given:
+  `--robots`, or every robot) or `.../claim/<agent>/adopt` (a robot it adopted).
+- A robot's owner, of its live claimants: a given claim before any adopted one, then the smallest
+  agent id (`owner`). The world takes a robot's command from its owner alone.
+- The adopters deal out the pool, the robots no given claim holds, in contiguous blocks in index
+  order, by adopter id (`deal`): any two shares differ by one robot at most, whatever the ids.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+from tether.wire import keys
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim token of a run: `agent` claims `robot`; `adopted` if it adopted it."""
+
+    robot: int
+    agent: str
+    adopted: bool = False
+
+
+def parse(key: str, run: str, robots: int) -> Claim | None:
+    """The Claim a liveliness key names, or None for a key that is no claim on a robot of this run
+    (another run, an index out of range, not the robot's own id)."""
+    parsed = keys.parse(key)
+    if parsed is None or parsed.kind != keys.CLAIM or parsed.run != run:
+        return None
+    robot = keys.robot_of(parsed, robots)
+    return None if robot is None else Claim(robot, parsed.name, parsed.adopted)
+
+
+def owner(holders: Mapping[str, bool]) -> str | None:
+    """The owner of a robot whose live claimants are `holders` (agent -> adopted): a given claim
+    before an adopted one, then the smallest agent id; None when no one holds it."""
+    return min(holders, key=lambda agent: (holders[agent], agent)) if holders else None
+
+
+def deal(pool: Sequence[int], adopters: Iterable[str]) -> dict[str, list[int]]:
+    """Each adopter's share of `pool` (sorted): adopter k of n, by id, takes the k-th of n
+    contiguous blocks, so shares differ by one robot at most (and a key group's robots mostly
+    go to one adopter)."""
+    dealers, robots = sorted(set(adopters)), sorted(pool)
+    n = len(dealers)
+    return {a: robots[k * len(robots) // n : (k + 1) * len(robots) // n] for k, a in enumerate(dealers)}
+
+
+@dataclass
+class Holders:
+    """The live claims of a run, per robot, and the owner of each (`owner`), kept with every change."""
+
+    run: str
+    robots: int
+    held: dict[int, dict[str, bool]] = field(default_factory=dict)  # robot -> {agent: adopted}
+    owners: dict[int, str] = field(default_factory=dict)
+
+    def update(self, key: str, alive: bool) -> Claim | None:
+        """Apply one liveliness sample; the claim it concerns (None if it is no claim of this run)."""
+        claim = parse(key, self.run, self.robots)
+        if claim is None:
+            return None
+        self.apply(claim, alive)
+        return claim
+
+    def apply(self, claim: Claim, alive: bool) -> None:
+        holders = self.held.setdefault(claim.robot, {})
+        if alive:
+            holders[claim.agent] = claim.adopted
+        elif holders.get(claim.agent) == claim.adopted:
+            del holders[claim.agent]
+        best = owner(holders)
+        if best is None:
+            self.owners.pop(claim.robot, None)
+        else:
+            self.owners[claim.robot] = best
+
+    def owner(self, robot: int) -> str | None:
+        return self.owners.get(robot)
+
+    def holding(self, robot: int) -> Mapping[str, bool]:
+        return self.held.get(robot, {})
+
+    def given(self, robot: int) -> bool:
+        """Whether an agent holds `robot` by a given claim (not adopted)."""
+        return not all(self.held.get(robot, {}).values())
