@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 import logging
+import os
+import re
 import signal
 import threading
 import time
@@ -16,6 +18,7 @@ from pathlib import Path
 
 import zenoh
 
+from tether import probe
 from tether.errors import ConfigError, RunError, WireError
 from tether.wire import RunInfo, keys
 
@@ -64,7 +67,7 @@ def open_session(conf: zenoh.Config) -> Iterator[zenoh.Session]:
     try:
         session = zenoh.open(conf)
     except zenoh.ZError as exc:
-        raise ConfigError(f"cannot open zenoh session: {exc}") from None
+        raise ConfigError(refusal(conf, exc)) from None
     try:
         yield session
     finally:
@@ -72,6 +75,68 @@ def open_session(conf: zenoh.Config) -> Iterator[zenoh.Session]:
             session.close()
         except zenoh.ZError as exc:
             log.warning("closing the zenoh session: %s", exc)
+
+
+def endpoints(conf: zenoh.Config, which: str) -> list[str]:
+    """The `which` ("listen" or "connect") endpoints of a configuration."""
+    try:
+        found = json.loads(conf.get_json(f"{which}/endpoints"))
+    except (zenoh.ZError, ValueError):
+        return []
+    if isinstance(found, dict):  # (per mode: {"router": [...], "peer": [...]})
+        found = [e for v in found.values() for e in (v if isinstance(v, list) else [v])]
+    return [str(e) for e in found] if isinstance(found, list) else [str(found)]
+
+
+def refusal(conf: zenoh.Config, exc: Exception) -> str:
+    """One line for a session that did not open: each endpoint and why, in tether's words where
+    zenoh's log says why (`tether.probe`), never a Rust source path or a credential."""
+    text = probe.clean(str(exc))
+    if "Unable to connect" not in text:
+        return f"cannot open zenoh session: {text[:300]}"
+    found = probe.diagnose(str(conf))
+    if not found:
+        named = re.findall(r"Single\(([^)]+)\)", text) or endpoints(conf, "connect")
+        return f"cannot connect to {', '.join(named) or 'any endpoint'}: refused (RUST_LOG=warn shows zenoh's reason)"
+    return "cannot connect to " + "; ".join(f"{endpoint}: {why}" for endpoint, why in found.items())
+
+
+QUIET = "zenoh::api::session=info"
+"""The zenoh log directive tether appends to RUST_LOG: at debug, zenoh's session logs its whole
+configuration, the user's password with it; at info and above nothing of it."""
+
+
+def zenoh_log() -> None:
+    """Start zenoh's own log (on stdout) when RUST_LOG asks for it, with `QUIET` last, which wins
+    over any earlier directive for that target: no level of RUST_LOG prints a credential."""
+    if os.environ.get("RUST_LOG"):
+        os.environ["RUST_LOG"] = f"{os.environ['RUST_LOG']},{QUIET}"
+        zenoh.init_log_from_env_or("error")
+
+
+def dictionary(conf: zenoh.Config) -> None:
+    """Check the router's user/password dictionary (`transport/auth/usrpwd/dictionary_file`), if it
+    has one, as zenoh reads it, so that a bad line is named by its number (zenoh says only `invalid
+    format`); the line itself is never shown, as it may hold a password."""
+    try:
+        path = json.loads(conf.get_json("transport/auth/usrpwd/dictionary_file"))
+    except (zenoh.ZError, ValueError):
+        return
+    if not path:
+        return
+    try:
+        lines = Path(path).read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"credentials dictionary {path}: cannot be read ({type(exc).__name__})") from None
+    for n, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        user, colon, password = line.partition(":")
+        problem = (
+            "no ':'" if not colon else "an empty user" if not user else "an empty password" if not password else ""
+        )
+        if problem:
+            raise ConfigError(f"credentials dictionary {path}, line {n}: not user:password ({problem}; line not shown)")
 
 
 def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:

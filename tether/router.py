@@ -15,8 +15,9 @@ log = logging.getLogger("tether.router")
 def main(conf: zenoh.Config, until: float | None = None) -> None:
     """Route until interrupted (or for `until` seconds)."""
     conf.insert_json5("mode", '"router"')
+    bus.dictionary(conf)
     with bus.open_session(conf) as session:
-        log.info("router %s listening", session.zid())
+        log.info("router %s listening on %s", session.zid(), ", ".join(bus.endpoints(conf, "listen")) or "no endpoint")
         started = time.monotonic()
         try:
             while until is None or time.monotonic() - started < until:

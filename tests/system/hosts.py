@@ -66,12 +66,14 @@ class Hosts:
     def ip(*args: str) -> None:
         subprocess.run(["ip", *args], check=True, capture_output=True)
 
-    def start(self, i: int, log, *args) -> subprocess.Popen:
+    def start(self, i: int, log, *args, env: dict | None = None) -> subprocess.Popen:
+        """`tether *args` on host i, its output to `log`; `env`: variables to add to its environment."""
         proc = subprocess.Popen(
             ["ip", "netns", "exec", self.names[i], sys.executable, "-m", "tether", *map(str, args)],
             cwd=ROOT,
             stdout=log,
             stderr=subprocess.STDOUT,
+            env={**os.environ, **env} if env else None,
         )
         self.procs.append(proc)
         return proc

@@ -137,7 +137,7 @@ def test_a_client_without_credentials_cannot_open_a_session(profile):
     assert "Unable to connect" in opened["anonymous.json5"]["error"], opened
     assert opened["world.json5"]["opened"], opened
     done = profile.tether(1, "agent", "--run", "secure", "--info-timeout", 5, *profile.client("agent", anonymous))
-    assert done.returncode == 1 and "cannot open zenoh session" in done.stderr, done.stderr[-2000:]
+    assert done.returncode == 1 and "cannot connect to" in done.stderr, done.stderr[-2000:]
 
 
 def test_a_wrong_password_is_refused(profile):
@@ -154,7 +154,7 @@ def test_a_wrong_password_is_refused(profile):
     opened = profile.connect(2, *configs)
     assert [opened[c.name]["opened"] for c in configs] == [False, False, False, True], opened
     done = profile.tether(1, "world", "paper", "--run", "secure", *profile.client("world", configs[0]))
-    assert done.returncode == 1 and "cannot open zenoh session" in done.stderr, done.stderr[-2000:]
+    assert done.returncode == 1 and "cannot connect to" in done.stderr, done.stderr[-2000:]
 
 
 def test_mutual_tls_asks_each_client_for_a_certificate_of_the_ca(hosts, tmp_path):

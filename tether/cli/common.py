@@ -101,9 +101,9 @@ def logs(verbose: bool) -> None:
         format="%(asctime)s %(name)s %(levelname)s %(message)s",
     )
     if os.environ.get("RUST_LOG"):
-        import zenoh
+        from tether import bus
 
-        zenoh.init_log_from_env_or("error")
+        bus.zenoh_log()  # (never at a level that prints a credential)
 
 
 def zenoh_config(mode: str | None, listen: list[str], connect: list[str], file: Path | None):

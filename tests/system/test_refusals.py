@@ -1,0 +1,97 @@
+"""A refused connection in tether's words, and no credential in any output, across network
+namespaces under the secure profile (docker/secure, docs/deploy.md "When a client is refused").
+
+Two routers on host 0: the profile as shipped (TLS, user and password) on port 7447 and the same
+with mutual TLS on 7448. Each refusal cause gives one line, `error: cannot connect to ENDPOINT:
+CAUSE`, with no Rust source path in it (tether.probe reads the cause from zenoh's log). Needs root."""
+
+import re
+
+import pytest
+from test_secure import ROLES, Profile
+
+pytestmark = [pytest.mark.network, pytest.mark.process]
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    """Three hosts, the shipped profile's router and the mutual TLS one, for the whole module."""
+    import os
+    import shutil
+
+    from hosts import Hosts
+
+    if os.geteuid() != 0 or shutil.which("ip") is None:
+        pytest.fail("network namespaces need root and iproute2")
+    hosts = Hosts(3)
+    try:
+        plain = Profile(hosts, tmp_path_factory.mktemp("tls"))
+        plain.router()
+        mutual = Profile(hosts, tmp_path_factory.mktemp("mtls"))
+        mutual.mutual()
+        mutual.endpoint = f"tls/{hosts.address(0)}:7448"
+        mutual.router()
+        yield plain, mutual
+    finally:
+        hosts.close()
+
+
+def refused(profile: Profile, *args) -> str:
+    """The one line an agent on host 2 ends with when its session does not open (exit code 1)."""
+    done = profile.tether(2, "agent", "--run", "refused", "--info-timeout", 5, *args, timeout=60)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 1 and lines, done.stderr[-2000:]
+    assert not re.search(r"\.rs\b|/root/\.cargo|Single\(", done.stderr), done.stderr[-2000:]
+    for role in ROLES:
+        assert profile.password(role) not in done.stdout + done.stderr
+    return lines[-1]
+
+
+def agent(profile: Profile, config, endpoint: str | None = None) -> list[str]:
+    return ["--mode", "client", "--zenoh-config", str(config), "--connect", endpoint or profile.endpoint]
+
+
+def test_a_wrong_password(lab):
+    plain, _ = lab
+    wrong = plain.variant("agent", "agent-wrong", '{ user: "agent", password: "not-the-password" }')
+    line = refused(plain, *agent(plain, wrong))
+    assert line == f"error: cannot connect to {plain.endpoint}: authentication refused: wrong user or password"
+
+
+def test_no_credentials(lab):
+    plain, _ = lab
+    anonymous = plain.variant("agent", "agent-anonymous", None)
+    line = refused(plain, *agent(plain, anonymous))
+    assert line == (
+        f"error: cannot connect to {plain.endpoint}: refused at the first handshake message: "
+        "no user and password (the router asks for one)"
+    )
+
+
+def test_a_missing_client_certificate(lab):
+    _, mutual = lab
+    no_certificate = mutual.config("agent-no-certificate", (mutual.conf / "agent.json5").read_text())
+    text = no_certificate.read_text()
+    no_certificate.write_text(re.sub(r"\n *(enable_mtls|connect_certificate|connect_private_key): [^\n]*", "", text))
+    line = refused(mutual, *agent(mutual, no_certificate))
+    assert line == (
+        f"error: cannot connect to {mutual.endpoint}: certificate refused: the router asks for a client "
+        "certificate (mutual TLS) and none was shown"
+    )
+
+
+def test_plain_tcp_against_the_tls_listener(lab):
+    plain, _ = lab
+    endpoint = plain.endpoint.replace("tls/", "tcp/")
+    line = refused(plain, "--mode", "client", "--connect", endpoint)
+    assert line == (
+        f"error: cannot connect to {endpoint}: the listener closed the link at once: a protocol mismatch "
+        "(tcp/ against a TLS listener?)"
+    )
+
+
+def test_nothing_listening(lab):
+    plain, _ = lab
+    endpoint = plain.endpoint.replace(":7447", ":7449")
+    line = refused(plain, *agent(plain, plain.conf / "agent.json5", endpoint))
+    assert line == f"error: cannot connect to {endpoint}: nothing listening (connection refused)"
