@@ -95,3 +95,43 @@ def test_nothing_listening(lab):
     endpoint = plain.endpoint.replace(":7447", ":7449")
     line = refused(plain, *agent(plain, plain.conf / "agent.json5", endpoint))
     assert line == f"error: cannot connect to {endpoint}: nothing listening (connection refused)"
+
+
+def test_no_output_of_any_process_holds_a_password_at_any_zenoh_log_level(lab, tmp_path):
+    """With RUST_LOG=trace (which prints every level the guide allows, debug among them: zenoh's
+    session prints its configuration at debug) a whole run under the profile, router, world,
+    monitor and agent, and a client refused for a wrong password, print no password of the
+    profile, nor the wrong one, nor a line of the dictionary."""
+    plain, _ = lab
+    profile = Profile(plain.hosts, tmp_path)
+    profile.endpoint = f"tls/{plain.hosts.address(0)}:7450"
+    loud = {"RUST_LOG": "trace"}
+    profile.router(env=loud)
+    hosts, log = profile.hosts, tmp_path / "run.log"
+    with open(log, "wb") as out:
+        common = ("--run", "loud", *profile.client("world"))
+        world = hosts.start(
+            1, out, "world", "paper", "--ticks", 3, "--monitors", 1, "--deadline", 10, *common, env=loud
+        )
+        monitor = hosts.start(
+            1, out, "monitor", "--run", "loud", "--out", tmp_path / "loud.mcap", *profile.client("monitor"), env=loud
+        )
+        agent_ = hosts.start(2, out, "agent", "--run", "loud", *profile.client("agent"), env=loud)
+        codes = [p.wait(timeout=120) for p in (world, monitor, agent_)]
+    wrong = profile.variant("agent", "agent-wrong", '{ user: "agent", password: "not-the-password" }')
+    refused_ = profile.on(
+        2,
+        "env",
+        "RUST_LOG=debug",
+        *(__import__("sys").executable, "-m", "tether", "agent", "--run", "loud"),
+        *profile.client("agent", wrong),
+        timeout=60,
+    )
+    text = log.read_text(errors="replace") + (tmp_path / "router.log").read_text(errors="replace")
+    text += refused_.stdout + refused_.stderr
+    assert codes == [0, 0, 0], text[-3000:]
+    assert "zenoh::api::session" in text and "TRACE" in text, "zenoh's log was not on"
+    assert refused_.returncode == 1 and "authentication refused" in refused_.stderr, refused_.stderr[-2000:]
+    secrets = [profile.password(role) for role in ROLES] + ["not-the-password"]
+    secrets += [line.strip() for line in (tmp_path / "credentials.txt").read_text().splitlines() if line.strip()]
+    assert [s for s in secrets if s in text] == []

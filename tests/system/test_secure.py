@@ -87,12 +87,12 @@ class Profile:
             str(config or self.conf / f"{role}.json5"),
         ]
 
-    def router(self) -> None:
-        """Start the router on host 0 and wait until it listens."""
+    def router(self, env: dict | None = None) -> None:
+        """Start the router on host 0 and wait until it listens (`env`: variables for its environment)."""
         log = self.folder / "router.log"
         with open(log, "wb") as out:
             proc = self.hosts.start(
-                0, out, "router", "--listen", self.endpoint, "--zenoh-config", self.conf / "router.json5"
+                0, out, "router", "--listen", self.endpoint, "--zenoh-config", self.conf / "router.json5", env=env
             )
         until = time.monotonic() + 20
         while "listening" not in log.read_text(errors="replace"):
