@@ -6,7 +6,9 @@ COPY tether ./tether
 COPY agents ./agents
 COPY world ./world
 COPY monitor ./monitor
-RUN pip install --no-cache-dir . && python -m tether.warm
+# warm the installed package, from outside the source tree: run here, `python -m tether.warm` would
+# import ./tether and fill the source tree's cache, and a process would compile its kernels at start
+RUN pip install --no-cache-dir . && cd / && python -m tether.warm
 WORKDIR /data
 ENTRYPOINT ["tether"]
 CMD ["--help"]
