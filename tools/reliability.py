@@ -41,6 +41,10 @@ ABOUT = {  # what a class is, for the classes known when this was written; other
     "monitor-crash-restart": "the monitor killed mid-run and started again: a new log segment states the gap",
     "run": "the whole hostile run against a clean one: held steps, states off the library's, unaudited steps",
     "second-world": "a second world started on a run that one serves",
+    "adopters-split": "`--adopt` agents started together split the robots, then one leaves (SIGTERM); "
+    "lost: robots beyond a one-robot spread, or unowned",
+    "given-before-adopter": "an agent given `--robots 0-15` and an adopter with a smaller id started together; "
+    "lost: given robots the given agent did not get, or robots unowned",
 }
 
 
