@@ -67,3 +67,18 @@ def test_holders_keep_each_robots_owner():
 
 def test_a_reading_has_fewer_rows_than_there_are_robots():
     assert too_many_rows(np.array([0, 11, 12, 40]), N).tolist() == [False, False, True, True]
+
+
+def test_the_three_processes_take_the_rules_from_here():
+    """The world, the agents and the monitor import the rules and compute no owner of their own."""
+    import inspect
+
+    from tether.agents import membership
+    from tether.monitor.live import handler
+    from tether.world import referee
+
+    for module in (referee, membership, handler):
+        source = inspect.getsource(module)
+        assert "claims.Holders" in source or "claims.owner" in source, module.__name__
+        assert "min(holders" not in source and "keys.rid(robot, self.robots)" not in source, module.__name__
+    assert "too_many_rows" in inspect.getsource(handler)
