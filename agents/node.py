@@ -121,9 +121,15 @@ class Agent:
                 self.roster.seen(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT, now)
         lost = self.roster.to_release()
         if lost:
-            log.info("robots %s are owned or dealt to another agent; releasing", lost[:8])
             self.bus.release(lost)
             self.roster.released(lost, now)
+            log.info(
+                "agent %s released %d robot(s) another owns or is dealt (%s), now steers %d",
+                self.roster.agent,
+                len(lost),
+                ", ".join(self.bus.rids[r] for r in lost[:8]) + (", ..." if len(lost) > 8 else ""),
+                len(self.roster.mine),
+            )
             for robot in lost:
                 self.controller.remove(self.bus.rids[robot])
         gained = self.roster.to_claim(now, settled)
