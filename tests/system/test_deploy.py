@@ -165,3 +165,40 @@ def test_a_bare_router_listens_on_tcp_7447(hosts, tmp_path):
         proc = hosts.start(0, out, "router")
     wait_for(log, "listening on", proc)
     assert "listening on tcp/0.0.0.0:7447" in log.read_text()
+
+
+def test_adopters_on_two_hosts_as_the_guide_writes_them(hosts, tmp_path):
+    """The guide's `tether agent --adopt --run paper ...` (with the open profile's flags for the
+    `...`) on hosts 1 and 2: the run ends, and the two adopters steer 16 robots each at its end."""
+    (block,) = blocks("## The open profile")[:1]
+    text = GUIDE.read_text()
+    adopt = re.search(r"`(tether agent --adopt --run paper) \.\.\.`", text).group(1)
+    flags = "--mode client --connect tcp/R:7447"
+    commands = [c for c in lines(block) if shlex.split(c)[1] != "agent"]
+    commands.insert(2, f"{adopt} {flags} --id a-adopter")
+    commands.insert(2, f"{adopt} {flags} --id z-adopter")
+    HOST_OF = {"a-adopter": 1}
+    log = tmp_path / "run.log"
+    procs = []
+    with open(log, "wb") as out:
+        for command in commands:
+            args = shlex.split(command.replace("R:7447", f"{hosts.address(0)}:7447"))[1:]
+            args = [str(tmp_path / "paper.mcap") if a == "paper.mcap" else a for a in args]
+            if args[0] == "world":
+                args += ["--ticks", str(TICKS), "--deadline", "10"]
+            host = HOST_OF.get(args[-1], HOST[args[0]])
+            agent_log = tmp_path / f"{args[-1]}.log" if args[0] == "agent" else None
+            if agent_log is not None:
+                with open(agent_log, "wb") as own:
+                    procs.append(hosts.start(host, own, *args))
+            else:
+                procs.append(hosts.start(host, out, *args))
+            if args[0] == "router":
+                wait_for(log, "listening on", procs[0])
+        codes = [p.wait(timeout=180) for p in procs[1:]]
+    assert codes == [0] * len(codes), log.read_text(errors="replace")[-3000:]
+    steers = {}
+    for name in ("a-adopter", "z-adopter"):
+        found = re.findall(r"now steers (\d+)", (tmp_path / f"{name}.log").read_text())
+        steers[name] = int(found[-1]) if found else 0
+    assert steers == {"a-adopter": 16, "z-adopter": 16}, steers
