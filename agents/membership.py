@@ -1,5 +1,5 @@
 """Which robots an agent steers, decided from what every agent can see: the claim tokens of the
-run (`robot/<group>/<rid>/claim/<agent>`, `.../claim/<agent>/adopt`) and the adopters' tokens
+run (`robot/<group>/<rid>/claim/<agent>`, `.../claim/<agent>.adopt`) and the adopters' tokens
 (`agent/<id>/adopt`). No agent talks to another; each applies the rules of `tether.wire.claims` to
 the same tokens, so they agree once the tokens have reached them all, and the world and the monitor
 (which apply its owner rule too) agree with them:

@@ -3,7 +3,7 @@
 tokens, so that they agree without talking.
 
 - A claim is a liveliness token `robot/<group>/<rid>/claim/<agent>` (a robot the agent was given:
-  `--robots`, or every robot) or `.../claim/<agent>/adopt` (a robot it adopted).
+  `--robots`, or every robot) or `.../claim/<agent>.adopt` (a robot it adopted).
 - A robot's owner, of its live claimants: a given claim before any adopted one, then the smallest
   agent id (`owner`). The world takes a robot's command from its owner alone.
 - The adopters deal out the pool, the robots no given claim holds, in contiguous blocks in index

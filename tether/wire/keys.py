@@ -2,7 +2,7 @@
 
 Keys are grouped by the role that writes them, so router ACL rules can separate roles: the world
 puts `robot/**/reading` and `world/**`, agents put `robot/**/command` and `agent/**` and declare
-the `robot/**/claim/**` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
+the `robot/**/claim/*` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
 live view, puts `monitor/*/target`.
 
 A robot's keys sit in its group of GROUP robots, `robot/g<index // GROUP>/<rid>/...`: zenoh's cost
@@ -22,6 +22,7 @@ _ROBOT = re.compile(r"^r(\d{1,18})$")  # a longer id names no robot (int() of 5,
 
 READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS = "reading", "command", "claim", "state", "status", "info", "stats"
 MONITOR, TARGET, RETARGET, ALIVE, ADOPTER = "monitor", "target", "retarget", "alive", "adopt"
+ADOPTED = ".adopt"  # the suffix of an adopted claim's agent chunk (an agent id has no '.')
 GROUP = 256
 """Robots per key group (measured in bench/micro.py's `declarations`)."""
 
@@ -64,13 +65,14 @@ def command(run: str, rid_: str) -> str:
 
 def claim(run: str, rid_: str, agent: str, adopted: bool = False) -> str:
     """Liveliness token an agent holds while it steers robot `rid_`: `claim/<agent>` for a robot it
-    was given (`--robots`, or every robot), `claim/<agent>/adopt` for one it adopted (a given robot
-    goes before an adopted one: `tether.wire.claims.owner`)."""
-    return f"{_robot(run, rid_)}/claim/{agent}" + (f"/{ADOPTER}" if adopted else "")
+    was given (`--robots`, or every robot), `claim/<agent>.adopt` for one it adopted (a given robot
+    goes before an adopted one: `tether.wire.claims.owner`). One chunk either way, so that every
+    claim matches `claims(run)` and the router's access-control rule on `claim/*`."""
+    return f"{_robot(run, rid_)}/claim/{agent}" + (ADOPTED if adopted else "")
 
 
 def claims(run: str) -> str:
-    return f"{ROOT}/{run}/robot/*/*/claim/**"
+    return f"{ROOT}/{run}/robot/*/*/claim/*"
 
 
 def robot_of(parsed: Key, robots: int) -> int | None:
@@ -162,9 +164,8 @@ def parse(key: str) -> Key | None:
         if len(parts) == 6 and parts[5] in (READING, COMMAND):
             return Key(run, parts[5], parts[4], robot_index(parts[4]))
         if len(parts) == 7 and parts[5] == CLAIM:
-            return Key(run, CLAIM, parts[4], robot_index(parts[4]), parts[6])
-        if len(parts) == 8 and parts[5] == CLAIM and parts[7] == ADOPTER:
-            return Key(run, CLAIM, parts[4], robot_index(parts[4]), parts[6], True)
+            name, adopted = parts[6], parts[6].endswith(ADOPTED)
+            return Key(run, CLAIM, parts[4], robot_index(parts[4]), name[: -len(ADOPTED)] if adopted else name, adopted)
         return None
     group_ = branch
     if group_ == "world" and len(parts) == 4 and parts[3] in (STATE, STATUS, INFO):
