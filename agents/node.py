@@ -34,9 +34,12 @@ class Bus:
     """This agent's ends of the run: a readings subscriber per key group it steers robots in, and
     per robot a command publisher and a claim token."""
 
-    def __init__(self, session: zenoh.Session, run: str, robots: int, agent: str, naming: int | None = None):
-        """`naming`: the run's first robots, whose count fixes the robot ids' width (None: `robots`)."""
-        self.session, self.run, self.robots, self.agent = session, run, robots, agent
+    def __init__(
+        self, session: zenoh.Session, run: str, robots: int, agent: str, naming: int | None = None, adopt: bool = False
+    ):
+        """`naming`: the run's first robots, whose count fixes the robot ids' width (None: `robots`);
+        `adopt`: its claims are adopted ones (tether.wire.claims)."""
+        self.session, self.run, self.robots, self.agent, self.adopt = session, run, robots, agent, adopt
         self.naming = robots if naming is None else naming
         self.groups: dict[str, object] = {}
         self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
@@ -60,7 +63,7 @@ class Bus:
         self.resubscribe()
         for robot in robots:  # tokens last: the world may count the robot once its token is seen
             self.tokens[robot] = self.session.liveliness().declare_token(
-                keys.claim(self.run, self.rids[robot], self.agent)
+                keys.claim(self.run, self.rids[robot], self.agent, self.adopt)
             )
 
     def release(self, robots: list[int]) -> None:
@@ -117,23 +120,30 @@ class Agent:
 
     def __init__(self, session: zenoh.Session, info, roster: Roster, controller: Controller, watch):
         self.session, self.info, self.roster, self.controller, self.watch = session, info, roster, controller, watch
-        self.bus = Bus(session, info.run, info.known, roster.agent, info.robots)
+        self.bus = Bus(session, info.run, info.known, roster.agent, info.robots, roster.adopt)
+        self.yielded: set[int] = set()  # robots held here that another owns: steered, not answered
         self.rejections, self.readings, self.commands, self.stages = Rejections(log), 0, 0, Stages()
         self.bell: bus.Pump | None = None
         self.bell_group = ""
         self.pending: list = []  # samples the bell held when it moved
 
     def membership(self, settled: bool = False) -> None:
-        """Take in the liveliness samples; release what a smaller id holds, claim what is free."""
+        """Take in the liveliness samples; release what another owns, claim what is free or dealt here."""
         now = time.monotonic()
         for handler in self.watch:
             for sample in bus.drain(handler):
                 self.roster.seen(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT, now)
         lost = self.roster.to_release()
         if lost:
-            log.warning("robots %s are also claimed by a smaller agent id, which owns them; releasing", lost[:8])
             self.bus.release(lost)
             self.roster.released(lost, now)
+            log.info(
+                "agent %s released %d robot(s) another owns or is dealt (%s), now steers %d",
+                self.roster.agent,
+                len(lost),
+                ", ".join(self.bus.rids[r] for r in lost[:8]) + (", ..." if len(lost) > 8 else ""),
+                len(self.roster.mine),
+            )
             for robot in lost:
                 self.controller.remove(self.bus.rids[robot])
         gained = self.roster.to_claim(now, settled)
@@ -147,6 +157,7 @@ class Agent:
             )
         if lost or gained:
             self.ring()
+        self.yielded = {r for r in self.roster.mine if self.roster.owner(r) != self.roster.agent}
 
     def regroup(self, samples) -> None:
         """The world's decisions on joins and leaves: claim newcomers at once (as `membership`
@@ -227,7 +238,7 @@ class Agent:
             for (robot, key), result in zip(where, results):
                 if isinstance(result, WireError):
                     self.rejections.add(WireError(result.reason, result.detail, key))
-                else:
+                elif robot not in self.yielded:
                     self.bus.publishers[robot].put(result)
                     self.commands += 1
 

@@ -25,6 +25,7 @@ READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS = "reading", "command", "cla
 MONITOR, TARGET, RETARGET, ALIVE, ADOPTER = "monitor", "target", "retarget", "alive", "adopt"
 REQUEST, REGROUP = "request", "group"
 RECORDED = "recorded"
+ADOPTED = ".adopt"  # the suffix of an adopted claim's agent chunk (an agent id has no '.')
 GROUP = 256
 """Robots per key group (measured in bench/micro.py's `declarations`)."""
 
@@ -65,13 +66,27 @@ def command(run: str, rid_: str) -> str:
     return f"{_robot(run, rid_)}/command"
 
 
-def claim(run: str, rid_: str, agent: str) -> str:
-    """Liveliness token an agent holds while it steers robot `rid_`."""
-    return f"{_robot(run, rid_)}/claim/{agent}"
+def claim(run: str, rid_: str, agent: str, adopted: bool = False) -> str:
+    """Liveliness token an agent holds while it steers robot `rid_`: `claim/<agent>` for a robot it
+    was given (`--robots`, or every robot), `claim/<agent>.adopt` for one it adopted (a given robot
+    goes before an adopted one: `tether.wire.claims.owner`). One chunk either way, so that every
+    claim matches `claims(run)` and the router's access-control rule on `claim/*`."""
+    return f"{_robot(run, rid_)}/claim/{agent}" + (ADOPTED if adopted else "")
 
 
 def claims(run: str) -> str:
     return f"{ROOT}/{run}/robot/*/*/claim/*"
+
+
+def robot_of(parsed: Key, robots: int, naming: int | None = None) -> int | None:
+    """The robot index a parsed robot key names in a run of `robots` robots, or None when it names
+    none: an index out of range, or not the robot's own id ('r7' for 'r007'; the width is that of
+    the run's first `naming` robots, default `robots`: newcomers keep it, §VII). The one check of a
+    robot key the world, the agents and the monitor apply."""
+    robot = parsed.robot
+    if robot is None or not 0 <= robot < robots or parsed.rid != rid(robot, naming or robots):
+        return None
+    return robot
 
 
 def commands(run: str) -> str:
@@ -140,13 +155,14 @@ class Key(NamedTuple):
     """A concrete key of a run: its `kind` (READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS,
     MONITOR, TARGET, RETARGET, ADOPTER, REQUEST, REGROUP, RECORDED, "world" for its liveliness token), the robot id and
     index of a robot key, the agent of a claim, stats or agent key, the monitor's name of a
-    monitor key."""
+    monitor key; `adopted` for an adopter's claim."""
 
     run: str
     kind: str
     rid: str = ""
     robot: int | None = None
     name: str = ""
+    adopted: bool = False
 
 
 def parse(key: str) -> Key | None:
@@ -161,7 +177,8 @@ def parse(key: str) -> Key | None:
         if len(parts) == 6 and parts[5] in (READING, COMMAND):
             return Key(run, parts[5], parts[4], robot_index(parts[4]))
         if len(parts) == 7 and parts[5] == CLAIM:
-            return Key(run, CLAIM, parts[4], robot_index(parts[4]), parts[6])
+            name, adopted = parts[6], parts[6].endswith(ADOPTED)
+            return Key(run, CLAIM, parts[4], robot_index(parts[4]), name[: -len(ADOPTED)] if adopted else name, adopted)
         return None
     group_ = branch
     if group_ == "world" and len(parts) == 4 and parts[3] in (STATE, STATUS, INFO):
