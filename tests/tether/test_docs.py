@@ -94,6 +94,7 @@ def test_the_key_table_of_the_protocol_is_the_keys_the_wire_builds():
             .replace("<rid>", rid)
             .replace("<agent>", agent)
             .replace("<name>", name)
+            .replace("<source>", name)
         )
 
     built = {
@@ -109,6 +110,9 @@ def test_the_key_table_of_the_protocol_is_the_keys_the_wire_builds():
         keys.monitor(run, name),
         keys.target(run, name),
         keys.retargeted(run),
+        keys.recorded(run, name),
+        keys.request(run, name),
+        keys.regrouped(run),
     }
     assert {filled(k) for k in table} == built
     assert (
