@@ -5,6 +5,7 @@ tick 0, or at a tick a monitor's log recorded (`Resume`: a world that crashed, t
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -94,7 +95,7 @@ class World:
             str(session.zid()),
             dict(resumed or {}),
             scenario.law.describe(),
-            timing.deadline,
+            0.0 if math.isinf(timing.deadline) else timing.deadline,  # 0: none (the world waits for every answer)
         )
         self.claims = Claims(run, n)
         self.rejections = Rejections(log)
