@@ -249,11 +249,13 @@ def settle() -> None:
 
 def stop_on_signals() -> None:
     """Turn SIGTERM and SIGHUP (a closed terminal signals its whole process group) into
-    KeyboardInterrupt, so every process loop shuts down the same clean way as on SIGINT."""
+    KeyboardInterrupt, so every process loop shuts down the same clean way as on SIGINT (which is
+    given Python's own handler back: the command's early one would exit at once)."""
 
     def handler(signum, frame):
         raise KeyboardInterrupt
 
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, handler)
     signal.signal(signal.SIGHUP, handler)
 

@@ -279,7 +279,7 @@ def test_a_log_to_resume_from_that_will_not_do_is_refused_in_one_line(tmp_path, 
 
 
 def test_a_killed_monitor_started_again_writes_the_next_segment_and_states_the_gap(tmp_path):
-    ticks, rate = 600, 100
+    ticks, rate = 600, 50  # 9 s after the kill: the next monitor's start-up, on a loaded machine too
     run, world_at = f"segment{os.getpid() % 10000}", f"tcp/127.0.0.1:{free_port()}"
     out = tmp_path / "x.mcap"
     world = start(
