@@ -9,6 +9,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from tether import laws
 from tether.monitor.analysis import segments
 from tether.monitor.analysis.logfile import Log, records
 from tether.monitor.log import robots, runinfo, world
@@ -168,6 +169,7 @@ def summarize(log: Log, series: Series, state, conn, violators: Counter, agents:
         "robots": run.get("robots"),
         "dim": run.get("dim"),
         "bound": run.get("bound"),
+        "law": _law(run.get("law") or {}, run.get("bound")),
         "seed": run.get("seed"),
         "ticks_planned": run.get("ticks"),
         "first_tick": series.first_tick,
@@ -183,6 +185,7 @@ def summarize(log: Log, series: Series, state, conn, violators: Counter, agents:
         "centroid_path": round(conn.centroid_path, 3) if conn else None,
         "max_leader_lag": round(max(series.lag), 3) if series.lag else None,
         "violations": int(sum(violators.values())),
+        **({"over_eq3": conn.over_eq3 if conn else 0} if not _own(run) else {}),
         "violators": dict(violators.most_common(20)),
         "unaudited": conn.unaudited if conn else None,
         "held_steps": state.held_steps if state else None,
@@ -202,6 +205,19 @@ def summarize(log: Log, series: Series, state, conn, violators: Counter, agents:
             else {}
         ),
     }
+
+
+def _own(run: dict) -> bool:
+    """Whether the run's law is one of tether's own (audited against its bound; older logs name none)."""
+    return (run.get("law") or {}).get("name", run.get("bound")) in laws.OWN
+
+
+def _law(law: dict, bound: str | None) -> str:
+    """The law that steered the run, as `tether inspect` prints it: name, version, its parameters."""
+    if not law:
+        return str(bound)
+    params = ", ".join(f"{k}={v}" for k, v in sorted(law.get("params", {}).items()))
+    return f"{law.get('name')} {law.get('version')}" + (f" ({params})" if params else "")
 
 
 def group_summary(series: Series) -> dict:
@@ -232,6 +248,7 @@ LINES = [
     ("robots", "robots"),
     ("dim", "dimension"),
     ("bound", "bound mode"),
+    ("law", "law"),
     ("first_tick", "first tick"),
     ("ticks", "last tick"),
     ("states", "states recorded"),
@@ -264,6 +281,8 @@ def text(summary: dict) -> str:
     if summary.get("not_reproducible"):
         rows.append(f"  NOT REPRODUCIBLE: {summary['not_reproducible']}")
     rows += [f"  {label:<20} {summary[key]}" for key, label in LINES]
+    if "over_eq3" in summary:
+        rows.append(f"  {'over eq. 3':<20} {summary['over_eq3']} (steps longer than eq. 3 allows; not violations)")
     if summary.get("group_changes"):
         rows.append(
             f"  {'robots start, end':<20} {summary['robots_start']}, {summary['robots_end']}: "

@@ -296,6 +296,7 @@ class Monitor:
             self.audit.unaudited,
             *self.lambda2,
             self.travel.to_json(),
+            self.audit.over_eq3,
         )
         out += [self._entry(state), self._entry(link)]
         if self.sampled(state.tick):  # a break gets its highlight below, not a full frame: at 10,000

@@ -34,6 +34,7 @@ class Link:
     lambda2: float
     lambda2_tick: int
     travel: dict = field(default_factory=dict)
+    over_eq3: int = 0  # a law not tether's own: its steps over eq. 3's bound so far (not violations)
 
 
 @dataclass(frozen=True, eq=False)

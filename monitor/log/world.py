@@ -103,4 +103,5 @@ def connectivity(link: r.Link) -> pb.Connectivity:
         leader_path=travel.get("leader_path", 0.0),
         centroid_path=travel.get("centroid_path", 0.0),
         leader_lag=travel.get("leader_lag", 0.0),
+        over_eq3=link.over_eq3,
     )

@@ -1,10 +1,11 @@
 """Reading a log back: `tether inspect`'s summary, and its verdict on logs cut short or corrupt."""
 
 import shutil
+from dataclasses import replace
 
 import pytest
 from test_log import record
-from traffic import info_of  # noqa: F401  (the module the recording helper shares)
+from traffic import info_of
 
 from tether.monitor.analysis import inspect
 from tether.monitor.analysis.logfile import MAGIC, LogError, open_log
@@ -40,6 +41,23 @@ def test_inspect_reads_back_what_the_monitor_counted(logged):
     assert summary["channels"]["/robots/readings"]["messages"] == TICKS
     assert len(series.frames) == TICKS + 1 and len(series.leader_path) == TICKS + 1
     assert "violations" in inspect.text(summary)
+
+
+def test_inspect_names_the_law_and_counts_its_steps_over_eq3_when_it_is_not_tethers_own(tmp_path, strict):
+    law = {"name": "mine:steer", "version": "0.1", "params": {"gain": 2.0}}
+    path = tmp_path / "mine.mcap"
+    monitor, recorder, _ = record(path, strict, TICKS, info=replace(info_of(strict, TICKS), law=law), scale={7: 3.0})
+    recorder.metadata("summary", monitor.summary(str(path)))
+    recorder.close()
+    summary, _ = inspect.read(path)
+    assert summary["law"] == "mine:steer 0.1 (gain=2.0)"
+    assert summary["violations"] == 0 and summary["over_eq3"] == monitor.summary(str(path))["over_eq3"] > 0
+    assert "over eq. 3" in inspect.text(summary) and "mine:steer 0.1" in inspect.text(summary)
+
+
+def test_a_log_of_tethers_own_law_names_its_mode_and_has_no_over_eq3(logged):
+    summary, _ = inspect.read(logged[0])
+    assert summary["law"] == "strict" and "over_eq3" not in summary  # (a log naming no law: its bound mode)
 
 
 def test_a_log_cut_short_reads_back_up_to_its_last_flushed_chunk(tmp_path, strict):

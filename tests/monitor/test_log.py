@@ -24,8 +24,8 @@ TICKS = 20
 LOG = Path(__file__).resolve().parents[2] / "monitor" / "log"
 
 
-def record(path, scenario, ticks, recording=Recording(), **traffic_options):
-    monitor = Monitor(info_of(scenario, ticks), recording)
+def record(path, scenario, ticks, recording=Recording(), info=None, **traffic_options):
+    monitor = Monitor(info or info_of(scenario, ticks), recording)
     recorder = Recorder(path, Scene(scenario.params.d_max, monitor.rids, recording.ranges))
     for name, data in metadata(monitor.info, {}).items():
         recorder.metadata(name, data)
