@@ -4,8 +4,10 @@ It runs what the README shows, as `make run` does (two agent processes, `--deadl
 `paper-rng` and `paper` (the paper's own law), writes the summary block of README.md (between its
 `summary:begin` and `summary:end` markers) from the first, draws the figures README.md and
 docs/results.md show (`tether inspect ... --plots docs/figures --compare ...` and
-`docs/figures/corner/`), and checks the numbers the README quotes from both runs, naming any that
-differ (exit 1).
+`docs/figures/corner/`), checks the numbers the README quotes from both runs, naming any that
+differ (exit 1), and measures the bound modes in process for docs/safe-bound.md
+(`tools/measure_bounds.py`: its tables, `docs/results/bounds.json` and `bounds-paper.png`; about
+45 s of CPU).
 
     python tools/docs.py [--runs runs]
 
@@ -75,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     figures = ROOT / "docs" / "figures"
     tether("inspect", str(runs / "paper-rng.mcap"), "--plots", str(figures), "--compare", str(runs / "paper.mcap"))
     tether("inspect", str(runs / "paper.mcap"), "--plots", str(figures / "corner"))
+    print("$ python tools/measure_bounds.py", file=sys.stderr, flush=True)
+    subprocess.run([sys.executable, str(ROOT / "tools" / "measure_bounds.py")], cwd=ROOT, check=True)
     problems = quoted(readme, rng, corner)
     for problem in problems:
         print(problem, file=sys.stderr)

@@ -1,18 +1,21 @@
 """Measure the bound modes in process (no bus): every figure of docs/safe-bound.md.
 
     .venv/bin/python tools/measure_bounds.py [--seeds 0-4] [--jobs 2] [--out docs/results/bounds.json]
+        [--doc docs/safe-bound.md] [--from bounds.json]
 
 `paper`: the built-in scenario (its scatter drawn from each seed) under bound strict, corner and
 safe, sensing errors uniform (the paper's model) and extreme (every error at ±its bound); links at
 the marks, link breaks, disconnected ticks. `deadlock`: the 4×4 lattice at spacing d_m under
 strict, corner and safe, with the scenario's own perfect sensing ('none') and with uniform and
 extreme errors: robots moved, how far, link lengths and links over time. Writes JSON, a PNG of the
-in-process Fig. 6 curves (if matplotlib is installed) and prints markdown tables."""
+in-process Fig. 6 curves (if matplotlib is installed) and the tables of docs/safe-bound.md (between
+its `bounds:` and `deadlock:` markers; `--from bounds.json` renders them from a JSON without a run)."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import textwrap
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -23,6 +26,8 @@ from tether import geometry
 from tether.options import indices
 from tether.scenario import builtin
 from tether.sim import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
 
 MODES = ("strict", "corner", "safe")
 PAPER_NOISES = ("uniform", "extreme")
@@ -123,66 +128,165 @@ def plot(paper: list[dict], out: Path) -> bool:
     return True
 
 
-def tables(data: dict) -> str:
+BEGIN, END = "<!-- bounds:begin (tools/measure_bounds.py) -->", "<!-- bounds:end -->"
+DEADLOCK_BEGIN, DEADLOCK_END = "<!-- deadlock:begin (tools/measure_bounds.py) -->", "<!-- deadlock:end -->"
+
+
+def _span(values: list[int]) -> str:
+    """'a–b' over `values` (one number when they are all equal)."""
+    lo, hi = min(values), max(values)
+    return f"{lo}" if lo == hi else f"{lo}–{hi}"
+
+
+def _first(runs: list[dict]) -> str:
+    """The ticks at which `runs` first reach 400 links, as a range ('never' for a run that does not)."""
+    reached = [r["first_at_400"] for r in runs if r["first_at_400"] is not None]
+    if not reached:
+        return "never"
+    return _span(reached) if len(reached) == len(runs) else f"{min(reached)} to never"
+
+
+def _breaks(runs: list[dict]) -> str:
+    breaks = [r["link_breaks"] for r in runs]
+    return "no link breaks" if not any(breaks) else f"{_span(breaks)} link breaks per run"
+
+
+def _wrap(item: str) -> str:
+    """A list item wrapped at the doc's width."""
+    return textwrap.fill(item, width=100, subsequent_indent="  ", break_on_hyphens=False)
+
+
+def paper_tables(data: dict) -> str:
+    """docs/safe-bound.md's `paper` tables and their summary, from measure_bounds' JSON."""
+    marks = data["marks"]
+    runs = data["paper"]
+    uniform = [r for r in runs if r["noise"] == "uniform"]
+    end, early = str(marks[-1]), "130"
     lines = [
-        "| bound | noise | seed | "
-        + " | ".join(f"t={t}" for t in MARKS)
-        + " | first ≥ 400 | breaks | disconnected ticks |",
-        "|" + "---|" * (len(MARKS) + 6),
+        "### `paper`, uniform errors (the paper's model): links at tick t",
+        "",
+        "| bound | seed | " + " | ".join(map(str, marks)) + " | first ≥ 400 | link breaks | disconnected ticks |",
+        "|" + "---|" * (len(marks) + 5),
     ]
-    for r in data["paper"]:
-        lines.append(
-            f"| {r['bound']} | {r['noise']} | {r['seed']} | "
-            + " | ".join(str(r["links_at"].get(str(t), "")) for t in MARKS)
-            + f" | {r['first_at_400']} | {r['link_breaks']} | {r['disconnected_ticks']} |"
+    for r in uniform:
+        bound, breaks = (
+            (f"**{r['bound']}**", f"**{r['link_breaks']}**") if r["bound"] == "safe" else (r["bound"], r["link_breaks"])
         )
+        first = "never" if r["first_at_400"] is None else r["first_at_400"]
+        lines.append(
+            f"| {bound} | {r['seed']} | "
+            + " | ".join(str(r["links_at"].get(str(t), "")) for t in marks)
+            + f" | {first} | {breaks} | {r['disconnected_ticks']} |"
+        )
+    lines += ["", "**Summary (uniform errors).**", ""]
+    for bound in ("safe", "corner", "strict"):
+        chosen = [r for r in uniform if r["bound"] == bound]
+        at = [r["links_at"][early] for r in chosen]
+        final = [r["links_at"][end] for r in chosen]
+        disconnected = [r["disconnected_ticks"] for r in chosen]
+        line = f"- `{bound}`: {_span(at)} links at tick {early} and {_span(final)} at the end, with {_breaks(chosen)}"
+        if any(disconnected):
+            line += f" and {_span(disconnected)} disconnected ticks."
+        elif bound == "corner" and any(r["link_breaks"] for r in chosen):  # no proof keeps this mode connected
+            line += ". The group never disconnected, but nothing guarantees that."
+        else:
+            line += " and no disconnected ticks."
+        lines.append(_wrap(line))
+    lines.append(
+        "- Ticks to first reach 400 links: "
+        + ", ".join(f"`{b}` {_first([r for r in uniform if r['bound'] == b])}" for b in ("safe", "corner", "strict"))
+        + "."
+    )
     lines += [
         "",
-        "| bound | noise | moved by t="
-        + "/".join(map(str, DEADLOCK_MARKS[1:]))
-        + " | mean link length t="
-        + "/".join(map(str, DEADLOCK_MARKS))
-        + " | links | shape change max | path total | breaks |",
-        "|---|---|---|---|---|---|---|---|",
+        "**Extreme errors** (every error at ±its bound, the worst case the proof must survive):",
+        "",
+        f"| bound | links at tick {early} | links at tick 600 | links at tick {end} | first ≥ 400 | link breaks |",
+        "|---|---|---|---|---|---|",
     ]
-    for r in data["deadlock"]:
+    for bound in MODES:
+        chosen = [r for r in runs if r["noise"] == "extreme" and r["bound"] == bound]
         lines.append(
-            f"| {r['bound']} | {r['noise']} | "
-            + "/".join(str(v) for k, v in r["moved_by"].items() if k != "0")
-            + " | "
-            + "/".join(f"{v:.2f}" for v in r["mean_link_length_at"].values())
-            + f" | {r['links_at']['0']}→{list(r['links_at'].values())[-1]} | {r['shape_change_max']:.2f}"
-            f" | {r['path_length_total']:.2f} | {r['link_breaks']} |"
+            f"| {bound} | "
+            + " | ".join(_span([r["links_at"][t] for r in chosen]) for t in (early, "600", end))
+            + f" | {_first(chosen)} | {_span([r['link_breaks'] for r in chosen])} |"
         )
+    disconnected = [r for r in runs if r["disconnected_ticks"]]
+    lines += [
+        "",
+        (
+            "No mode had any disconnected ticks."
+            if not disconnected
+            else "Disconnected ticks: "
+            + ", ".join(f"{r['bound']} {r['noise']} seed {r['seed']}: {r['disconnected_ticks']}" for r in disconnected)
+            + "."
+        )
+        + " The per-seed rows are in `bounds.json`.",
+    ]
     return "\n".join(lines)
+
+
+def deadlock_table(data: dict) -> str:
+    """docs/safe-bound.md's `deadlock` table, from measure_bounds' JSON."""
+    lines = [
+        "| errors | bound | robots moved by t | mean link length at t | total path length | link breaks |",
+        "|---|---|---|---|---|---|",
+    ]
+    for i, r in enumerate(data["deadlock"]):
+        errors = "none (the scenario's own)" if i == 0 and r["noise"] == "none" else r["noise"]
+        lengths = [f"{v:.2f}" for v in r["mean_link_length_at"].values()]
+        mean = f"{lengths[0]} throughout" if len(set(lengths)) == 1 else "/".join(lengths)
+        path = "0" if r["path_length_total"] == 0 else f"{r['path_length_total']:.1f}"
+        moved = "/".join(str(v) for k, v in r["moved_by"].items() if k != "0")
+        lines.append(f"| {errors} | {r['bound']} | {moved} | {mean} | {path} | {r['link_breaks']} |")
+    return "\n".join(lines)
+
+
+def _fill(text: str, begin: str, end: str, body: str) -> str:
+    before, rest = text.split(begin, 1)
+    _, after = rest.split(end, 1)
+    return f"{before}{begin}\n{body}\n{end}{after}"
+
+
+def fill(doc: str, data: dict) -> str:
+    """docs/safe-bound.md with its marked blocks (`bounds:`, `deadlock:`) rendered from `data`."""
+    return _fill(_fill(doc, BEGIN, END, paper_tables(data)), DEADLOCK_BEGIN, DEADLOCK_END, deadlock_table(data))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", default="0-4", help="paper scenario seeds, e.g. 0-4 or 0,3,7")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes")
-    parser.add_argument("--out", type=Path, default=Path("docs/results/bounds.json"))
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "bounds.json")
+    parser.add_argument(
+        "--doc", type=Path, default=ROOT / "docs" / "safe-bound.md", help="the doc whose tables to write"
+    )
+    parser.add_argument("--from", dest="source", type=Path, help="render the doc's tables from this JSON, run nothing")
     args = parser.parse_args()
-    seeds = indices(args.seeds, "--seeds")
-    paper_jobs = [(seed, bound, noise) for noise in PAPER_NOISES for bound in MODES for seed in seeds]
-    deadlock_jobs = [(bound, noise) for noise in DEADLOCK_NOISES for bound in MODES]
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        deadlock = list(pool.map(deadlock_run, deadlock_jobs))
-        paper = list(pool.map(paper_run, paper_jobs))
-    data = {
-        "generated_by": "tools/measure_bounds.py",
-        "seeds": seeds,
-        "marks": list(MARKS),
-        "deadlock_marks": list(DEADLOCK_MARKS),
-        "paper": paper,
-        "deadlock": deadlock,
-    }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(data, indent=1) + "\n")
-    if plot(paper, args.out.with_name("bounds-paper.png")):
-        print(f"wrote {args.out.with_name('bounds-paper.png')}")
-    print(f"wrote {args.out}\n")
-    print(tables(data))
+    if args.source is not None:
+        data = json.loads(args.source.read_text())
+    else:
+        seeds = indices(args.seeds, "--seeds")
+        paper_jobs = [(seed, bound, noise) for noise in PAPER_NOISES for bound in MODES for seed in seeds]
+        deadlock_jobs = [(bound, noise) for noise in DEADLOCK_NOISES for bound in MODES]
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            deadlock = list(pool.map(deadlock_run, deadlock_jobs))
+            paper = list(pool.map(paper_run, paper_jobs))
+        data = {
+            "generated_by": "tools/measure_bounds.py",
+            "seeds": seeds,
+            "marks": list(MARKS),
+            "deadlock_marks": list(DEADLOCK_MARKS),
+            "paper": paper,
+            "deadlock": deadlock,
+        }
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(data, indent=1) + "\n")
+        if plot(paper, args.out.with_name("bounds-paper.png")):
+            print(f"wrote {args.out.with_name('bounds-paper.png')}")
+        print(f"wrote {args.out}")
+    args.doc.write_text(fill(args.doc.read_text(), data))
+    print(f"wrote the tables of {args.doc}")
 
 
 if __name__ == "__main__":

@@ -179,3 +179,21 @@ def test_make_docs_writes_the_readme_s_summary_block_in_place():
     inside = readme.split(docs.BEGIN, 1)[1].split(docs.END, 1)[0].strip().removeprefix("```").removesuffix("```")
     assert docs.block(readme, inside.strip("\n")) == readme
     assert "  robots  new" in docs.block(readme, "  robots  new") and docs.block(readme, "x").count(docs.BEGIN) == 1
+
+
+def test_the_safe_bound_tables_are_the_committed_measurements():
+    """docs/safe-bound.md's marked tables are what tools/measure_bounds.py renders from the JSON it
+    wrote (docs/results/bounds.json), so a table cannot drift from its data."""
+    import json
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    import measure_bounds
+
+    doc = (ROOT / "docs" / "safe-bound.md").read_text()
+    data = json.loads((ROOT / "docs" / "results" / "bounds.json").read_text())
+    assert doc.count(measure_bounds.BEGIN) == 1 and doc.count(measure_bounds.DEADLOCK_BEGIN) == 1
+    assert measure_bounds.fill(doc, data) == doc, (
+        "rerun: python tools/measure_bounds.py --from docs/results/bounds.json"
+    )
+    assert data["generated_by"] == "tools/measure_bounds.py" and len(data["paper"]) == 2 * 3 * len(data["seeds"])
