@@ -37,7 +37,7 @@ lint: $(STAMP) ## ruff, mypy on the core, and the import contracts (core -> wire
 	$(BIN)/python tools/lint_imports.py
 	$(BIN)/mypy
 
-docs: $(STAMP) ## the README's summary and figures from fresh runs of paper-rng and paper, docs/safe-bound.md's tables (tools/docs.py)
+docs: $(STAMP) ## the README's summary and figures from fresh runs of paper-rng and paper (tools/docs.py)
 	$(BIN)/python tools/docs.py --runs $(RUNS) $(ARGS)
 
 proto: $(STAMP) ## regenerate monitor/log/tether_pb2.py from monitor/log/tether.proto
