@@ -1,7 +1,7 @@
 """Measure the bound modes in process (no bus): every figure of docs/safe-bound.md.
 
     .venv/bin/python tools/measure_bounds.py [--seeds 0-4] [--jobs 2] [--out docs/results/bounds.json]
-        [--doc docs/safe-bound.md] [--from bounds.json]
+        [--doc docs/safe-bound.md] [--from bounds.json] [--bus runs/paper-safe.mcap ...]
 
 `paper`: the built-in scenario (its scatter drawn from each seed) under bound strict, corner and
 safe, sensing errors uniform (the paper's model) and extreme (every error at ±its bound); links at
@@ -9,7 +9,9 @@ the marks, link breaks, disconnected ticks. `deadlock`: the 4×4 lattice at spac
 strict, corner and safe, with the scenario's own perfect sensing ('none') and with uniform and
 extreme errors: robots moved, how far, link lengths and links over time. Writes JSON, a PNG of the
 in-process Fig. 6 curves (if matplotlib is installed) and the tables of docs/safe-bound.md (between
-its `bounds:` and `deadlock:` markers; `--from bounds.json` renders them from a JSON without a run)."""
+its `bounds:` and `deadlock:` markers; `--from bounds.json` renders them from a JSON without a run).
+`--bus LOG...` reads the logs of the over-the-bus runs (`tether run paper --bound B`) into
+docs/results/bounds-bus.json and renders its table (the `bus:` block) without a run."""
 
 from __future__ import annotations
 
@@ -242,15 +244,71 @@ def deadlock_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+BUS_BEGIN, BUS_END = "<!-- bus:begin (tools/measure_bounds.py --bus) -->", "<!-- bus:end -->"
+BUS = ROOT / "docs" / "results" / "bounds-bus.json"
+
+
+def bus_row(log: Path) -> dict:
+    """One run over the bus, from its log (`tether inspect`'s reading of it): the table's figures
+    and when its links first reach 400 and stay above 430."""
+    from tether.monitor.analysis.inspect import read
+
+    summary, series = read(log)
+    links, ticks = np.array(series.links), np.array(series.ticks)
+    above = np.flatnonzero(links >= 400)
+    under = np.flatnonzero(links <= 430)
+    stays = int(ticks[under[-1] + 1]) if len(under) and under[-1] + 1 < len(ticks) else None
+    return {
+        "log": log.name,
+        **{k: summary[k] for k in ("scenario", "bound", "seed", "ticks", "agents", "phase")},
+        **{k: summary[k] for k in ("links_first", "links_last", "link_breaks", "disconnected_ticks")},
+        **{k: summary[k] for k in ("violations", "unaudited", "held_steps")},
+        "not_whole": summary["not_whole"],
+        "first_at_400": int(ticks[above[0]]) if len(above) else None,
+        "above_430_from": stays if len(under) else int(ticks[0]),
+    }
+
+
+def bus_table(rows: list[dict]) -> str:
+    """docs/safe-bound.md's over-the-bus table and the sentence on `safe`'s curve, from bounds-bus.json."""
+    lines = [
+        "| bound | links at start → end | link breaks | disconnected ticks | audit violations | unaudited steps |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['bound']} | {r['links_first']} → {r['links_last']} | {r['link_breaks']} | "
+            f"{r['disconnected_ticks']} | {r['violations']} | {r['unaudited']} |"
+        )
+    lines.append("")
+    for r in rows:
+        if r["bound"] != "safe":
+            continue
+        reach = (
+            "never reaches 400 links" if r["first_at_400"] is None else f"passes 400 links at tick {r['first_at_400']}"
+        )
+        stay = "" if r["above_430_from"] is None else f" and stays above 430 from tick {r['above_430_from']}"
+        others = [o["bound"] for o in rows if o["link_breaks"] and o["bound"] != "safe"]
+        lost = (
+            f". Unlike `{'`, `'.join(others)}`, it never loses a link on the way."
+            if not r["link_breaks"] and others
+            else f", with {r['link_breaks']} link breaks."
+        )
+        lines.append(textwrap.fill(f"`safe` {reach}{stay}{lost}", width=100, break_on_hyphens=False))
+    return "\n".join(lines)
+
+
 def _fill(text: str, begin: str, end: str, body: str) -> str:
     before, rest = text.split(begin, 1)
     _, after = rest.split(end, 1)
     return f"{before}{begin}\n{body}\n{end}{after}"
 
 
-def fill(doc: str, data: dict) -> str:
-    """docs/safe-bound.md with its marked blocks (`bounds:`, `deadlock:`) rendered from `data`."""
-    return _fill(_fill(doc, BEGIN, END, paper_tables(data)), DEADLOCK_BEGIN, DEADLOCK_END, deadlock_table(data))
+def fill(doc: str, data: dict, bus: list[dict] | None = None) -> str:
+    """docs/safe-bound.md with its marked blocks (`bounds:`, `deadlock:`) rendered from `data`,
+    and its `bus:` block from `bus` (the rows of bounds-bus.json)."""
+    doc = _fill(_fill(doc, BEGIN, END, paper_tables(data)), DEADLOCK_BEGIN, DEADLOCK_END, deadlock_table(data))
+    return doc if bus is None else _fill(doc, BUS_BEGIN, BUS_END, bus_table(bus))
 
 
 def main() -> None:
@@ -262,7 +320,14 @@ def main() -> None:
         "--doc", type=Path, default=ROOT / "docs" / "safe-bound.md", help="the doc whose tables to write"
     )
     parser.add_argument("--from", dest="source", type=Path, help="render the doc's tables from this JSON, run nothing")
+    parser.add_argument(
+        "--bus", type=Path, nargs="+", help="logs of `tether run paper --bound B`: write bounds-bus.json, run nothing"
+    )
     args = parser.parse_args()
+    if args.bus:
+        BUS.write_text(json.dumps([bus_row(log) for log in args.bus], indent=1) + "\n")
+        print(f"wrote {BUS}")
+        args.source = args.source or args.out
     if args.source is not None:
         data = json.loads(args.source.read_text())
     else:
@@ -285,7 +350,7 @@ def main() -> None:
         if plot(paper, args.out.with_name("bounds-paper.png")):
             print(f"wrote {args.out.with_name('bounds-paper.png')}")
         print(f"wrote {args.out}")
-    args.doc.write_text(fill(args.doc.read_text(), data))
+    args.doc.write_text(fill(args.doc.read_text(), data, json.loads(BUS.read_text()) if BUS.exists() else None))
     print(f"wrote the tables of {args.doc}")
 
 

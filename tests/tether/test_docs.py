@@ -183,7 +183,8 @@ def test_make_docs_writes_the_readme_s_summary_block_in_place():
 
 def test_the_safe_bound_tables_are_the_committed_measurements():
     """docs/safe-bound.md's marked tables are what tools/measure_bounds.py renders from the JSON it
-    wrote (docs/results/bounds.json), so a table cannot drift from its data."""
+    wrote (docs/results/bounds.json, and bounds-bus.json for the runs over the bus), so a table
+    cannot drift from its data."""
     import json
     import sys
 
@@ -192,8 +193,14 @@ def test_the_safe_bound_tables_are_the_committed_measurements():
 
     doc = (ROOT / "docs" / "safe-bound.md").read_text()
     data = json.loads((ROOT / "docs" / "results" / "bounds.json").read_text())
-    assert doc.count(measure_bounds.BEGIN) == 1 and doc.count(measure_bounds.DEADLOCK_BEGIN) == 1
-    assert measure_bounds.fill(doc, data) == doc, (
+    bus = json.loads(measure_bounds.BUS.read_text())
+    assert all(
+        doc.count(m) == 1 for m in (measure_bounds.BEGIN, measure_bounds.DEADLOCK_BEGIN, measure_bounds.BUS_BEGIN)
+    )
+    assert measure_bounds.fill(doc, data, bus) == doc, (
         "rerun: python tools/measure_bounds.py --from docs/results/bounds.json"
     )
     assert data["generated_by"] == "tools/measure_bounds.py" and len(data["paper"]) == 2 * 3 * len(data["seeds"])
+    assert [r["bound"] for r in bus] == ["safe", "strict", "corner"] and all(
+        r["phase"] == "done" and not r["not_whole"] and r["held_steps"] == 0 for r in bus
+    )
