@@ -204,3 +204,24 @@ def test_the_safe_bound_tables_are_the_committed_measurements():
     assert [r["bound"] for r in bus] == ["safe", "strict", "corner"] and all(
         r["phase"] == "done" and not r["not_whole"] and r["held_steps"] == 0 for r in bus
     )
+
+
+def test_the_results_tables_are_their_tools_renderings_of_the_committed_runs():
+    """docs/results.md's Fig. 6, Travel and open-group blocks are what tools/paper_curve.py,
+    tools/leader_travel.py and tools/open_group.py render from docs/results/paper-curve.json,
+    travel.json and open-group.json."""
+    import json
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    import leader_travel
+    import open_group
+    import paper_curve
+
+    doc = (ROOT / "docs" / "results.md").read_text()
+    curves = json.loads((ROOT / "docs" / "results" / "paper-curve.json").read_text())
+    assert paper_curve.fill(doc, curves) == doc
+    travel = doc.split(leader_travel.BEGIN, 1)[1].split(leader_travel.END, 1)[0]
+    assert travel.endswith("\n" + leader_travel.table(json.loads(leader_travel.RESULTS.read_text())) + "\n")
+    group = doc.split(open_group.BEGIN, 1)[1].split(open_group.END, 1)[0]
+    assert group == "\n" + open_group.table(json.loads(open_group.RESULTS.read_text())) + "\n"
