@@ -72,6 +72,7 @@ def deadlock_run(job: tuple[str, str]) -> dict:
     scenario = builtin("deadlock", bound=bound)
     result = simulate(scenario, keep_positions=True, noise=noise, corners=True)
     trail, d_max = result.positions, scenario.params.d_max
+    assert trail is not None  # (keep_positions)
     moved = np.linalg.norm(trail - trail[0], axis=2) > MOVED
     ever = moved.any(axis=0)
     first = np.where(ever, moved.argmax(axis=0), -1)
