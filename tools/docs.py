@@ -7,7 +7,7 @@ docs/results.md show (`tether inspect ... --plots docs/figures --compare ...` an
 `docs/figures/corner/`), checks the numbers the README quotes from both runs, naming any that
 differ (exit 1), and measures the bound modes in process for docs/safe-bound.md
 (`tools/measure_bounds.py`: its tables, `docs/results/bounds.json` and `bounds-paper.png`; about
-45 s of CPU).
+40 s of CPU).
 
     python tools/docs.py [--runs runs]
 
