@@ -207,13 +207,14 @@ def test_the_safe_bound_tables_are_the_committed_measurements():
 
 
 def test_the_results_tables_are_their_tools_renderings_of_the_committed_runs():
-    """docs/results.md's Fig. 6, Travel and open-group blocks are what tools/paper_curve.py,
-    tools/leader_travel.py and tools/open_group.py render from docs/results/paper-curve.json,
-    travel.json and open-group.json."""
+    """docs/results.md's Fig. 6, Travel, plug-in laws and open-group blocks are what
+    tools/paper_curve.py, leader_travel.py, laws_table.py and open_group.py render from
+    docs/results/paper-curve.json, travel.json, laws.json and open-group.json."""
     import json
     import sys
 
     sys.path.insert(0, str(ROOT / "tools"))
+    import laws_table
     import leader_travel
     import open_group
     import paper_curve
@@ -221,6 +222,7 @@ def test_the_results_tables_are_their_tools_renderings_of_the_committed_runs():
     doc = (ROOT / "docs" / "results.md").read_text()
     curves = json.loads((ROOT / "docs" / "results" / "paper-curve.json").read_text())
     assert paper_curve.fill(doc, curves) == doc
+    assert laws_table.fill(doc, json.loads(laws_table.RESULTS.read_text())) == doc
     travel = doc.split(leader_travel.BEGIN, 1)[1].split(leader_travel.END, 1)[0]
     assert travel.endswith("\n" + leader_travel.table(json.loads(leader_travel.RESULTS.read_text())) + "\n")
     group = doc.split(open_group.BEGIN, 1)[1].split(open_group.END, 1)[0]
