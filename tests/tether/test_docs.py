@@ -179,3 +179,51 @@ def test_make_docs_writes_the_readme_s_summary_block_in_place():
     inside = readme.split(docs.BEGIN, 1)[1].split(docs.END, 1)[0].strip().removeprefix("```").removesuffix("```")
     assert docs.block(readme, inside.strip("\n")) == readme
     assert "  robots  new" in docs.block(readme, "  robots  new") and docs.block(readme, "x").count(docs.BEGIN) == 1
+
+
+def test_the_safe_bound_tables_are_the_committed_measurements():
+    """docs/safe-bound.md's marked tables are what tools/measure_bounds.py renders from the JSON it
+    wrote (docs/results/bounds.json, and bounds-bus.json for the runs over the bus), so a table
+    cannot drift from its data."""
+    import json
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    import measure_bounds
+
+    doc = (ROOT / "docs" / "safe-bound.md").read_text()
+    data = json.loads((ROOT / "docs" / "results" / "bounds.json").read_text())
+    bus = json.loads(measure_bounds.BUS.read_text())
+    assert all(
+        doc.count(m) == 1 for m in (measure_bounds.BEGIN, measure_bounds.DEADLOCK_BEGIN, measure_bounds.BUS_BEGIN)
+    )
+    assert measure_bounds.fill(doc, data, bus) == doc, (
+        "rerun: python tools/measure_bounds.py --from docs/results/bounds.json"
+    )
+    assert data["generated_by"] == "tools/measure_bounds.py" and len(data["paper"]) == 2 * 3 * len(data["seeds"])
+    assert [r["bound"] for r in bus] == ["safe", "strict", "corner"] and all(
+        r["phase"] == "done" and not r["not_whole"] and r["held_steps"] == 0 for r in bus
+    )
+
+
+def test_the_results_tables_are_their_tools_renderings_of_the_committed_runs():
+    """docs/results.md's Fig. 6, Travel, plug-in laws and open-group blocks are what
+    tools/paper_curve.py, leader_travel.py, laws_table.py and open_group.py render from
+    docs/results/paper-curve.json, travel.json, laws.json and open-group.json."""
+    import json
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    import laws_table
+    import leader_travel
+    import open_group
+    import paper_curve
+
+    doc = (ROOT / "docs" / "results.md").read_text()
+    curves = json.loads((ROOT / "docs" / "results" / "paper-curve.json").read_text())
+    assert paper_curve.fill(doc, curves) == doc
+    assert laws_table.fill(doc, json.loads(laws_table.RESULTS.read_text())) == doc
+    travel = doc.split(leader_travel.BEGIN, 1)[1].split(leader_travel.END, 1)[0]
+    assert travel.endswith("\n" + leader_travel.table(json.loads(leader_travel.RESULTS.read_text())) + "\n")
+    group = doc.split(open_group.BEGIN, 1)[1].split(open_group.END, 1)[0]
+    assert group == "\n" + open_group.table(json.loads(open_group.RESULTS.read_text())) + "\n"
