@@ -58,10 +58,16 @@ class Bus:
         self.robots = max(self.robots, robots)
 
     def claim(self, robots: list[int]) -> None:
+        """Publishers and subscribers for `robots`; `announce` declares their claims after."""
         for robot in robots:
             self.publishers[robot] = bus.publisher(self.session, keys.command(self.run, self.rids[robot]))
         self.resubscribe()
-        for robot in robots:  # tokens last: the world may count the robot once its token is seen
+
+    def announce(self, robots: list[int]) -> None:
+        """The claim tokens, last: the world may count a robot once its token is seen, and a tick
+        with newcomers publishes its readings once they are claimed (world.node's await_claims),
+        so every subscriber, the moved bell's too, must be up before."""
+        for robot in robots:
             self.tokens[robot] = self.session.liveliness().declare_token(
                 keys.claim(self.run, self.rids[robot], self.agent, self.adopt)
             )
@@ -156,7 +162,9 @@ class Agent:
                 "agent %s claimed %d robot(s), now steers %d", self.roster.agent, len(gained), len(self.roster.mine)
             )
         if lost or gained:
-            self.ring()
+            self.ring()  # (before the tokens: a bell moved in flight would lose a group's readings)
+        if gained:
+            self.bus.announce(gained)
         self.yielded = {r for r in self.roster.mine if self.roster.owner(r) != self.roster.agent}
 
     def regroup(self, samples) -> None:
