@@ -451,7 +451,8 @@ def main(
             while True:
                 if timing.rate:  # a paced run: tick k starts no earlier than (k - first) / rate s after the first
                     time.sleep(max(0.0, started + (state.tick - first) / timing.rate - time.perf_counter()))
-                state = world.regroup(state)
+                with world.stages.stage("regroup"):  # joins and leaves: judging, keys, newcomers' claims
+                    state = world.regroup(state)
                 state = world.retarget(state)
                 with world.stages.stage("publishing"):
                     world.publish(state, held)

@@ -32,20 +32,29 @@ def info_of(scenario, ticks: int, world: str = "w1", resumed: dict | None = None
     )
 
 
-def run(scenario, ticks: int, live: dict | None = None, start=None, seed: int | None = None):
+def run(
+    scenario, ticks: int, live: dict | None = None, start=None, seed: int | None = None, requests: dict | None = None
+):
     """(tick, key, payload) of a run as its world publishes them, and the model's state of every
     tick (after that tick's live targets, as the world publishes it). `live`: tick -> target
-    applied at its start; `start`: the state to begin from (a resumed run)."""
+    applied at its start; `start`: the state to begin from (a resumed run); `requests`: tick ->
+    (joins, leaves) that come live (`tether robots`), judged after the scenario's of that tick."""
     world = setup(scenario, seed)
     state = initial(scenario, world) if start is None else start
     world = fit(world, len(state.positions))  # (a resumed run's newcomers)
-    n, live = scenario.robots, live or {}
+    n, live, requests = scenario.robots, live or {}, requests or {}
     rids = [keys.rid(i, n) for i in range(n)]
     messages, states = [(state.tick, keys.status(RUN), Status("running", state.tick, ticks, n).encode())], {}
     while True:
+        decided = []
         if state.tick in scenario.request_ticks and state.tick > (-1 if start is None else start.tick):
             joins, leaves, split = scenario.requests(state.tick)  # the scenario's joins and leaves (§VII)
             world, state, decided = regroup(world, state, joins, leaves, split, "scenario")
+        if state.tick in requests and state.tick > (-1 if start is None else start.tick):
+            joins, leaves = requests[state.tick]
+            world, state, more = regroup(world, state, joins, leaves, False, "cli")
+            decided += more
+        if decided:
             members = len(state.positions) if state.present is None else int(state.present.sum())
             for d in decided:
                 at = np.zeros(0) if d.position is None else d.position

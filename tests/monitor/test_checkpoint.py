@@ -163,3 +163,37 @@ def test_a_run_resumed_across_joins_and_leaves_goes_on_as_if_uninterrupted(tmp_p
     for t in range(tick, ticks + 1):
         assert same_state(again[t], states[t]), t
     assert len(again[ticks].positions) == 11 and not again[ticks].present[7]
+
+
+@pytest.mark.parametrize("tick", [30, 31, 55])
+def test_live_joins_and_leaves_before_the_resumed_tick_are_in_its_state_and_none_after_is_taken_up(tmp_path, tick):
+    """Joins and leaves that came live (`tether robots`, a viewer) rather than from the scenario:
+    one decided at or before the last logged state is in that state (the newcomer's row, who
+    left) and the resumed run goes on as the uninterrupted one; one the log's world decided after
+    its last state (a crash between the decision and the state) is not taken up again
+    (docs/protocol.md): the resumed run is the one without it."""
+    from pathlib import Path
+
+    scenario = resolve(str(Path(__file__).resolve().parents[2] / "examples" / "scenarios" / "open-group.toml"))
+    ticks = scenario.ticks
+    probe = run(scenario, ticks)[1]
+    near = probe[30].positions[8] + [1.5, 0.5]  # 1.6 from the newcomer 8: in range
+    requests = {30: ([near], []), 55: ([], [1])}
+    messages, states = run(scenario, ticks, requests=requests)
+    assert len(states[30].positions) == 11 and not states[55].present[1]  # the live newcomer is robot 10
+    path = tmp_path / "crashed.mcap"
+    write(path, info_of(scenario, ticks), before(messages, tick + 1), closed=False)
+    ck = checkpoint(path)
+    start = ck.state()
+    assert same_state(start, states[tick])
+    later = {t: r for t, r in requests.items() if t > tick}  # (asked again of the resumed world)
+    _, again = run(resumed_scenario(ck), ticks, start=start, requests=later)
+    for t in range(tick, ticks + 1):
+        assert same_state(again[t], states[t]), t
+    # killed after deciding the live join of tick 30 but before publishing the state of 30
+    write(path, info_of(scenario, ticks), before(messages, 30), closed=False)
+    ck = checkpoint(path)
+    assert ck.tick == 29 and len(ck.positions) == 10  # (the two newcomers of tick 10, not the live one)
+    _, again = run(resumed_scenario(ck), ticks, start=ck.state())
+    for t in range(29, ticks + 1):
+        assert same_state(again[t], probe[t]), t
