@@ -81,8 +81,8 @@ def simulate(
     trail: list | None = [] if keep_positions else None
     previous, leader = None, -1 if world.leader is None else world.leader
     reach = None if world.course is None else world.course.reach
-    # the fused tick computes tether's own scalar modes over a fixed group (tether.fused)
-    fast = fuse and chosen.builtin and not scenario.request_ticks and fused.eligible(world.params, scenario.dim)
+    # the fused tick computes tether's own scalar modes, joins and leaves too (tether.fused)
+    fast = fuse and chosen.builtin and fused.eligible(world.params, scenario.dim)
     started = time.perf_counter()
     regroups = scenario.request_ticks
     for _ in range(ticks + 1):
@@ -123,6 +123,8 @@ def simulate(
             result.headings.append(state.heading)
         if fast:  # the same floats in two compiled calls (tether.fused)
             positions, count = fused.tick(world, state, c.pairs, corners)
+            if state.present is not None:  # a robot that left does not move (as transition's)
+                positions[~state.present] = state.positions[~state.present]
             state = moved(world, state, positions)
             if corners:
                 result.corners.append(count)

@@ -69,6 +69,22 @@ def test_leave_refused_exactly_for_cut_vertices(data, robot):
     assert g.judge_leave(group, robot, D_MAX, split=True) == robot  # the flag applies it anyway
 
 
+@settings(max_examples=200, deadline=None)
+@given(groups(), st.lists(st.integers(0, 13), max_size=6))
+def test_the_leaves_of_one_tick_are_judged_in_order_as_one_at_a_time(data, leaving):
+    """regroup computes the present links once a tick and drops each leaver's: the same decisions
+    as judging each leave against a group whose links are computed afresh."""
+    positions, present = data
+    _, decided = g.regroup(g.Group(positions, present), 5, (), leaving, D_MAX, D_M)
+    here = present.copy()
+    for robot, d in zip(leaving, decided):
+        try:
+            assert g.judge_leave(g.Group(positions, here), robot, D_MAX) == robot == d.robot and d.applied
+            here[robot] = False
+        except g.Refused as exc:
+            assert not d.applied and (d.reason, d.detail) == (exc.reason, exc.detail)
+
+
 @settings(max_examples=300, deadline=None)
 @given(groups(dim=3), st.lists(st.floats(-4.0, 4.0), min_size=3, max_size=3))
 def test_join_refused_out_of_range(data, point):

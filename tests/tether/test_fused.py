@@ -1,6 +1,8 @@
 """The fused tick (tether.fused) against the composed one (observation, steer, transition):
 the same trajectory bit for bit, and the same corner counts, in every mode it covers."""
 
+from pathlib import Path
+
 import pytest
 
 from tether import fused
@@ -17,7 +19,13 @@ from tether.sim import simulate
         ("paper", {"bound": "corner-all", "v_max": 0.05}, 60),
         ("deadlock", {}, 60),
         ("large", {"robots": 300, "noise": "none"}, 20),
+        (
+            str(Path(__file__).resolve().parents[2] / "examples" / "scenarios" / "open-group.toml"),
+            {"bound": "corner"},
+            120,
+        ),
     ],
+    ids=["paper", "strict-extreme", "corner-all-vmax", "deadlock", "large", "open-group"],
 )
 def test_the_fused_tick_is_the_composed_one_bit_for_bit(name, overrides, ticks):
     scenario = resolve(name, **overrides)
@@ -27,6 +35,7 @@ def test_the_fused_tick_is_the_composed_one_bit_for_bit(name, overrides, ticks):
     assert fast.positions is not None and slow.positions is not None
     assert fast.positions.tobytes() == slow.positions.tobytes()
     assert fast.corners == slow.corners and fast.links == slow.links
+    assert [d.to_json() for d in fast.decisions] == [d.to_json() for d in slow.decisions]  # (joins, leaves: §VII)
 
 
 def test_only_the_scalar_gradient_laws_in_2d_are_fused():

@@ -189,8 +189,10 @@ def judge_leave(group: Group, robot, d_max: float, split: bool = False, pairs: n
         raise Refused(LAST, f"robot {robot} is the last robot of the group")
     if not split:
         pairs = present_links(group.positions, group.present, d_max) if pairs is None else pairs
-        sizes = split_sizes(robots, pairs, members, robot)
-        if len(sizes) > 1 and len(sizes) > geometry.component_count(len(members), _compact(pairs, members, robots)):
+        compact = _compact(pairs, members, robots)
+        kept = compact[(pairs != robot).all(axis=1)]  # (the robot alone is then a component of its own)
+        if geometry.component_count(len(members), kept) - 1 > geometry.component_count(len(members), compact):
+            sizes = split_sizes(robots, pairs, members, robot)  # (union-find above: the sizes only for the detail)
             raise Refused(
                 CUT_VERTEX,
                 f"robot {robot} is a cut vertex: leaving would split the group into parts of "
@@ -249,15 +251,17 @@ def regroup(
     splits = split if isinstance(split, tuple) else (split,) * len(leaves)
     if len(splits) != len(leaves):
         raise ValueError(f"{len(splits)} split flags for {len(leaves)} leaves")
+    pairs = present_links(positions, present, d_max) if len(leaves) else np.zeros((0, 2), np.int64)  # (no one moves)
     for robot, force in zip(leaves, splits):
         current = Group(positions, present, group.leader)
         try:
-            index = judge_leave(current, robot, d_max, split=bool(force))
+            index = judge_leave(current, robot, d_max, split=bool(force), pairs=pairs)
         except Refused as exc:
             shown = int(robot) if isinstance(robot, (int, np.integer)) and not isinstance(robot, bool) else -1
             decisions.append(Decision(tick, "leave", False, shown, None, exc.reason, exc.detail, source))
             continue
         present[index] = False
+        pairs = pairs[(pairs != index).all(axis=1)]  # the links among those still present
         decisions.append(Decision(tick, "leave", True, index, source=source))
     for position in joins:
         current = Group(positions, present, group.leader)
