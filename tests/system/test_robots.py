@@ -15,7 +15,7 @@ from conftest import logged as start
 from tether import bus
 from tether.launch import free_port
 from tether.model.group import cut_vertices, present_links
-from tether.scenario import resolve
+from tether.scenario import from_dict, resolve
 from tether.sim import simulate
 from tether.wire import State, keys
 
@@ -118,6 +118,28 @@ def test_robots_join_and_leave_live_from_the_command_line_while_an_agent_is_adop
     assert processes_of(run) == []
 
 
+def crew_of(folder, run: str, world_at: str, out, *world_args, rate=()):
+    """A world (with --progress on its stdout), its monitor recording `out` and one agent of
+    every robot, newcomers too, their logs in `folder`."""
+    folder.mkdir()
+    world = start(
+        folder / "world.log",
+        "world",
+        *world_args,
+        *rate,
+        "--listen",
+        world_at,
+        "--monitors",
+        1,
+        "--progress",
+        stdout=subprocess.PIPE,
+    )
+    common = ["--run", run, "--listen", "tcp/127.0.0.1:0", "--connect", world_at, "--orphan-timeout", 1]
+    monitor = start(folder / "monitor.log", "monitor", *common, "--out", out)
+    agent = start(folder / "agent.log", "agent", *common)  # every robot, newcomers too
+    return world, monitor, agent
+
+
 def test_a_world_killed_between_joins_and_leaves_resumes_as_the_library_run(tmp_path):
     """examples/scenarios/open-group.toml's world killed with SIGKILL after its first joins and
     resumed from its monitor's log (`tether world --resume`): the newcomers' rows, their keys and
@@ -128,23 +150,7 @@ def test_a_world_killed_between_joins_and_leaves_resumes_as_the_library_run(tmp_
     run, first, second = "resume-open", tmp_path / "first.mcap", tmp_path / "second.mcap"
 
     def crew(folder: str, world_at: str, out, *world_args, rate=()):
-        (tmp_path / folder).mkdir()
-        world = start(
-            tmp_path / folder / "world.log",
-            "world",
-            *world_args,
-            *rate,
-            "--listen",
-            world_at,
-            "--monitors",
-            1,
-            "--progress",
-            stdout=subprocess.PIPE,
-        )
-        common = ["--run", run, "--listen", "tcp/127.0.0.1:0", "--connect", world_at, "--orphan-timeout", 1]
-        monitor = start(tmp_path / folder / "monitor.log", "monitor", *common, "--out", out)
-        agent = start(tmp_path / folder / "agent.log", "agent", *common)  # every robot, newcomers too
-        return world, monitor, agent
+        return crew_of(tmp_path / folder, run, world_at, out, *world_args, rate=rate)
 
     world, monitor, agent = crew(
         "a", f"tcp/127.0.0.1:{free_port()}", first, scenario, "--run", run, rate=("--rate", 10)
@@ -172,3 +178,47 @@ def test_a_world_killed_between_joins_and_leaves_resumes_as_the_library_run(tmp_
     changes = [(g.tick, g.request, g.applied) for g in messages(second, "/world/group")]
     assert (40, "leave", True) in changes and (60, "join", True) in changes
     assert len(b[-1].positions) // 2 == 11 and list(b[-1].departed) == [7]
+
+
+def test_a_live_join_before_the_kill_is_in_the_resumed_run(tmp_path):
+    """A newcomer that came live (`tether robots join`, not the scenario) before the world was
+    killed with SIGKILL: the world resumed from its monitor's log has its row, key and claim, the
+    scenario's later joins and leaves apply at their ticks after it, and every state of both logs
+    is `tether sim`'s with that join scheduled at the tick the world applied it."""
+    scenario = EXAMPLES / "open-group.toml"
+    run, first, second = "resume-live", tmp_path / "first.mcap", tmp_path / "second.mcap"
+    world_at = f"tcp/127.0.0.1:{free_port()}"
+    world, monitor, agent = crew_of(tmp_path / "a", run, world_at, first, scenario, "--run", run, rate=("--rate", 4))
+    try:
+        at_tick(world, 12)  # the scenario's newcomers 8 and 9 are in (tick 10)
+        near = latest_state(world_at, run).positions[8] + [1.5, 0.5]
+        shown = robots("join", "--run", run, "--connect", world_at, "--id", "cli", "--", *near.tolist()).stdout
+        assert shown.startswith("robot 10 joined at"), shown
+        joined = int(shown.split("from tick ")[1].split()[0])
+        killed = at_tick(world, joined + 2)
+        world.send_signal(signal.SIGKILL)
+        assert world.wait(10) == -signal.SIGKILL and monitor.wait(30) == 3 and agent.wait(30) == 0
+    finally:
+        reap(world, monitor, agent)
+    data = resolve(str(scenario)).to_dict()
+    data["join"].append({"tick": joined, "positions": [near.tolist()]})  # (after the scenario's of tick 10)
+    reference = simulate(from_dict(data), keep_positions=True).positions
+    world, monitor, agent = crew_of(tmp_path / "b", run, f"tcp/127.0.0.1:{free_port()}", second, "--resume", first)
+    try:
+        for _ in world.stdout:
+            pass
+        assert world.wait(120) == 0 and monitor.wait(60) == 0 and agent.wait(30) == 0
+    finally:
+        reap(world, monitor, agent)
+    a, b = messages(first, "/world/state"), messages(second, "/world/state")
+    assert a[-1].tick >= joined and b[0].tick == a[-1].tick >= killed - 1 and b[-1].tick == 120
+    for s in a + b:
+        logged = np.reshape(s.positions, (-1, s.dim)).copy()
+        logged[list(s.departed)] = np.nan
+        np.testing.assert_array_equal(logged, reference[s.tick][: len(logged)])
+    live = [(g.tick, g.request, g.applied, g.robot) for g in messages(first, "/world/group") if g.source == "cli"]
+    assert live == [(joined, "join", True, 10)]
+    later = {(g.tick, g.request, g.applied) for g in messages(second, "/world/group")}
+    assert {c for c in [(40, "leave", True), (60, "join", True)] if c[0] > b[0].tick} <= later
+    assert not any(g.source == "cli" for g in messages(second, "/world/group"))  # (not applied again)
+    assert len(b[-1].positions) // 2 == 12 and list(b[-1].departed) == [7]
