@@ -59,6 +59,7 @@ bench: $(STAMP) ## benchmarks; writes bench/results/*.json
 	$(BIN)/python -m bench.steering
 	$(BIN)/python -m bench.micro
 	$(BIN)/python -m bench.live
+	$(BIN)/python -m bench.group
 	$(BIN)/python -m bench $(ARGS)
 	$(BIN)/python -m bench.plot
 

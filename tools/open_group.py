@@ -16,7 +16,9 @@ docs/results.md and docs/figures/open-group.png (robots and links over time, one
 
     .venv/bin/python tools/open_group.py [--seeds 0-4] [--ticks 400] [--travel-seeds 0-9]
         [--travel-ticks 1500] [--jobs 2] [--from-json]   (about 3 minutes on 2 cores)
-    .venv/bin/python tools/open_group.py --scale        (the world's judging at 10,000 robots)"""
+    .venv/bin/python tools/open_group.py --scale        (the world's judging at 10,000 robots)
+    .venv/bin/python tools/open_group.py --bus [--seeds 0] (the claim's runs over the bus: `tether run`
+        on the same plans, against the in-process run; writes docs/results/open-group-bus.json)"""
 
 from __future__ import annotations
 
@@ -35,6 +37,8 @@ RESULTS, DOC, FIGURE = (
     ROOT / "docs" / "figures" / "open-group.png",
 )
 BEGIN, END = "<!-- open-group:begin -->", "<!-- open-group:end -->"
+BUS = ROOT / "docs" / "results" / "open-group-bus.json"
+BUS_BEGIN, BUS_END = "<!-- open-group-bus:begin -->", "<!-- open-group-bus:end -->"
 REQUEST_EVERY = 50
 SHARES = ((3, 1), (1, 3))
 """(joins, leaves) at each request tick: the first half of a run grows the group, the second shrinks it."""
@@ -145,6 +149,54 @@ def scale(robots: int = 10_000, joins: int = 100, leaves: int = 10) -> dict:
     }
 
 
+def bus(job: tuple) -> dict:
+    """One claim run over the bus: the plan written as a scenario file, `tether run` on it (2
+    agent processes), its summary against `tether.sim.simulate`'s on the same file."""
+    import subprocess
+    import sys
+    import tempfile
+
+    sys.path.insert(0, str(ROOT))
+    from bench.group import toml  # (the scenario file's writer)
+    from tether.scenario import resolve
+    from tether.sim import simulate
+
+    _, dim, bound, seed, ticks, _ = job
+    scenario = resolve(SCENARIOS[dim], bound=bound, seed=seed, ticks=ticks)
+    data = plan(scenario, ticks, np.random.default_rng([seed, dim, 22]))
+    keys = ("joins", "leaves", "refusals", "disconnected_ticks", "link_breaks", "max_components", "robots_end")
+    with tempfile.TemporaryDirectory() as tmp:
+        path, summary = Path(tmp) / f"open-group-{bound}-{dim}d-{seed}.toml", Path(tmp) / "summary.json"
+        path.write_text(toml(data))
+        here = simulate(resolve(str(path))).summary()
+        cmd = [sys.executable, "-m", "tether", "run", str(path), "--agents", "2", "--quiet"]
+        cmd += ["--out", str(Path(tmp) / "run.mcap"), "--summary", str(summary)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
+        if proc.returncode != 0:
+            raise RuntimeError(f"tether run {path.name} failed: {proc.stderr[-1500:]}")
+        there = json.loads(summary.read_text())
+    row = {"dim": dim, "bound": bound, "seed": seed, "ticks": ticks, "held_steps": there["held_steps"]}
+    row["bus"], row["sim"] = {k: there[k] for k in keys}, {k: here[k] for k in keys}
+    row["same"] = row["bus"] == row["sim"]
+    return row
+
+
+def bus_table(rows: list[dict]) -> str:
+    out = [
+        "| bound | dim | seed | joins | leaves | refused | disconnected ticks | breaks among staying robots "
+        "| held steps | the same as in process |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        b = r["bus"]
+        out.append(
+            f"| {r['bound']} | {r['dim']}D | {r['seed']} | {b['joins']} | {b['leaves']} | "
+            f"{sum(b['refusals'].values())} | {b['disconnected_ticks']} | {b['link_breaks']} | {r['held_steps']} | "
+            f"{'yes' if r['same'] else 'NO'} |"
+        )
+    return "\n".join(out)
+
+
 def seeds(text: str) -> list[int]:
     lo, _, hi = text.partition("-")
     return list(range(int(lo), int(hi or lo) + 1))
@@ -223,9 +275,21 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--from-json", action="store_true", help="Only write the tables again from the JSON.")
     parser.add_argument("--scale", action="store_true", help="Only time 100 joins and 10 leaves at 10,000 robots.")
+    parser.add_argument("--bus", action="store_true", help="Only the claim's runs over the bus (tether run).")
     args = parser.parse_args()
     if args.scale:
         print(json.dumps(scale()))
+        return
+    if args.bus:
+        jobs = [
+            ("claim", d, b, s, args.ticks, None)
+            for b in args.bounds.split(",")
+            for d in (2, 3)
+            for s in seeds(args.seeds)
+        ]
+        rows = [bus(job) for job in jobs]  # (one at a time: each run is 4 processes)
+        BUS.write_text(json.dumps(rows, indent=1) + "\n")
+        write(bus_table(rows), BUS_BEGIN, BUS_END)
         return
     if args.from_json:
         write(table(json.loads(RESULTS.read_text())))
@@ -247,12 +311,12 @@ def main() -> None:
     write(table(rows))
 
 
-def write(text: str) -> None:
+def write(text: str, begin: str = BEGIN, end: str = END) -> None:
     """The tables between the markers of docs/results.md, and on stdout."""
     doc = DOC.read_text()
-    if BEGIN in doc and END in doc:
-        head, rest = doc.split(BEGIN)
-        DOC.write_text(f"{head}{BEGIN}\n{text}\n{END}{rest.split(END, 1)[1]}")
+    if begin in doc and end in doc:
+        head, rest = doc.split(begin)
+        DOC.write_text(f"{head}{begin}\n{text}\n{end}{rest.split(end, 1)[1]}")
     print(text)
 
 
