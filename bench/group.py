@@ -187,6 +187,10 @@ def bus(scenario: Path, shape_: dict, agents: int, folder: Path) -> dict:
         **{k: result.get(k) for k in ("disconnected_ticks", "held_steps", "recorded_ticks_per_second")},
         "startup_seconds": result.get("startup_seconds"),
         "world_regroup_seconds": profile.get("regroup_seconds"),
+        "world_cpu_seconds": profile.get("cpu_seconds"),
+        "agents_cpu_seconds": sorted(
+            a.get("cpu_seconds", 0.0) for a in result.get("profile", {}).get("agents", {}).values()
+        ),  # (newcomers go to one agent: how uneven the agents' work became)
         **rates(times, shape_["before"], shape_["during"], shape_["after"]),
     }
 

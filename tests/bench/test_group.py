@@ -65,3 +65,4 @@ def test_a_quick_group_bench_measures_both_rows_over_the_bus_and_in_process(tmp_
             )
     assert rows["churn"]["sim"]["during"] > 0 and rows["churn"]["bus"]["during_over_before"] > 0
     assert rows["burst"]["bus"]["world_regroup_seconds"] > 0 and rows["burst"]["bus"]["phase"] == "done"
+    assert len(rows["churn"]["bus"]["agents_cpu_seconds"]) == 2 and rows["churn"]["bus"]["world_cpu_seconds"] > 0
