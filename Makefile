@@ -31,17 +31,17 @@ sim: $(STAMP) ## the same scenario in-process (no bus); writes runs/SCENARIO-sim
 	mkdir -p $(RUNS)
 	$(BIN)/tether sim $(SCENARIO) --summary $(RUNS)/$(SCENARIO)-sim.json $(ARGS)
 
-lint: $(STAMP) ## ruff, mypy on the core, and the import contracts (core -> wire -> processes)
+lint: $(STAMP) ## ruff, the import contracts (core -> wire -> processes), mypy on every package
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python tools/lint_imports.py
-	$(BIN)/mypy
+	$(BIN)/python tools/typecheck.py
 
 docs: $(STAMP) ## the README's summary and figures from fresh runs of paper-rng and paper (tools/docs.py)
 	$(BIN)/python tools/docs.py --runs $(RUNS) $(ARGS)
 
-proto: $(STAMP) ## regenerate monitor/log/tether_pb2.py from monitor/log/tether.proto
-	$(BIN)/python -m grpc_tools.protoc -I monitor/log --python_out=monitor/log monitor/log/tether.proto
+proto: $(STAMP) ## regenerate monitor/log/tether_pb2.py (and its types, .pyi) from monitor/log/tether.proto
+	$(BIN)/python -m grpc_tools.protoc -I monitor/log --python_out=monitor/log --pyi_out=monitor/log monitor/log/tether.proto
 
 test: lint ## lint (once), then the whole suite but the slow fault tiers, which make reliability runs
 	$(BIN)/python -m pytest -m "not reliability" $(ARGS)

@@ -41,10 +41,10 @@ class Bus:
         `adopt`: its claims are adopted ones (tether.wire.claims)."""
         self.session, self.run, self.robots, self.agent, self.adopt = session, run, robots, agent, adopt
         self.naming = robots if naming is None else naming
-        self.groups: dict[str, object] = {}
+        self.groups: dict[str, zenoh.Subscriber[zenoh.handlers.Handler[zenoh.Sample]]] = {}
         self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
         self.publishers: dict[int, zenoh.Publisher] = {}
-        self.tokens: dict[int, object] = {}
+        self.tokens: dict[int, zenoh.LivelinessToken] = {}
         self.rids: list[str] = []
         self.keys: dict[str, int] = {}
         self.grow(robots)
@@ -208,8 +208,9 @@ class Agent:
             time.sleep(FULL_SCAN)
             return came
         came += self.bell.take(timeout=FULL_SCAN)
-        if came:
-            last = keys.reading(self.info.run, self.bus.rids[self.bus.highest()])
+        highest = self.bus.highest()
+        if came and highest is not None:
+            last = keys.reading(self.info.run, self.bus.rids[highest])
             until = time.monotonic() + LAST_WAIT
             while all(str(s.key_expr) != last for s in came[-keys.GROUP :]) and time.monotonic() < until:
                 came += self.bell.take(timeout=LAST_WAIT / 4)

@@ -20,6 +20,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from importlib import metadata
 from pathlib import Path
 
@@ -44,10 +45,11 @@ def ticks_for(robots: int, quick: bool) -> int:
 # A tether run's rate counts until the monitor has taken in the final status, not only until the
 # world has finished: a monitor that falls behind would hold a longer run back (BLOCK congestion control)
 RATE = {"tether": "recorded_ticks_per_second", "lean": "recorded_ticks_per_second"}
+OPTIONAL = ("work", "lean_ceiling")  # runs without a rate, and the lean ceiling, which needs its own build
 LEAN = ["--no-mirror", "--every", "10"]  # the lean log: no per-robot mirror, /scene every 10th tick
 
 
-def tether_run(robots: int, agents: int, ticks: int, recording: list[str] = ()) -> dict:
+def tether_run(robots: int, agents: int, ticks: int, recording: Sequence[str] = ()) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out, summary = Path(tmp) / "bench.mcap", Path(tmp) / "bench.json"
         cmd = [
@@ -233,11 +235,8 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         )
     if not runs["lean"]:
         runs["lean"] = runs["tether"]
-    rate = {
-        name: median_of(runs[name], RATE.get(name, "ticks_per_second")) if runs[name] else None
-        for name in runs
-        if name != "work"
-    }
+    rate = {name: median_of(runs[name], RATE.get(name, "ticks_per_second")) for name in runs if name not in OPTIONAL}
+    lean_ceiling = median_of(runs["lean_ceiling"], "ticks_per_second") if runs["lean_ceiling"] else None
     growths = [g for r in runs["tether"] if (g := r["monitor_rss_growth_mb_per_tick"]) is not None]
     lags = [r["monitor_lag_max"] for r in runs["tether"] + runs["lean"] if r.get("monitor_lag_max") is not None]
     cpu = {name: median_of(runs[name], "cpu_ms_per_tick") for name in ("tether", "lean", "ceiling")}
@@ -268,10 +267,10 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log) -> dict:
         "bare_ticks_per_second": rate["bare"],
         "bare_runs": len(runs["bare"]),
         "tether_over_ceiling": rate["tether"] / rate["ceiling"],
-        "lean_ceiling_ticks_per_second": rate["lean_ceiling"],
+        "lean_ceiling_ticks_per_second": lean_ceiling,
         "sim_ticks_per_second": rate["sim"],
-        "tether_over_lean_ceiling": rate["tether"] / rate["lean_ceiling"] if rate["lean_ceiling"] else None,
-        "sim_over_lean_ceiling": rate["sim"] / rate["lean_ceiling"] if rate["lean_ceiling"] else None,
+        "tether_over_lean_ceiling": rate["tether"] / lean_ceiling if lean_ceiling else None,
+        "sim_over_lean_ceiling": rate["sim"] / lean_ceiling if lean_ceiling else None,
         "monitor_rss_growth_mb_per_tick": statistics.median(growths) if growths else None,
         "monitor_lag_max": max(lags) if lags else None,
         "monitor_wait_ms_per_tick": median_of(runs["tether"], "monitor_wait_ms_per_tick"),

@@ -75,7 +75,8 @@ def run(robots: int, agents: int, ticks: int) -> dict:
                 except subprocess.TimeoutExpired:  # the world's result stands; say so, and stop the agent
                     lingered.append(log.read_text()[-1000:])
         finally:
-            for p in (world, *others):
+            procs: list[subprocess.Popen] = [world, *others]
+            for p in procs:
                 if p.poll() is None:
                     p.kill()
                     p.wait()

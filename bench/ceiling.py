@@ -50,7 +50,8 @@ def world(args) -> dict:
         pubs = [bus.publisher(session, keys.reading(run, rid)) for rid in rids]
         commands = bus.subscriber(session, keys.commands(run))
         ready = session.liveliness().declare_subscriber(control(run, "*"), zenoh.handlers.FifoChannel(64), history=True)
-        seen, until = set(), time.monotonic() + 60 + 0.05 * n  # declarations cost more with N
+        seen: set[str] = set()
+        until = time.monotonic() + 60 + 0.05 * n  # declarations cost more with N
         while len(seen) < args.agents + 1 and time.monotonic() < until:
             seen.update(str(s.key_expr) for s in bus.drain(ready))
             time.sleep(0.01)
@@ -58,7 +59,7 @@ def world(args) -> dict:
             raise SystemExit(f"only {len(seen)} of {args.agents + 1} peers were ready")
         time.sleep(0.2)
         bus.settle()
-        idle, started, cpu = bus.Idle(), None, 0.0
+        idle, started, cpu = bus.Idle(), time.perf_counter(), 0.0
         for tick in range(args.ticks + args.warmup):
             if tick == args.warmup:
                 started, cpu = time.perf_counter(), time.process_time()

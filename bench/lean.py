@@ -30,7 +30,7 @@ def run(robots: int, agents: int, ticks: int) -> dict | None:
     cmd += ["--run-timeout", str(120 + 10 * seconds), "--tick-timeout", str(10 + robots / 200)]
     proc = subprocess.run(cmd, cwd=HOME, capture_output=True, text=True, timeout=1800)
     lines = proc.stdout.strip().splitlines()
-    result = json.loads(lines[-1]) if proc.returncode == 0 and lines else {"failed": [proc.stderr[-500:]]}
+    result: dict = json.loads(lines[-1]) if proc.returncode == 0 and lines else {"failed": [proc.stderr[-500:]]}
     if result.get("failed") or not result.get("ticks_per_s", {}).get("runs"):
         print(f"lean ceiling at N = {robots} failed: {result.get('failed')}", file=sys.stderr)
         return None

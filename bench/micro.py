@@ -94,9 +94,10 @@ def traffic(scenario, ticks: int, run: str = "micro") -> list[tuple[str, bytes]]
     """The bus samples (key, payload) of `ticks` ticks: state, readings and commands of the real law."""
     world, n = setup(scenario), scenario.robots
     state, rids = initial(scenario, world), [keys.rid(i, n) for i in range(n)]
+    leader = -1 if world.leader is None else world.leader
     out = []
     for _ in range(ticks):
-        out.append((keys.state(run), State(state.tick, state.positions, world.leader).encode()))
+        out.append((keys.state(run), State(state.tick, state.positions, leader).encode()))
         readings = observation(world, state).readings
         steps = law.steer(world.params, readings).steps
         out += zip((keys.reading(run, rid) for rid in rids), encode_readings(state.tick, readings))

@@ -68,7 +68,8 @@ class Sampler:
     """Samples the tree under `root` every `period` seconds until stopped; `peaks` maps roles to MB."""
 
     def __init__(self, root: int, period: float = 0.25):
-        self.root, self.period, self.peaks = root, period, {}
+        self.root, self.period = root, period
+        self.peaks: dict[str, float] = {}
         self.series: list[tuple[float, float]] = []  # (seconds since start, the monitor's VmRSS MB)
         self.started = time.perf_counter()
         self.stopped = threading.Event()

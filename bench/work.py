@@ -98,7 +98,7 @@ def run(robots: int, agents: int, ticks: int, every: int = 1, out: Path | None =
                 mine = [(rid, p) for rid, p in zip(rids, payloads) if rid in team]
                 results = team.handle(mine)
                 clock.to(f"{name}-encoding")
-                commands += [(keys.command(RUN, rid), c) for (rid, _), c in zip(mine, results)]
+                commands += [(keys.command(RUN, rid), c) for (rid, _), c in zip(mine, results) if isinstance(c, bytes)]
             clock.to("judging")
             collector = Collector(RUN, state.tick, dim, claims, routes)
             rejected += len(collector.offer(commands))

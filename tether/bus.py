@@ -150,13 +150,15 @@ def declare_keys(session: zenoh.Session, names) -> list:
     return [session.declare_keyexpr(name) for name in names]
 
 
-def subscriber(session: zenoh.Session, key: str, capacity: int = FIFO_CAPACITY):
+def subscriber(
+    session: zenoh.Session, key: str, capacity: int = FIFO_CAPACITY
+) -> zenoh.Subscriber[zenoh.handlers.Handler[zenoh.Sample]]:
     return session.declare_subscriber(key, zenoh.handlers.FifoChannel(capacity))
 
 
 def drain(handler, limit: int = 1 << 30) -> list:
     """Everything waiting in a FIFO handler, without blocking."""
-    items = []
+    items: list = []
     while len(items) < limit:
         item = handler.try_recv()
         if item is None:

@@ -39,6 +39,13 @@ class Result:
     law: dict = field(default_factory=dict)  # the law's name, version and parameters
     faults: laws.Faults = field(default_factory=laws.Faults)  # the law's faults (its robots held)
 
+    def trail(self) -> np.ndarray:
+        """The positions of ticks 0 to `ticks` (ticks + 1, robots, dim; NaN for a robot not in the
+        group), which `simulate(..., keep_positions=True)` keeps."""
+        if self.positions is None:
+            raise ValueError("the positions were not kept: simulate(..., keep_positions=True) keeps them")
+        return self.positions
+
     def summary(self) -> dict:
         return {
             "robots": self.robots,
@@ -76,7 +83,8 @@ def simulate(
     ticks = scenario.ticks if ticks is None else ticks
     world = setup(scenario, seed, noise)
     state = initial(scenario, world)
-    result = Result(scenario.robots, ticks, world.seed, travel=Travel(scenario.robots), law=scenario.law.describe())
+    travel = Travel(scenario.robots)
+    result = Result(scenario.robots, ticks, world.seed, travel=travel, law=scenario.law.describe())
     chosen = scenario.law
     trail: list | None = [] if keep_positions else None
     previous, leader = None, -1 if world.leader is None else world.leader
@@ -105,9 +113,9 @@ def simulate(
         result.links.append(c.links)
         result.components.append(c.components)
         result.breaks.append(len(c.broken))
-        result.travel.add(state.positions, leader, state.present)
+        travel.add(state.positions, leader, state.present)
         result.members.append(len(state.positions) if state.present is None else int(state.present.sum()))
-        result.lags.append(result.travel.lag)
+        result.lags.append(travel.lag)
         if (
             reach is not None
             and state.target is not None

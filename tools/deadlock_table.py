@@ -20,9 +20,10 @@ MARKS = (1, 10, 100)
 def row(noise: str, bound: str, ticks: int) -> str:
     scenario = builtin("deadlock", noise=noise, bound=bound)
     result = simulate(scenario, ticks=ticks, keep_positions=True)
-    moved = np.linalg.norm(result.positions - result.positions[0], axis=2) > 0
+    trail = result.trail()
+    moved = np.linalg.norm(trail - trail[0], axis=2) > 0
     ever = [int(moved[: t + 1].any(axis=0).sum()) for t in (*MARKS, ticks)]
-    final = result.positions[-1]
+    final = trail[-1]
     pairs = geometry.links(final, scenario.params.d_max)
     length = np.linalg.norm(final[pairs[:, 0]] - final[pairs[:, 1]], axis=1)
     links = sorted(set(result.links))

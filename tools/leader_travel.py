@@ -39,7 +39,7 @@ def one(job: tuple) -> dict:
         scenario = resolve(scenario_name, **overrides, arena=WALLS[scenario.dim])
     started = time.perf_counter()
     result = simulate(scenario, keep_positions=True)
-    positions, leader = result.positions, scenario.leader
+    positions, leader = result.trail(), scenario.leader
     legs = followed(positions[:, leader], positions.mean(axis=1), np.array(result.headings))
     summary = result.summary()
     free = speed * ticks

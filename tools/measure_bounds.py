@@ -64,7 +64,7 @@ def deadlock_run(job: tuple[str, str]) -> dict:
     bound, noise = job
     scenario = builtin("deadlock", bound=bound)
     result = simulate(scenario, keep_positions=True, noise=noise, corners=True)
-    trail, d_max = result.positions, scenario.params.d_max
+    trail, d_max = result.trail(), scenario.params.d_max
     moved = np.linalg.norm(trail - trail[0], axis=2) > MOVED
     ever = moved.any(axis=0)
     first = np.where(ever, moved.argmax(axis=0), -1)

@@ -230,7 +230,7 @@ def main() -> None:
     if args.from_json:
         write(table(json.loads(RESULTS.read_text())))
         return
-    jobs = [
+    jobs: list[tuple[str, int, str, int, int, float | None]] = [
         ("claim", dim, bound, seed, args.ticks, None)
         for bound in args.bounds.split(",")
         for dim in (2, 3)

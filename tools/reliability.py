@@ -229,7 +229,7 @@ def write_page(rows: list[dict], tests: list[tuple[str, str, float, str]], out: 
     if tests:
         lines += ["", "## The tests that ran", ""]
         per: dict[str, Counter] = defaultdict(Counter)
-        seconds: Counter = Counter()
+        seconds: dict[str, float] = defaultdict(float)
         for name, outcome, took, _ in tests:
             per[name.split("::")[0]][outcome] += 1
             seconds[name.split("::")[0]] += took

@@ -81,9 +81,9 @@ class Collector:
             except WireError as exc:
                 verdicts[k] = exc
         decoded = decode_commands([samples[k][1] for k, _ in routed], self.dim)
-        for j, exc in decoded.errors.items():
+        for j, error in decoded.errors.items():
             k = routed[j][0]
-            verdicts[k] = WireError(exc.reason, exc.detail, samples[k][0])
+            verdicts[k] = WireError(error.reason, error.detail, samples[k][0])
         robots, taken = [], []
         for b, (j, tick, agent) in enumerate(zip(decoded.index, decoded.ticks, decoded.agents)):
             k, robot = routed[j]

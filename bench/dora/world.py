@@ -26,7 +26,7 @@ def main() -> None:
             node.send_output(output, body)
         return time.perf_counter()
 
-    tick, answered, sent, stalled, durations, started = -1, set(), 0.0, 0, [], None
+    tick, answered, sent, stalled, durations, started = -1, set(), 0.0, 0, [], 0.0
     for event in node:
         if event["type"] == "STOP":
             break

@@ -52,7 +52,8 @@ TOPICS = {world.STATE, world.CONNECTIVITY, world.STATUS, world.GROUP, robots.VIO
 def read(path: str | Path) -> tuple[dict, Series]:
     """One verified pass over a log: its summary and the series the figures need."""
     log, series, stride = Log(Path(path)), Series(), 0
-    last_state, last_conn, violators, agents, final = None, None, Counter(), {}, None
+    last_state, last_conn, agents, final = None, None, {}, None
+    violators: Counter[str] = Counter()
     for topic, message in records(path, TOPICS, log):
         if topic == world.STATE:
             state = pb.WorldState.FromString(message.data)

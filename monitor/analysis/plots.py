@@ -39,7 +39,7 @@ def _part(ax, series: Series, frames: np.ndarray, lo: int, hi: int, title: str) 
     part = frames[lo : hi + 1]
     ticks = series.frame_ticks[lo], series.frame_ticks[hi]
     paths = np.swapaxes(part[:, :, :2], 0, 1)
-    ax.add_collection(LineCollection(paths, colors="tab:blue", linewidths=0.4, alpha=0.45))
+    ax.add_collection(LineCollection(list(paths), colors="tab:blue", linewidths=0.4, alpha=0.45))
     ax.scatter(*part[0, :, :2].T, s=14, c="0.65", edgecolors="0.45", linewidths=0.4, zorder=3, label="initial")
     ax.scatter(*part[-1, :, :2].T, s=14, c="tab:blue", edgecolors="k", linewidths=0.4, zorder=4, label="final")
     if series.leader >= 0 and series.leader_path:

@@ -169,11 +169,11 @@ class Audit:
         settled now. `present`: the robots in the group (None: all); one that left sent nothing."""
         self.latest = max(self.latest, tick)
         book = self.open.get(tick - 1)
-        before, self.present = self.present, (present, self.robots if present is None else len(present))
+        group, self.present = self.present, (present, self.robots if present is None else len(present))
         if book is not None:
             book.taken = np.ones(self.robots, dtype=bool)
             book.taken[np.asarray(held, dtype=np.int64)] = False
-            before, count = before  # the group of tick - 1: who was stepped
+            before, count = group  # the group of tick - 1: who was stepped
             book.taken[count:] = False
             if before is not None:
                 book.taken[:count] &= before

@@ -114,7 +114,7 @@ def main(
         traffic = bus.Pump(
             bus.subscriber(session, keys.everything(run), capacity=depth), capacity=depth, name="tether-traffic"
         )
-        fifo = zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY)
+        fifo: zenoh.handlers.FifoChannel[zenoh.Sample] = zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY)
         claims = session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True)
         forward = bus.publisher(session, keys.target(run, me)) if view is not None else None
         regroup = bus.publisher(session, keys.request(run, me)) if view is not None else None
@@ -136,7 +136,7 @@ def main(
                 entries += monitor.on_samples([(str(s.key_expr), s.payload.to_bytes()) for s in samples])
                 if not opened and monitor.first_tick is not None:
                     entries, opened = entries + opening(monitor, info, segment), True
-                if view is not None and forward is not None:
+                if view is not None and forward is not None and regroup is not None:
                     for source, point in view.wanted():
                         forward.put(Target(np.array(point), f"{me} {source}").encode())
                         entries += monitor.on_viewer(source, point, me)

@@ -20,14 +20,18 @@ from tether.monitor.log.scene import Scene
 
 CHUNK_SIZE = 1 << 20
 ZSTD_LEVEL = 1  # zstd's fastest level: the log is written while the run goes on
-OPTIONS = dict(
-    compression=MCAPCompression.Zstd,
-    compression_level=ZSTD_LEVEL,
-    chunk_size=CHUNK_SIZE,
-    compression_threads=0,
-    profile="",
-    disable_seeking=True,
-)
+
+
+def write_options() -> MCAPWriteOptions:
+    """The log's MCAP writer: zstd chunks of CHUNK_SIZE, no seeking index (written as the run goes)."""
+    return MCAPWriteOptions(
+        compression=MCAPCompression.Zstd,
+        compression_level=ZSTD_LEVEL,
+        chunk_size=CHUNK_SIZE,
+        compression_threads=0,
+        profile="",
+        disable_seeking=True,
+    )
 
 
 class Recorder:
@@ -39,7 +43,7 @@ class Recorder:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.context = context = foxglove.Context()  # kept: a context that is dropped closes its channels
         self.writer = foxglove.open_mcap(
-            self.path, allow_overwrite=True, context=context, writer_options=MCAPWriteOptions(**OPTIONS)
+            self.path, allow_overwrite=True, context=context, writer_options=write_options()
         )
         sinks = [Sink(context, frozenset(TOPICS))] + ([] if live is None else [live.sink])
         self.channels, self.live = Channels(scene, sinks), live

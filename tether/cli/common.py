@@ -183,7 +183,8 @@ class Progress:
     def __init__(self, stream=None, every: float = 5.0, terminal: bool | None = None):
         self.stream = stream or sys.stderr
         self.terminal = self.stream.isatty() if terminal is None else terminal
-        self.every, self.shown, self.last = every, -math.inf, None
+        self.every, self.shown = every, -math.inf
+        self.last: int | None = None
 
     def __call__(self, tick: int, ticks: int, rate: float) -> None:
         if self.terminal:
