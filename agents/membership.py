@@ -71,7 +71,7 @@ class Roster:
         parsed = keys.parse(key)
         if parsed is None or parsed.run != self.run:
             return None
-        if parsed.kind == keys.ADOPTER:
+        if parsed.kind == keys.Kind.ADOPTER:
             if parsed.name != self.agent:
                 (self.adopters.add if alive else self.adopters.discard)(parsed.name)
             return None

@@ -17,7 +17,7 @@ from tether import bus
 from tether.errors import Incomplete, RunError, WireError
 from tether.model import WorldState, fit, initial, observation, present, regroup, retarget, setup, transition
 from tether.model.course import check_target
-from tether.model.group import MALFORMED, Decision
+from tether.model.group import Decision, Refusal
 from tether.profile import Stages
 from tether.warm import warm
 from tether.wire import (
@@ -162,7 +162,7 @@ class World:
             busy = True
         for sample in bus.drain(self.monitor_tokens):
             key = keys.parse(str(sample.key_expr))
-            if key is not None and key.kind == keys.MONITOR:
+            if key is not None and key.kind == keys.Kind.MONITOR:
                 (self.monitors.add if sample.kind == zenoh.SampleKind.PUT else self.monitors.discard)(key.name)
                 if sample.kind != zenoh.SampleKind.PUT:
                     self.recorded.pop(key.name, None)
@@ -175,7 +175,7 @@ class World:
     def on_recorded(self, key_expr: str, payload: bytes) -> None:
         key = keys.parse(key_expr)
         try:
-            if key is None or key.kind != keys.RECORDED:
+            if key is None or key.kind != keys.Kind.RECORDED:
                 raise WireError(Rejection.UNKNOWN_KEY, "not a monitor's recorded key", key_expr)
             tick = Recorded.decode(payload).tick
         except WireError as exc:
@@ -314,7 +314,7 @@ class World:
                 wanted = GroupRequest.decode(sample.payload.to_bytes())
             except WireError as exc:
                 self.rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
-                decided.append(Decision(state.tick, "request", False, -1, None, MALFORMED, exc.detail, source))
+                decided.append(Decision(state.tick, "request", False, -1, None, Refusal.MALFORMED, exc.detail, source))
                 continue
             source = wanted.source or source
             if wanted.kind == JOIN:

@@ -102,7 +102,7 @@ class Collector:
         robot = self.routes.get(key)
         if robot is None:
             parsed = keys.parse(key)
-            if parsed is None or parsed.kind != keys.COMMAND or parsed.run != self.run:
+            if parsed is None or parsed.kind != keys.Kind.COMMAND or parsed.run != self.run:
                 raise WireError(Rejection.UNKNOWN_KEY, "not a command key", key)
             robot = keys.robot_of(parsed, self.claims.robots, self.claims.naming)
             if robot is None:

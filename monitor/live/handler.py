@@ -39,6 +39,7 @@ from tether.wire import (
     decode_readings,
     keys,
 )
+from tether.wire.keys import Kind
 from tether.wire.robots import too_many, too_many_rows
 
 log = logging.getLogger("tether.monitor")
@@ -98,8 +99,8 @@ class Monitor:
         for i in range(len(self.rids), robots):
             rid = keys.rid(i, self.info.robots)
             self.rids.append(rid)
-            self.routes[keys.reading(run, rid)] = (keys.READING, i)
-            self.routes[keys.command(run, rid)] = (keys.COMMAND, i)
+            self.routes[keys.reading(run, rid)] = (Kind.READING, i)
+            self.routes[keys.command(run, rid)] = (Kind.COMMAND, i)
         self.audit.grow(robots)
 
     def sampled(self, tick: int) -> bool:
@@ -127,12 +128,12 @@ class Monitor:
     def _robots(self, samples: list[tuple[str, bytes]], run: list[int]) -> list[r.Entry]:
         out: list[r.Entry] = []
         routes = self.routes
-        for kind in (keys.READING, keys.COMMAND):
+        for kind in (Kind.READING, Kind.COMMAND):
             mine = [at for at in run if routes[samples[at][0]][0] == kind]
             if not mine:
                 continue
             payloads = [samples[at][1] for at in mine]
-            decoded = (decode_readings if kind == keys.READING else decode_commands)(payloads, self.info.dim)
+            decoded = (decode_readings if kind == Kind.READING else decode_commands)(payloads, self.info.dim)
             for j, exc in decoded.errors.items():
                 out += self.reject(WireError(exc.reason, exc.detail, samples[mine[j]][0]))
             robots = [routes[samples[mine[j]][0]][1] for j in decoded.index]
@@ -143,7 +144,7 @@ class Monitor:
                 keep = np.ones(len(robots), dtype=bool)
                 keep[list(verdicts)] = False
                 decoded, robots = self._keep(decoded, keep), [robot for robot, k in zip(robots, keep) if k]
-            if kind == keys.READING:
+            if kind == Kind.READING:
                 self.audit.take_readings(robots, decoded)  # type: ignore[arg-type]
             else:
                 self.audit.take_commands(robots, decoded)  # type: ignore[arg-type]
@@ -190,26 +191,26 @@ class Monitor:
         if parsed is None or parsed.run != self.info.run:
             return self.reject(WireError(Rejection.UNKNOWN_KEY, "not a key of this run", key))
         try:
-            if parsed.kind in (keys.READING, keys.COMMAND):
+            if parsed.kind in (Kind.READING, Kind.COMMAND):
                 raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid[:32]!r} in this run")
-            if parsed.kind in (keys.INFO, keys.CLAIM, keys.MONITOR, "world"):  # queried, or liveliness tokens
+            if parsed.kind in (Kind.INFO, Kind.CLAIM, Kind.MONITOR, Kind.WORLD):  # queried, or liveliness tokens
                 raise WireError(Rejection.UNKNOWN_KEY, f"nothing is put on a {parsed.kind} key")
-            if parsed.kind == keys.STATE:
+            if parsed.kind == Kind.STATE:
                 return self.on_state(State.decode(payload))
-            if parsed.kind == keys.STATUS:
+            if parsed.kind == Kind.STATUS:
                 return self.on_status(Status.decode(payload))
-            if parsed.kind == keys.STATS:
+            if parsed.kind == Kind.STATS:
                 stats = AgentStats.decode(payload)
                 if stats.agent != parsed.name:
                     raise WireError(Rejection.SCHEMA, f"stats of agent {stats.agent!r} on the key of {parsed.name!r}")
                 self.agents[stats.agent] = stats
                 return [self._entry(stats), *self._events(self.events.stats(stats))]
-            if parsed.kind == keys.REGROUP:
+            if parsed.kind == Kind.REGROUP:
                 return self.on_group(GroupChange.decode(payload))
-            if parsed.kind == keys.RECORDED:  # a monitor's word to the world: checked, not logged
+            if parsed.kind == Kind.RECORDED:  # a monitor's word to the world: checked, not logged
                 Recorded.decode(payload)
                 return []
-            if parsed.kind == keys.RETARGET:
+            if parsed.kind == Kind.RETARGET:
                 change = TargetChange.decode(payload)
                 self.targets.append(change)
                 return [self._entry(change), *self._events(self.events.target(change))]

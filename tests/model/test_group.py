@@ -65,7 +65,7 @@ def test_leave_refused_exactly_for_cut_vertices(data, robot):
         refused = None
     except g.Refused as exc:
         refused = exc.reason
-    assert refused == (g.CUT_VERTEX if cut else None)
+    assert refused == (g.Refusal.CUT_VERTEX if cut else None)
     assert g.judge_leave(group, robot, D_MAX, split=True) == robot  # the flag applies it anyway
 
 
@@ -82,9 +82,9 @@ def test_join_refused_out_of_range(data, point):
     except g.Refused as exc:
         refused = exc.reason
     if gaps.min() > D_M or not len(members):
-        assert refused == g.OUT_OF_RANGE
+        assert refused == g.Refusal.OUT_OF_RANGE
     elif gaps.min() == 0:
-        assert refused == g.COINCIDES
+        assert refused == g.Refusal.COINCIDES
     else:
         assert refused is None
 
@@ -93,12 +93,12 @@ def test_join_refusals_name_their_reason():
     group = g.Group(np.zeros((1, 2)), np.array([True]))
     arena = np.array([[-1.0, 1.0], [-1.0, 1.0]])
     cases = {
-        g.MALFORMED: "nope",
-        g.DIMENSION: [0.1, 0.1, 0.1],
-        g.NOT_FINITE: [np.nan, 0.0],
-        g.OUTSIDE: [1.5, 0.0],
-        g.COINCIDES: [0.0, 0.0],
-        g.OUT_OF_RANGE: [0.95, 0.0],
+        g.Refusal.MALFORMED: "nope",
+        g.Refusal.DIMENSION: [0.1, 0.1, 0.1],
+        g.Refusal.NOT_FINITE: [np.nan, 0.0],
+        g.Refusal.OUTSIDE: [1.5, 0.0],
+        g.Refusal.COINCIDES: [0.0, 0.0],
+        g.Refusal.OUT_OF_RANGE: [0.95, 0.0],
     }
     for reason, position in cases.items():
         with pytest.raises(g.Refused) as exc:
@@ -110,16 +110,22 @@ def test_join_refusals_name_their_reason():
 def test_leave_refusals_name_their_reason():
     positions = np.array([[0.0, 0.0], [0.8, 0.0], [1.6, 0.0]])  # a path 0 - 1 - 2
     group = g.Group(positions, np.array([True, True, False]), leader=0)
-    for robot, reason in [(5, g.UNKNOWN), (2, g.DEPARTED), (0, g.LEADER), ("1", g.MALFORMED), (True, g.MALFORMED)]:
+    for robot, reason in [
+        (5, g.Refusal.UNKNOWN),
+        (2, g.Refusal.DEPARTED),
+        (0, g.Refusal.LEADER),
+        ("1", g.Refusal.MALFORMED),
+        (True, g.Refusal.MALFORMED),
+    ]:
         with pytest.raises(g.Refused) as exc:
             g.judge_leave(group, robot, D_MAX)
         assert exc.value.reason == reason
     with pytest.raises(g.Refused) as exc:
         g.judge_leave(g.Group(positions, np.array([True, True, True])), 1, D_MAX)
-    assert exc.value.reason == g.CUT_VERTEX and "1, 1" in exc.value.detail
+    assert exc.value.reason == g.Refusal.CUT_VERTEX and "1, 1" in exc.value.detail
     with pytest.raises(g.Refused) as exc:
         g.judge_leave(g.Group(positions, np.array([False, True, False])), 1, D_MAX)
-    assert exc.value.reason == g.LAST
+    assert exc.value.reason == g.Refusal.LAST
 
 
 def test_regroup_in_order_next_index_never_reused():
@@ -135,7 +141,7 @@ def test_regroup_in_order_next_index_never_reused():
         ("join", False, -1),  # robot 1 left: [1.6, 0] is 1.6 from robot 0
         ("join", False, -1),
     ]
-    assert decided[1].reason == g.DEPARTED
+    assert decided[1].reason == g.Refusal.DEPARTED
     after, decided = g.regroup(after, 6, joins=[[0.5, 0.5], [1.0, 0.8]], d_max=D_MAX, d_m=D_M)
     assert [d.robot for d in decided] == [2, 3] and after.present.tolist() == [True, False, True, True]
     assert g.tally(2, 3, decided) == {"robots_start": 2, "robots_end": 3, "joins": 2, "leaves": 0, "refusals": {}}

@@ -82,7 +82,7 @@ def rogue(config: dict, agent: str, robots: str, scale: float) -> None:
             while True:
                 for sample in bus.drain(rivals):
                     key = keys.parse(str(sample.key_expr))
-                    if key is not None and key.kind == keys.CLAIM and key.rid in holders:
+                    if key is not None and key.kind == keys.Kind.CLAIM and key.rid in holders:
                         (holders[key.rid].add if sample.kind == PUT else holders[key.rid].discard)(key.name)
                 if done({rid: holders[rid] - {agent} for rid in rids}):
                     return

@@ -80,18 +80,18 @@ def test_keys_separate_roles_and_parse_back():
     assert rid == "r007" and keys.rid(7, 10000) == "r0007"
     assert keys.reading(run, rid) == "tether/demo/robot/g0/r007/reading"
     assert keys.command(run, keys.rid(5000, 10000)) == "tether/demo/robot/g19/r5000/command"
-    assert keys.parse(keys.reading(run, rid)) == keys.Key(run, keys.READING, rid, 7)
-    assert keys.parse(keys.command(run, rid)) == keys.Key(run, keys.COMMAND, rid, 7)
-    assert keys.parse(keys.claim(run, rid, "a1")) == keys.Key(run, keys.CLAIM, rid, 7, "a1")
-    assert keys.parse(keys.state(run)) == keys.Key(run, keys.STATE)
-    assert keys.parse(keys.agent_stats(run, "a1")) == keys.Key(run, keys.STATS, name="a1")
-    assert keys.parse(keys.monitor(run, "m1")) == keys.Key(run, keys.MONITOR, name="m1")
-    assert keys.parse(keys.target(run, "m1")) == keys.Key(run, keys.TARGET, name="m1")
-    assert keys.parse(keys.adopter(run, "a1")) == keys.Key(run, keys.ADOPTER, name="a1")
+    assert keys.parse(keys.reading(run, rid)) == keys.Key(run, keys.Kind.READING, rid, 7)
+    assert keys.parse(keys.command(run, rid)) == keys.Key(run, keys.Kind.COMMAND, rid, 7)
+    assert keys.parse(keys.claim(run, rid, "a1")) == keys.Key(run, keys.Kind.CLAIM, rid, 7, "a1")
+    assert keys.parse(keys.state(run)) == keys.Key(run, keys.Kind.STATE)
+    assert keys.parse(keys.agent_stats(run, "a1")) == keys.Key(run, keys.Kind.STATS, name="a1")
+    assert keys.parse(keys.monitor(run, "m1")) == keys.Key(run, keys.Kind.MONITOR, name="m1")
+    assert keys.parse(keys.target(run, "m1")) == keys.Key(run, keys.Kind.TARGET, name="m1")
+    assert keys.parse(keys.adopter(run, "a1")) == keys.Key(run, keys.Kind.ADOPTER, name="a1")
     assert keys.parse("tether/demo/robot/g0/r007/other") is None
     assert keys.parse("tether/demo/robot/r007/reading") is None  # no group
     assert keys.parse("tether/demo/robot/g1/r007/reading") is None  # another's group
-    assert keys.parse("tether/demo/robot/g/r7x/command") == keys.Key(run, keys.COMMAND, "r7x", None)
+    assert keys.parse("tether/demo/robot/g/r7x/command") == keys.Key(run, keys.Kind.COMMAND, "r7x", None)
     assert keys.parse("elsewhere/demo/world/state") is None
     assert keys.robot_index("r007") == 7 and keys.robot_index("x7") is None
 
@@ -140,8 +140,8 @@ def test_the_open_group_s_messages_round_trip_and_bad_ones_are_rejected():
     assert (again.tick, again.robot, again.reason, again.members) == (5, 99, "unknown_robot", 9)
     with pytest.raises(WireError):  # an applied decision names a robot of the run
         GroupChange.decode(GroupChange(5, "join", True, 10, np.zeros(2), "", "", "", 10, 10).encode())
-    assert keys.parse(keys.request("r", "cli")).kind == keys.REQUEST
-    assert keys.parse(keys.regrouped("r")).kind == keys.REGROUP
+    assert keys.parse(keys.request("r", "cli")).kind == keys.Kind.REQUEST
+    assert keys.parse(keys.regrouped("r")).kind == keys.Kind.REGROUP
 
 
 def _state_fields() -> dict:
@@ -163,7 +163,7 @@ def test_a_monitors_recorded_tick_round_trips_and_is_checked():
 
     assert Recorded.decode(Recorded(17).encode()) == Recorded(17)
     key = keys.parse(keys.recorded("r", "m1"))
-    assert key is not None and (key.kind, key.name) == (keys.RECORDED, "m1")
+    assert key is not None and (key.kind, key.name) == (keys.Kind.RECORDED, "m1")
     for bad, reason in [
         (pack("recorded", {"tick": -1}), Rejection.SCHEMA),
         (pack("recorded", {"tick": True}), Rejection.SCHEMA),

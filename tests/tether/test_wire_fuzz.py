@@ -52,7 +52,7 @@ from tether.wire import (
 )
 from tether.world.referee import Claims, Collector
 
-REASONS = {v for k, v in vars(Rejection).items() if k.isupper()}
+REASONS = set(Rejection)
 INT_MAX = 2**63 - 1
 RUN, TICKS = "fuzz", 6
 FUZZ = settings(
@@ -398,7 +398,7 @@ def test_claims_of_any_key_never_raise_and_the_smallest_claimant_owns(samples):
         robot = judged("claims", lambda key=key, alive=alive: claims.update(key, alive))
         if robot is None:
             continue
-        assert parsed is not None and parsed.kind == keys.CLAIM and parsed.run == RUN
+        assert parsed is not None and parsed.kind == keys.Kind.CLAIM and parsed.run == RUN
         assert 0 <= robot < 8 and parsed.rid == keys.rid(robot, 8)
         (truth.setdefault(robot, set()).add if alive else truth.setdefault(robot, set()).discard)(parsed.name)
     assert claims.owners == {robot: min(names) for robot, names in truth.items() if names}

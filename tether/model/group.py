@@ -4,7 +4,7 @@
 does not cause any problems [...] as long as they do not break the overall connectivity". The
 world applies a request at the start of a tick only if it keeps Theorem 1's premise, a connected
 group; every process that judges a request (the world, `tether sim`, the tools) imports these
-functions. A refusal is a `Refused(reason, detail)`: the reason is one of REASONS, counted in the
+functions. A refusal is a `Refused(reason, detail)`: the reason is a `Refusal`, counted in the
 summary; the detail is one line for a person.
 
 - A newcomer must be a finite point of the run's dimension, inside the leader's arena (if the run
@@ -20,42 +20,34 @@ summary; the detail is one line for a person.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
 from tether import geometry
 
-MALFORMED, DIMENSION, NOT_FINITE, OUTSIDE, COINCIDES, OUT_OF_RANGE = (
-    "malformed",
-    "dimension",
-    "not_finite",
-    "outside_arena",
-    "coincides",
-    "out_of_range",
-)
-UNKNOWN, DEPARTED, REPEATED, LEADER, LAST, CUT_VERTEX = (
-    "unknown_robot",
-    "departed",
-    "repeated",
-    "leader",
-    "last_robot",
-    "cut_vertex",
-)
-REASONS = (MALFORMED, DIMENSION, NOT_FINITE, OUTSIDE, COINCIDES, OUT_OF_RANGE) + (
-    UNKNOWN,
-    DEPARTED,
-    REPEATED,
-    LEADER,
-    LAST,
-    CUT_VERTEX,
-)
-"""Every reason a request can be refused for."""
+
+class Refusal(StrEnum):
+    """Every reason a request can be refused for."""
+
+    MALFORMED = "malformed"
+    DIMENSION = "dimension"
+    NOT_FINITE = "not_finite"
+    OUTSIDE = "outside_arena"
+    COINCIDES = "coincides"
+    OUT_OF_RANGE = "out_of_range"
+    UNKNOWN = "unknown_robot"
+    DEPARTED = "departed"
+    REPEATED = "repeated"
+    LEADER = "leader"
+    LAST = "last_robot"
+    CUT_VERTEX = "cut_vertex"
 
 
 class Refused(ValueError):
-    """A request the world refuses: `reason` (one of REASONS) and a one-line `detail`."""
+    """A request the world refuses: `reason` (a `Refusal`) and a one-line `detail`."""
 
-    def __init__(self, reason: str, detail: str):
+    def __init__(self, reason: Refusal, detail: str):
         super().__init__(f"{reason}: {detail}")
         self.reason, self.detail = reason, detail
 
@@ -144,28 +136,30 @@ def judge_join(
     try:
         point = np.array(position, dtype=float)
     except (TypeError, ValueError):
-        raise Refused(MALFORMED, f"a position is {dim} numbers, got {str(position)[:60]!r}") from None
+        raise Refused(Refusal.MALFORMED, f"a position is {dim} numbers, got {str(position)[:60]!r}") from None
     if point.ndim != 1:
-        raise Refused(MALFORMED, f"a position is {dim} numbers, got shape {point.shape}")
+        raise Refused(Refusal.MALFORMED, f"a position is {dim} numbers, got shape {point.shape}")
     if len(point) != dim:
-        raise Refused(DIMENSION, f"this run is {dim}D, got {len(point)} coordinates")
+        raise Refused(Refusal.DIMENSION, f"this run is {dim}D, got {len(point)} coordinates")
     if not np.isfinite(point).all():
-        raise Refused(NOT_FINITE, f"coordinates must be finite, got {point.tolist()}")
+        raise Refused(Refusal.NOT_FINITE, f"coordinates must be finite, got {point.tolist()}")
     if arena is not None:
         outside = (point < arena[:, 0]) | (point > arena[:, 1])
         if outside.any():
             axis = int(np.argmax(outside))
-            raise Refused(OUTSIDE, f"{point.tolist()} is outside the arena on axis {axis} {arena[axis].tolist()}")
+            raise Refused(
+                Refusal.OUTSIDE, f"{point.tolist()} is outside the arena on axis {axis} {arena[axis].tolist()}"
+            )
     members = group.members
     if not len(members):
-        raise Refused(OUT_OF_RANGE, "no robot is present to join")
+        raise Refused(Refusal.OUT_OF_RANGE, "no robot is present to join")
     gaps = np.sqrt(((group.positions[members] - point) ** 2).sum(axis=1))
     nearest = int(np.argmin(gaps))
     if gaps[nearest] <= tolerance:
-        raise Refused(COINCIDES, f"{point.tolist()} coincides with robot {int(members[nearest])}")
+        raise Refused(Refusal.COINCIDES, f"{point.tolist()} coincides with robot {int(members[nearest])}")
     if not gaps[nearest] <= d_m:
         raise Refused(
-            OUT_OF_RANGE,
+            Refusal.OUT_OF_RANGE,
             f"{point.tolist()} is {gaps[nearest]:.6g} from the nearest robot {int(members[nearest])}, "
             f"beyond d_m = {d_m:g}: it would join disconnected",
         )
@@ -175,24 +169,24 @@ def judge_join(
 def judge_leave(group: Group, robot, d_max: float, split: bool = False, pairs: np.ndarray | None = None) -> int:
     """The leaving robot's index, or raise Refused. `pairs`: the present links if known."""
     if isinstance(robot, (bool, np.bool_)) or not isinstance(robot, (int, np.integer)):
-        raise Refused(MALFORMED, f"a robot is an index, got {str(robot)[:60]!r}")
+        raise Refused(Refusal.MALFORMED, f"a robot is an index, got {str(robot)[:60]!r}")
     robot = int(robot)
     robots = len(group.positions)
     if not 0 <= robot < robots:
-        raise Refused(UNKNOWN, f"no robot {robot} in this run (0..{robots - 1})")
+        raise Refused(Refusal.UNKNOWN, f"no robot {robot} in this run (0..{robots - 1})")
     if not group.present[robot]:
-        raise Refused(DEPARTED, f"robot {robot} has left already")
+        raise Refused(Refusal.DEPARTED, f"robot {robot} has left already")
     if group.leader is not None and robot == group.leader:
-        raise Refused(LEADER, f"robot {robot} is the leader: the group would have no one to follow")
+        raise Refused(Refusal.LEADER, f"robot {robot} is the leader: the group would have no one to follow")
     members = group.members
     if len(members) == 1:
-        raise Refused(LAST, f"robot {robot} is the last robot of the group")
+        raise Refused(Refusal.LAST, f"robot {robot} is the last robot of the group")
     if not split:
         pairs = present_links(group.positions, group.present, d_max) if pairs is None else pairs
         sizes = split_sizes(robots, pairs, members, robot)
         if len(sizes) > 1 and len(sizes) > geometry.component_count(len(members), _compact(pairs, members, robots)):
             raise Refused(
-                CUT_VERTEX,
+                Refusal.CUT_VERTEX,
                 f"robot {robot} is a cut vertex: leaving would split the group into parts of "
                 f"{', '.join(map(str, sizes[:8]))}{', ...' if len(sizes) > 8 else ''} robots",
             )

@@ -31,7 +31,7 @@ def parse(key: str, run: str, robots: int, naming: int | None = None) -> Claim |
     """The Claim a liveliness key names, or None for a key that is no claim on a robot of this run
     (another run, an index out of range, not the robot's own id; `naming`: keys.robot_of)."""
     parsed = keys.parse(key)
-    if parsed is None or parsed.kind != keys.CLAIM or parsed.run != run:
+    if parsed is None or parsed.kind != keys.Kind.CLAIM or parsed.run != run:
         return None
     robot = keys.robot_of(parsed, robots, naming)
     return None if robot is None else Claim(robot, parsed.name, parsed.adopted)

@@ -4,6 +4,7 @@ little-endian float64 bytes. Decoding failures raise WireError with a Rejection 
 from __future__ import annotations
 
 import math
+from enum import StrEnum
 from typing import Any
 
 import msgpack
@@ -15,7 +16,7 @@ VERSION = 1
 INT_MAX = 2**63 - 1  # integers (ticks, seeds, counts) are int64; msgpack carries up to 2**64 - 1
 
 
-class Rejection:
+class Rejection(StrEnum):
     """Why a message was dropped (the `reason` of WireError); counted per reason."""
 
     UNDECODABLE = "undecodable"

@@ -15,17 +15,62 @@ one wildcard (`group_readings`) instead of one subscriber per robot.
 from __future__ import annotations
 
 import re
+from enum import StrEnum
 from typing import NamedTuple
 
 ROOT = "tether"
 _NAME = re.compile(r"^[A-Za-z0-9_\-]{1,64}$")
 _ROBOT = re.compile(r"^r(\d{1,18})$")  # a longer id names no robot (int() of 5,000 digits raises)
 
-READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS = "reading", "command", "claim", "state", "status", "info", "stats"
-MONITOR, TARGET, RETARGET, ALIVE, ADOPTER = "monitor", "target", "retarget", "alive", "adopt"
-REQUEST, REGROUP = "request", "group"
-RECORDED = "recorded"
-ADOPTED = ".adopt"  # the suffix of an adopted claim's agent chunk (an agent id has no '.')
+
+class Branch(StrEnum):
+    """The chunk after `tether/<run>/`: the role that writes the key (router ACL rules split on it)."""
+
+    ROBOT = "robot"
+    WORLD = "world"
+    AGENT = "agent"
+    MONITOR = "monitor"
+    REQUEST = "request"
+
+
+class Leaf(StrEnum):
+    """The chunk that says what a key carries: its last (a claim's is `claim/<agent>`)."""
+
+    READING = "reading"
+    COMMAND = "command"
+    CLAIM = "claim"
+    STATE = "state"
+    STATUS = "status"
+    INFO = "info"
+    ALIVE = "alive"
+    TARGET = "target"
+    GROUP = "group"
+    STATS = "stats"
+    ADOPT = "adopt"
+    RECORDED = "recorded"
+
+
+class Kind(StrEnum):
+    """What a concrete key of the contract is (`Key.kind`, from `parse`)."""
+
+    READING = Leaf.READING  # robot/<g>/<rid>/reading
+    COMMAND = Leaf.COMMAND  # robot/<g>/<rid>/command
+    CLAIM = Leaf.CLAIM  # robot/<g>/<rid>/claim/<agent>[.adopt]
+    STATE = Leaf.STATE  # world/state
+    STATUS = Leaf.STATUS  # world/status
+    INFO = Leaf.INFO  # world/info
+    WORLD = Branch.WORLD  # world/alive, the world's liveliness token
+    RETARGET = "retarget"  # world/target, the world's decision on a new target
+    REGROUP = Leaf.GROUP  # world/group, the world's decision on a join or leave
+    STATS = Leaf.STATS  # agent/<agent>/stats
+    ADOPTER = Leaf.ADOPT  # agent/<agent>/adopt
+    MONITOR = Branch.MONITOR  # monitor/<name>/alive
+    TARGET = Leaf.TARGET  # monitor/<name>/target
+    RECORDED = Leaf.RECORDED  # monitor/<name>/recorded
+    REQUEST = Branch.REQUEST  # request/<source>/group
+
+
+ADOPTED = "." + Leaf.ADOPT  # the suffix of an adopted claim's agent chunk (an agent id has no '.')
 GROUP = 256
 """Robots per key group (measured in bench/micro.py's `declarations`)."""
 
@@ -55,15 +100,15 @@ def group(rid_: str) -> str:
 
 
 def _robot(run: str, rid_: str) -> str:
-    return f"{ROOT}/{run}/robot/{group(rid_)}/{rid_}"
+    return f"{ROOT}/{run}/{Branch.ROBOT}/{group(rid_)}/{rid_}"
 
 
 def reading(run: str, rid_: str) -> str:
-    return f"{_robot(run, rid_)}/reading"
+    return f"{_robot(run, rid_)}/{Leaf.READING}"
 
 
 def command(run: str, rid_: str) -> str:
-    return f"{_robot(run, rid_)}/command"
+    return f"{_robot(run, rid_)}/{Leaf.COMMAND}"
 
 
 def claim(run: str, rid_: str, agent: str, adopted: bool = False) -> str:
@@ -71,11 +116,11 @@ def claim(run: str, rid_: str, agent: str, adopted: bool = False) -> str:
     was given (`--robots`, or every robot), `claim/<agent>.adopt` for one it adopted (a given robot
     goes before an adopted one: `tether.wire.claims.owner`). One chunk either way, so that every
     claim matches `claims(run)` and the router's access-control rule on `claim/*`."""
-    return f"{_robot(run, rid_)}/claim/{agent}" + (ADOPTED if adopted else "")
+    return f"{_robot(run, rid_)}/{Leaf.CLAIM}/{agent}" + (ADOPTED if adopted else "")
 
 
 def claims(run: str) -> str:
-    return f"{ROOT}/{run}/robot/*/*/claim/*"
+    return f"{ROOT}/{run}/{Branch.ROBOT}/*/*/{Leaf.CLAIM}/*"
 
 
 def robot_of(parsed: Key, robots: int, naming: int | None = None) -> int | None:
@@ -90,61 +135,61 @@ def robot_of(parsed: Key, robots: int, naming: int | None = None) -> int | None:
 
 
 def commands(run: str) -> str:
-    return f"{ROOT}/{run}/robot/*/*/command"
+    return f"{ROOT}/{run}/{Branch.ROBOT}/*/*/{Leaf.COMMAND}"
 
 
 def group_readings(run: str, name: str) -> str:
     """The readings of every robot of key group `name` (see `group`)."""
-    return f"{ROOT}/{run}/robot/{name}/*/reading"
+    return f"{ROOT}/{run}/{Branch.ROBOT}/{name}/*/{Leaf.READING}"
 
 
 def adopter(run: str, agent: str) -> str:
     """Liveliness token an adopting agent holds: it takes a share of the robots no one steers."""
-    return f"{ROOT}/{run}/agent/{agent}/{ADOPTER}"
+    return f"{ROOT}/{run}/{Branch.AGENT}/{agent}/{Leaf.ADOPT}"
 
 
 def adopters(run: str) -> str:
-    return f"{ROOT}/{run}/agent/*/{ADOPTER}"
+    return f"{ROOT}/{run}/{Branch.AGENT}/*/{Leaf.ADOPT}"
 
 
 def state(run: str) -> str:
-    return f"{ROOT}/{run}/world/state"
+    return f"{ROOT}/{run}/{Branch.WORLD}/{Leaf.STATE}"
 
 
 def status(run: str) -> str:
-    return f"{ROOT}/{run}/world/status"
+    return f"{ROOT}/{run}/{Branch.WORLD}/{Leaf.STATUS}"
 
 
 def world_alive(run: str) -> str:
     """Liveliness token the world holds while it serves the run."""
-    return f"{ROOT}/{run}/world/alive"
+    return f"{ROOT}/{run}/{Branch.WORLD}/{Leaf.ALIVE}"
 
 
 def info(run: str) -> str:
     """Queryable served by the world: the run's robots, dimension and steering parameters."""
-    return f"{ROOT}/{run}/world/info"
+    return f"{ROOT}/{run}/{Branch.WORLD}/{Leaf.INFO}"
 
 
 def agent_stats(run: str, agent: str) -> str:
-    return f"{ROOT}/{run}/agent/{agent}/stats"
+    return f"{ROOT}/{run}/{Branch.AGENT}/{agent}/{Leaf.STATS}"
 
 
 def monitor(run: str, name: str) -> str:
     """Liveliness token a monitor holds; the world can wait for one before tick 0."""
-    return f"{ROOT}/{run}/monitor/{name}/alive"
+    return f"{ROOT}/{run}/{Branch.MONITOR}/{name}/{Leaf.ALIVE}"
 
 
 def monitors(run: str) -> str:
-    return f"{ROOT}/{run}/monitor/*/alive"
+    return f"{ROOT}/{run}/{Branch.MONITOR}/*/{Leaf.ALIVE}"
 
 
 def recorded(run: str, name: str) -> str:
     """The last tick monitor `name` has recorded; a world with --monitors keeps within its lag of it."""
-    return f"{ROOT}/{run}/monitor/{name}/recorded"
+    return f"{ROOT}/{run}/{Branch.MONITOR}/{name}/{Leaf.RECORDED}"
 
 
 def recordeds(run: str) -> str:
-    return f"{ROOT}/{run}/monitor/*/recorded"
+    return f"{ROOT}/{run}/{Branch.MONITOR}/*/{Leaf.RECORDED}"
 
 
 def everything(run: str) -> str:
@@ -152,17 +197,28 @@ def everything(run: str) -> str:
 
 
 class Key(NamedTuple):
-    """A concrete key of a run: its `kind` (READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS,
-    MONITOR, TARGET, RETARGET, ADOPTER, REQUEST, REGROUP, RECORDED, "world" for its liveliness token), the robot id and
-    index of a robot key, the agent of a claim, stats or agent key, the monitor's name of a
-    monitor key; `adopted` for an adopter's claim."""
+    """A concrete key of a run: its `kind`, the robot id and index of a robot key, the agent of a
+    claim, stats or adopter key, the monitor's name of a monitor key, the source of a request;
+    `adopted` for an adopter's claim."""
 
     run: str
-    kind: str
+    kind: Kind
     rid: str = ""
     robot: int | None = None
     name: str = ""
     adopted: bool = False
+
+
+_WORLD = {Leaf.STATE: Kind.STATE, Leaf.STATUS: Kind.STATUS, Leaf.INFO: Kind.INFO, Leaf.ALIVE: Kind.WORLD}
+_WORLD |= {Leaf.TARGET: Kind.RETARGET, Leaf.GROUP: Kind.REGROUP}  # world/<leaf>
+_NAMED = {
+    (Branch.AGENT, Leaf.STATS): Kind.STATS,
+    (Branch.AGENT, Leaf.ADOPT): Kind.ADOPTER,
+    (Branch.MONITOR, Leaf.ALIVE): Kind.MONITOR,
+    (Branch.MONITOR, Leaf.RECORDED): Kind.RECORDED,
+    (Branch.MONITOR, Leaf.TARGET): Kind.TARGET,
+    (Branch.REQUEST, Leaf.GROUP): Kind.REQUEST,
+}  # <branch>/<name>/<leaf>
 
 
 def parse(key: str) -> Key | None:
@@ -171,63 +227,47 @@ def parse(key: str) -> Key | None:
     if len(parts) < 4 or parts[0] != ROOT:
         return None
     run, branch = parts[1], parts[2]
-    if branch == "robot":
+    if branch == Branch.ROBOT:
         if len(parts) < 6 or parts[3] != group(parts[4]):
             return None  # (a robot id in another's group names no key of the contract)
-        if len(parts) == 6 and parts[5] in (READING, COMMAND):
-            return Key(run, parts[5], parts[4], robot_index(parts[4]))
-        if len(parts) == 7 and parts[5] == CLAIM:
+        if len(parts) == 6 and parts[5] in (Leaf.READING, Leaf.COMMAND):
+            return Key(run, Kind(parts[5]), parts[4], robot_index(parts[4]))
+        if len(parts) == 7 and parts[5] == Leaf.CLAIM:
             name, adopted = parts[6], parts[6].endswith(ADOPTED)
-            return Key(run, CLAIM, parts[4], robot_index(parts[4]), name[: -len(ADOPTED)] if adopted else name, adopted)
+            agent = name[: -len(ADOPTED)] if adopted else name
+            return Key(run, Kind.CLAIM, parts[4], robot_index(parts[4]), agent, adopted)
         return None
-    group_ = branch
-    if group_ == "world" and len(parts) == 4 and parts[3] in (STATE, STATUS, INFO):
-        return Key(run, parts[3])
-    if group_ == "world" and len(parts) == 4 and parts[3] == TARGET:
-        return Key(run, RETARGET)
-    if group_ == "world" and len(parts) == 4 and parts[3] == ALIVE:
-        return Key(run, "world")
-    if group_ == "agent" and len(parts) == 5 and parts[4] == STATS:
-        return Key(run, STATS, name=parts[3])
-    if group_ == "agent" and len(parts) == 5 and parts[4] == ADOPTER:
-        return Key(run, ADOPTER, name=parts[3])
-    if group_ == "world" and len(parts) == 4 and parts[3] == REGROUP:
-        return Key(run, REGROUP)
-    if group_ == REQUEST and len(parts) == 5 and parts[4] == REGROUP:
-        return Key(run, REQUEST, name=parts[3])
-    if group_ == "monitor" and len(parts) == 5 and parts[4] == ALIVE:
-        return Key(run, MONITOR, name=parts[3])
-    if group_ == "monitor" and len(parts) == 5 and parts[4] == RECORDED:
-        return Key(run, RECORDED, name=parts[3])
-    if group_ == "monitor" and len(parts) == 5 and parts[4] == TARGET:
-        return Key(run, TARGET, name=parts[3])
+    if branch == Branch.WORLD and len(parts) == 4 and parts[3] in _WORLD:
+        return Key(run, _WORLD[Leaf(parts[3])])
+    if len(parts) == 5 and (branch, parts[4]) in _NAMED:
+        return Key(run, _NAMED[Branch(branch), Leaf(parts[4])], name=parts[3])
     return None
 
 
 def target(run: str, name: str) -> str:
     """A new leader target, forwarded by monitor `name` from a live viewer to the world."""
-    return f"{ROOT}/{run}/monitor/{name}/target"
+    return f"{ROOT}/{run}/{Branch.MONITOR}/{name}/{Leaf.TARGET}"
 
 
 def targets(run: str) -> str:
-    return f"{ROOT}/{run}/monitor/*/target"
+    return f"{ROOT}/{run}/{Branch.MONITOR}/*/{Leaf.TARGET}"
 
 
 def retargeted(run: str) -> str:
     """The world's decision on each new target: applied at a tick, or refused, and why."""
-    return f"{ROOT}/{run}/world/target"
+    return f"{ROOT}/{run}/{Branch.WORLD}/{Leaf.TARGET}"
 
 
 def request(run: str, source: str) -> str:
     """A request that a robot join or leave the group (§VII), from `source` (a `tether robots`
     command, or a monitor forwarding a live viewer's)."""
-    return f"{ROOT}/{run}/{REQUEST}/{source}/{REGROUP}"
+    return f"{ROOT}/{run}/{Branch.REQUEST}/{source}/{Leaf.GROUP}"
 
 
 def requests(run: str) -> str:
-    return f"{ROOT}/{run}/{REQUEST}/*/{REGROUP}"
+    return f"{ROOT}/{run}/{Branch.REQUEST}/*/{Leaf.GROUP}"
 
 
 def regrouped(run: str) -> str:
     """The world's decision on each join or leave: applied from a tick, or refused, and why."""
-    return f"{ROOT}/{run}/world/{REGROUP}"
+    return f"{ROOT}/{run}/{Branch.WORLD}/{Leaf.GROUP}"

@@ -439,7 +439,7 @@ class GroupRequest:
 @dataclass(frozen=True, eq=False)
 class GroupChange:
     """The world's decision on a join or leave: applied from the start of `tick` (`applied`; a
-    newcomer's `robot` is the index it got), or refused for `reason` (tether.model.group.REASONS)
+    newcomer's `robot` is the index it got), or refused for `reason` (tether.model.group.Refusal)
     with `detail`; `robots` is the number of robots that ever were after it, `members` the
     number present."""
 
