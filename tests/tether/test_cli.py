@@ -210,3 +210,26 @@ def test_a_zenoh_error_is_shown_without_its_rust_source_locations():
         "cc83980/io/zenoh-links/zenoh-link-tcp/src/unicast.rs:338."
     )
     assert brief(zenoh).endswith("Address already in use (os error 98)]") and len(brief(zenoh)) < 160
+
+
+def test_a_group_of_options_reaches_the_command_as_one_typed_object():
+    """`grouped`: the group's options stand in its place on the command line, and the command gets
+    the frozen dataclass built from them (a repeatable option as a tuple)."""
+    import typer
+
+    from tether.cli.common import Overrides, Zenoh, grouped
+
+    got = []
+
+    @grouped
+    def command(name: str = typer.Argument("x"), over: Overrides = Overrides(), zenoh: Zenoh = Zenoh()):
+        got.append((name, over, zenoh))
+
+    one = typer.Typer()
+    one.command()(command)
+    result = runner.invoke(one, ["y", "--ticks", "3", "--law-set", "a=1", "--law-set", "b=2", "--listen", "tcp/x:1"])
+    assert result.exit_code == 0, result.output
+    assert got == [("y", Overrides(ticks=3, law_set=("a=1", "b=2")), Zenoh(listen=("tcp/x:1",)))]
+    assert Overrides(ticks=3, law_set=("a=1",)).flags() == ("--ticks", "3", "--law-set", "a=1")
+    shown = runner.invoke(one, ["--help"]).output
+    assert shown.index("--ticks") < shown.index("--noise") < shown.index("--listen") < shown.index("--zenoh-config")

@@ -1,16 +1,28 @@
-"""What every command shares: its options, its error handling, its log and its summary text."""
+"""What every command shares: its options, its error handling, its log and its summary text.
+
+Options that several commands take together are a group, a frozen dataclass whose fields carry
+their typer option (`cli`): a command declares one parameter of the group's type and `grouped`
+shows typer the group's options in its place, so each option is written once and the command
+gets a typed object."""
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+import inspect
 import logging
 import math
 import os
 import sys
 import time
+from collections.abc import Callable, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeGuard, TypeVar, cast, get_type_hints
 
 import typer
+from typer.models import OptionInfo
 
 from tether.errors import Incomplete, Interrupted, RunError, TetherError, brief
 
@@ -94,6 +106,155 @@ RESUME = typer.Option(
 INFO_TIMEOUT = typer.Option(60.0, "--info-timeout", help="Seconds to wait for the world.")
 ORPHAN_TIMEOUT = typer.Option(10.0, "--orphan-timeout", help="Seconds to wait for a vanished world to come back.")
 
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+    from zenoh import Config
+
+    from tether.monitor.live.handler import Recording
+    from tether.scenario import Scenario
+
+Command = TypeVar("Command", bound=Callable[..., Any])
+
+
+def cli(option: OptionInfo, typed: Any = None) -> Any:
+    """A group's field: its typer option, and the type typer parses it as when the field's own is
+    not one typer takes (a repeatable option is a list on the command line, a tuple in the group)."""
+    default = tuple(option.default) if isinstance(option.default, list) else option.default
+    return dataclasses.field(default=default, metadata={"option": option, "typed": typed})
+
+
+def _group(kind: object) -> TypeGuard[type[DataclassInstance]]:
+    """Whether `kind` is a group: a dataclass whose every field is a `cli` option."""
+    return (
+        dataclasses.is_dataclass(kind)
+        and isinstance(kind, type)
+        and all("option" in f.metadata for f in dataclasses.fields(kind))
+    )
+
+
+def grouped(command: Command) -> Command:
+    """The command as typer reads it: each parameter whose type is a group stands for the group's
+    options, in its place and order (so `--help` lists them where they always were); the command
+    is called with the group built from them."""
+    hints, signature = get_type_hints(command), inspect.signature(command)
+    groups: dict[str, type[DataclassInstance]] = {}
+    params: list[inspect.Parameter] = []
+    for param in signature.parameters.values():
+        kind = hints.get(param.name)
+        if not _group(kind):
+            params.append(param.replace(annotation=hints.get(param.name, param.annotation)))
+            continue
+        groups[param.name] = kind
+        types = get_type_hints(kind)
+        for f in dataclasses.fields(kind):
+            typed = f.metadata["typed"] or types[f.name]
+            params.append(
+                inspect.Parameter(f.name, param.POSITIONAL_OR_KEYWORD, default=f.metadata["option"], annotation=typed)
+            )
+
+    @functools.wraps(command)
+    def called(**given: Any) -> Any:
+        for name, kind in groups.items():
+            values = {f.name: given.pop(f.name) for f in dataclasses.fields(kind)}
+            given[name] = kind(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+        return command(**given)
+
+    called.__signature__ = signature.replace(parameters=params)  # type: ignore[attr-defined]  # (what typer reads)
+    called.__annotations__ = {p.name: p.annotation for p in params}
+    return cast(Command, called)
+
+
+@dataclass(frozen=True)
+class Overrides:
+    """What a command that loads a scenario may override in it (--ticks, --seed, ..., --law-set)."""
+
+    ticks: int | None = cli(TICKS)
+    seed: int | None = cli(SEED)
+    noise_seed: int | None = cli(NOISE_SEED)
+    robots: int | None = cli(ROBOTS_N)
+    bound: str | None = cli(BOUND)
+    law: str | None = cli(LAW)
+    law_set: tuple[str, ...] = cli(LAW_SET, list[str])
+    cost: str | None = cli(COST)
+    noise: str | None = cli(NOISE)
+
+    def fields(self) -> dict[str, Any]:
+        """The scenario's own fields given (None: not given), as `tether.options.scenario` takes them."""
+        return dict(
+            ticks=self.ticks, seed=self.seed, robots=self.robots, bound=self.bound, cost=self.cost, noise=self.noise
+        )
+
+    def scenario(self, name: str, replay: Path | None = None) -> Scenario:
+        """The scenario with every override checked, as the world, `sim` and `check` take it; with
+        `replay`, the targets the world of that log applied, at the same ticks."""
+        from tether import options
+
+        scenario = scenario_of(name, self, replay)
+        options.seed(self.noise_seed, "--noise-seed")
+        return scenario
+
+    def flags(self) -> tuple[str, ...]:
+        """The overrides given, as `tether world` takes them."""
+        given = as_flags(
+            ticks=self.ticks,
+            seed=self.seed,
+            noise_seed=self.noise_seed,
+            robots=self.robots,
+            bound=self.bound,
+            cost=self.cost,
+            noise=self.noise,
+            law=self.law,
+        )
+        return given + tuple(part for item in self.law_set for part in ("--law-set", item))
+
+
+@dataclass(frozen=True)
+class Record:
+    """What the monitor records and serves (--mirror, --every, --ranges, --lambda2-every, --live)."""
+
+    mirror: bool = cli(MIRROR)
+    every: int = cli(EVERY)
+    ranges: bool = cli(RANGES)
+    lambda2_every: int = cli(LAMBDA2_EVERY)
+    live: str | None = cli(LIVE)
+
+    def recording(self) -> Recording:
+        """The monitor's recording options, checked."""
+        return recording(self.mirror, self.every, self.ranges, self.lambda2_every)
+
+    def served(self) -> tuple[str, int] | None:
+        """The live view's (host, port), checked (None: none served)."""
+        from tether import options
+
+        return None if self.live is None else options.live(self.live)
+
+    def flags(self) -> tuple[str, ...]:
+        """These options, checked, as `tether monitor` takes them."""
+        record = self.recording()
+        self.served()
+        return (
+            "--mirror" if record.mirror else "--no-mirror",
+            "--every",
+            str(record.every),
+            "--ranges" if record.ranges else "--no-ranges",
+            "--lambda2-every",
+            str(record.lambda2_every),
+            *(("--live", self.live) if self.live is not None else ()),
+        )
+
+
+@dataclass(frozen=True)
+class Zenoh:
+    """Where a process's zenoh session listens and connects (--listen, --connect, --mode, --zenoh-config)."""
+
+    listen: tuple[str, ...] = cli(LISTEN, list[str])
+    connect: tuple[str, ...] = cli(CONNECT, list[str])
+    mode: str | None = cli(MODE)
+    zenoh_config_file: Path | None = cli(ZCONF)
+
+    def config(self) -> Config:
+        return zenoh_config(self.mode, self.listen, self.connect, self.zenoh_config_file)
+
 
 @contextmanager
 def clean_errors():
@@ -130,44 +291,32 @@ def logs(verbose: bool) -> None:
         bus.zenoh_log()  # (never at a level that prints a credential)
 
 
-def zenoh_config(mode: str | None, listen: list[str], connect: list[str], file: Path | None):
+def zenoh_config(mode: str | None, listen: Sequence[str], connect: Sequence[str], file: Path | None) -> Config:
     from tether import bus
 
     return bus.config(mode, listen, connect, file)
 
 
-def scenario_of(name: str, ticks, seed, robots, bound, cost, noise, replay: Path | None = None, law=None, law_set=()):
-    """The scenario with every override checked, as the world, `sim` and `check` take it; with
-    `replay`, the targets the world of that log applied, at the same ticks; `law`, `law_set`: the
-    steering law and its own parameters (--law, --law-set)."""
+def scenario_of(name: str, over: Overrides, replay: Path | None = None) -> Scenario:
+    """The scenario with its overrides checked (--noise-seed aside: `Overrides.scenario`); with
+    `replay`, the targets the world of that log applied, at the same ticks."""
     from tether import options
 
-    options.seed(seed, "--seed")
-    law_params = options.settings(law_set, "--law-set") or None
+    options.seed(over.seed, "--seed")
+    law_params = options.settings(over.law_set, "--law-set") or None
     targets = None
     if replay is not None:
         from tether.monitor.analysis.inspect import targets as applied
 
         targets = applied(replay)
-    return options.scenario(
-        name,
-        ticks=ticks,
-        seed=seed,
-        robots=robots,
-        bound=bound,
-        cost=cost,
-        noise=noise,
-        targets=targets,
-        law=law,
-        law_params=law_params,
-    )
+    return options.scenario(name, **over.fields(), targets=targets, law=over.law, law_params=law_params)
 
 
 def as_flags(**given) -> tuple[str, ...]:
     return tuple(part for k, v in given.items() if v is not None for part in (f"--{k.replace('_', '-')}", str(v)))
 
 
-def recording(mirror: bool, every: int, ranges: bool, lambda2_every: int):
+def recording(mirror: bool, every: int, ranges: bool, lambda2_every: int) -> Recording:
     from tether import options
     from tether.monitor.live.handler import Recording
 

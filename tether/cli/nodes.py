@@ -11,35 +11,22 @@ import typer
 
 from tether.cli.common import (
     AUDIT,
-    BOUND,
     CONNECT,
-    COST,
     DEADLINE,
-    EVERY,
     INFO_TIMEOUT,
-    LAMBDA2_EVERY,
-    LAW,
-    LAW_SET,
     LISTEN,
-    LIVE,
-    MIRROR,
-    MODE,
-    NOISE,
-    NOISE_SEED,
     ORPHAN_TIMEOUT,
-    RANGES,
     REPLAY,
     RESUME,
-    ROBOTS_N,
     ROUTER_ZCONF,
     RUN,
-    SEED,
-    TICKS,
     VERBOSE,
-    ZCONF,
+    Overrides,
+    Record,
+    Zenoh,
     clean_errors,
+    grouped,
     logs,
-    recording,
     scenario_of,
     summary_text,
     zenoh_config,
@@ -47,26 +34,16 @@ from tether.cli.common import (
 from tether.errors import Incomplete, OptionError
 
 
+@grouped
 def world(
     scenario: str | None = typer.Argument(None, help="A built-in scenario name or a TOML file (default: paper)."),
     run_name: str | None = typer.Option(
         None, "--run", help="Run name: the second chunk of every key (default: tether, or the --resume log's)."
     ),
-    ticks: int | None = TICKS,
-    seed: int | None = SEED,
-    noise_seed: int | None = NOISE_SEED,
-    robots: int | None = ROBOTS_N,
-    bound: str | None = BOUND,
-    law: str | None = LAW,
-    law_set: list[str] = LAW_SET,
-    cost: str | None = COST,
-    noise: str | None = NOISE,
+    over: Overrides = Overrides(),
     replay_targets: Path | None = REPLAY,
     resume: Path | None = RESUME,
-    listen: list[str] = LISTEN,
-    connect: list[str] = CONNECT,
-    mode: str | None = MODE,
-    zenoh_config_file: Path | None = ZCONF,
+    zenoh: Zenoh = Zenoh(),
     deadline: str = DEADLINE,
     start_timeout: float = typer.Option(30.0, "--start-timeout", help="Seconds to wait for every robot's controller."),
     monitors: int = typer.Option(
@@ -94,17 +71,14 @@ def world(
     logs(verbose)
     bus.stop_on_signals()
     with clean_errors():
-        options.seed(noise_seed, "--noise-seed")
-        start = None
+        options.seed(over.noise_seed, "--noise-seed")
+        start, noise_seed = None, over.noise_seed
         if resume is None:
-            loaded = scenario_of(
-                scenario or "paper", ticks, seed, robots, bound, cost, noise, replay_targets, law, law_set
-            )
+            loaded = scenario_of(scenario or "paper", over, replay_targets)
         else:
-            if law is not None or law_set:
+            if over.law is not None or over.law_set:
                 raise OptionError("--law", "a resumed run keeps the law its log names: give no --law with --resume")
-            overrides = dict(ticks=ticks, seed=seed, robots=robots, bound=bound, cost=cost, noise=noise)
-            loaded, start = resumed(resume, scenario, overrides, replay_targets, noise_seed)
+            loaded, start = resumed(resume, scenario, over, replay_targets)
             run_name, noise_seed = run_name or start.run, start.seed
         run_name = run_name or "tether"
         options.name(run_name)
@@ -116,7 +90,7 @@ def world(
             lag=options.count(monitor_lag, "--monitor-lag", 1),
         )
         options.outputs(summary=summary)
-        conf = zenoh_config(mode, listen, connect, zenoh_config_file)
+        conf = zenoh.config()
 
         def show(tick: int, total: int, rate: float) -> None:
             print(f"progress {tick} {total} {rate:.2f}", flush=True)
@@ -150,23 +124,24 @@ def world(
         logging.getLogger("tether.world").info("run %s done at tick %d", run_name, final.tick)
 
 
-def resumed(path: Path, scenario: str | None, overrides: dict, replay: Path | None, noise_seed: int | None):
+def resumed(path: Path, scenario: str | None, over: Overrides, replay: Path | None):
     """(scenario, checkpoint) of the run to resume from the log at `path`, checked against the
-    scenario and options given (OptionError if they disagree)."""
+    scenario and options given (OptionError if they disagree; the law is the log's)."""
     from tether.monitor.analysis import resume
     from tether.monitor.analysis.checkpoint import checkpoint
 
     start = checkpoint(path)
     given = None
     if scenario is not None:
-        given = scenario_of(scenario, **overrides, replay=replay)
-    elif replay is not None or any(v is not None for v in overrides.values()):
+        given = scenario_of(scenario, over, replay)
+    elif replay is not None or any(v is not None for v in over.fields().values()):
         from tether.monitor.analysis.inspect import targets
 
-        given = resume.overridden(start, **overrides, targets=None if replay is None else targets(replay))
-    return resume.agreed(start, given, overrides["ticks"] is not None, noise_seed), start
+        given = resume.overridden(start, **over.fields(), targets=None if replay is None else targets(replay))
+    return resume.agreed(start, given, over.ticks is not None, over.noise_seed), start
 
 
+@grouped
 def agent(
     run_name: str = RUN,
     robots: str | None = typer.Option(
@@ -181,10 +156,7 @@ def agent(
     newcomers: bool = typer.Option(
         False, "--newcomers", help="Steer the robots that join the run too (beside --robots), when no one else does."
     ),
-    listen: list[str] = LISTEN,
-    connect: list[str] = CONNECT,
-    mode: str | None = MODE,
-    zenoh_config_file: Path | None = ZCONF,
+    zenoh: Zenoh = Zenoh(),
     agent_id: str | None = typer.Option(None, "--id", help="Agent id (default: from the zenoh session id)."),
     law: str | None = typer.Option(
         None,
@@ -207,7 +179,7 @@ def agent(
         if agent_id is not None:
             options.name(agent_id, "--id")
         wanted = options.indices(robots) if robots else None
-        conf = zenoh_config(mode, listen, connect, zenoh_config_file)
+        conf = zenoh.config()
         stats = node.main(
             conf,
             run_name,
@@ -228,6 +200,7 @@ def agent(
         )
 
 
+@grouped
 def monitor(
     run_name: str = RUN,
     out: Path = typer.Option(
@@ -237,16 +210,9 @@ def monitor(
         "(x.1.mcap, ...) instead.",
     ),
     summary: Path | None = typer.Option(None, "--summary", help="Summary JSON to write."),
-    listen: list[str] = LISTEN,
-    connect: list[str] = CONNECT,
-    mode: str | None = MODE,
-    zenoh_config_file: Path | None = ZCONF,
+    zenoh: Zenoh = Zenoh(),
     info_timeout: float = INFO_TIMEOUT,
-    mirror: bool = MIRROR,
-    every: int = EVERY,
-    ranges: bool = RANGES,
-    lambda2_every: int = LAMBDA2_EVERY,
-    live: str | None = LIVE,
+    record: Record = Record(),
     orphan_timeout: float = ORPHAN_TIMEOUT,
     verbose: bool = VERBOSE,
 ):
@@ -263,17 +229,17 @@ def monitor(
     with clean_errors():
         options.name(run_name)
         options.outputs(out=out, summary=summary)
-        record = recording(mirror, every, ranges, lambda2_every)
-        conf = zenoh_config(mode, listen, connect, zenoh_config_file)
+        recording = record.recording()
+        conf = zenoh.config()
         result = node.main(
             conf,
             run_name,
             out,
             summary,
             options.seconds(info_timeout, "--info-timeout"),
-            recording=record,
+            recording=recording,
             orphan_timeout=options.seconds(orphan_timeout, "--orphan-timeout"),
-            live=None if live is None else options.live(live),
+            live=record.served(),
         )
         typer.echo(summary_text(result, (*AUDIT, "resumed", "segment")))
         unseen = segments.unseen(result["first_tick"], result.get("resumed", {}), result.get("segment", {}))

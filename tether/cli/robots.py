@@ -5,18 +5,46 @@ its next tick (tether.model.group); a refusal is an error (exit 1) naming its re
 from __future__ import annotations
 
 import time
-from pathlib import Path
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import typer
 
-from tether.cli.common import CONNECT, LISTEN, MODE, RUN, VERBOSE, ZCONF, clean_errors, logs, zenoh_config
+from tether.cli.common import RUN, VERBOSE, Zenoh, clean_errors, cli, grouped, logs
 from tether.errors import OptionError, RunError
+
+if TYPE_CHECKING:
+    from tether.wire import GroupRequest
 
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, rich_markup_mode=None, help="Robots joining or leaving a running group."
 )
 TIMEOUT = typer.Option(30.0, "--timeout", help="Seconds to wait for the world's decision.")
 SOURCE = typer.Option(None, "--id", help="Who asks, as the world logs it (default: robots-<zenoh session id>).")
+
+
+@dataclass(frozen=True)
+class Asking:
+    """Which run is asked, how long its world's decision is waited for, and who asks (--run, --timeout, --id)."""
+
+    run_name: str = cli(RUN)
+    timeout: float = cli(TIMEOUT)
+    source: str | None = cli(SOURCE)
+
+    def check(self) -> None:
+        from tether import options
+
+        options.name(self.run_name)
+        if self.source is not None:
+            options.name(self.source, "--id")
+
+    def decided(self, zenoh: Zenoh, request: GroupRequest) -> str:
+        """`request` put to the world of the run over `zenoh`: its decision in one line
+        (RunError for a refusal, or for no decision within the timeout)."""
+        from tether import options
+
+        conf = zenoh.config()
+        return _shown(ask(conf, self.run_name, request, options.seconds(self.timeout, "--timeout"), self.source))
 
 
 def ask(conf, run: str, request, timeout: float, source: str | None):
@@ -57,63 +85,45 @@ def _shown(change) -> str:
 
 
 @app.command()
+@grouped
 def join(
     coordinates: list[float] = typer.Argument(..., help="The newcomer's position in the world frame: X Y [Z]."),
-    run_name: str = RUN,
-    timeout: float = TIMEOUT,
-    source: str | None = SOURCE,
-    listen: list[str] = LISTEN,
-    connect: list[str] = CONNECT,
-    mode: str | None = MODE,
-    zenoh_config_file: Path | None = ZCONF,
+    asking: Asking = Asking(),
+    zenoh: Zenoh = Zenoh(),
     verbose: bool = VERBOSE,
 ):
     """A new robot at X Y [Z]: it takes the next unused index if the world accepts it (within d_m
     of a present robot, inside the arena)."""
     import numpy as np
 
-    from tether import options
     from tether.wire import GroupRequest
     from tether.wire.messages import JOIN
 
     logs(verbose)
     with clean_errors():
-        options.name(run_name)
-        if source is not None:
-            options.name(source, "--id")
+        asking.check()
         if len(coordinates) not in (2, 3):
             raise OptionError("X Y [Z]", f"give 2 or 3 coordinates, got {len(coordinates)}")
-        conf = zenoh_config(mode, listen, connect, zenoh_config_file)
-        request = GroupRequest(JOIN, np.array(coordinates, dtype=float))
-        typer.echo(_shown(ask(conf, run_name, request, options.seconds(timeout, "--timeout"), source)))
+        typer.echo(asking.decided(zenoh, GroupRequest(JOIN, np.array(coordinates, dtype=float))))
 
 
 @app.command()
+@grouped
 def leave(
     index: int = typer.Argument(..., help="The robot's index."),
     split: bool = typer.Option(
         False, "--split", help="Leave even if the robot is a cut vertex: the group splits into the parts it joined."
     ),
-    run_name: str = RUN,
-    timeout: float = TIMEOUT,
-    source: str | None = SOURCE,
-    listen: list[str] = LISTEN,
-    connect: list[str] = CONNECT,
-    mode: str | None = MODE,
-    zenoh_config_file: Path | None = ZCONF,
+    asking: Asking = Asking(),
+    zenoh: Zenoh = Zenoh(),
     verbose: bool = VERBOSE,
 ):
     """Robot INDEX leaves the group, if the world lets it (not the leader, not a cut vertex unless
     --split)."""
-    from tether import options
     from tether.wire import GroupRequest
     from tether.wire.messages import LEAVE
 
     logs(verbose)
     with clean_errors():
-        options.name(run_name)
-        if source is not None:
-            options.name(source, "--id")
-        conf = zenoh_config(mode, listen, connect, zenoh_config_file)
-        request = GroupRequest(LEAVE, robot=index, split=split)
-        typer.echo(_shown(ask(conf, run_name, request, options.seconds(timeout, "--timeout"), source)))
+        asking.check()
+        typer.echo(asking.decided(zenoh, GroupRequest(LEAVE, robot=index, split=split)))

@@ -9,45 +9,25 @@ import typer
 
 from tether.cli.common import (
     AUDIT,
-    BOUND,
-    COST,
-    EVERY,
-    LAMBDA2_EVERY,
-    LAW,
-    LAW_SET,
-    LIVE,
-    MIRROR,
-    NOISE,
-    NOISE_SEED,
-    RANGES,
     REPLAY,
-    ROBOTS_N,
     RUN_DEADLINE,
     SCENARIO,
-    SEED,
-    TICKS,
+    Overrides,
     Progress,
+    Record,
     as_flags,
     clean_errors,
-    recording,
-    scenario_of,
+    grouped,
     summary_text,
 )
 from tether.errors import Incomplete
 
 
+@grouped
 def run(
     scenario: str = SCENARIO,
     agents: int = typer.Option(2, "--agents", "-k", help="Agent processes."),
-    ticks: int | None = TICKS,
-    seed: int | None = SEED,
-    noise_seed: int | None = NOISE_SEED,
-    robots: int | None = ROBOTS_N,
-    bound: str | None = BOUND,
-    law: str | None = LAW,
-    law_set: list[str] = LAW_SET,
-    cost: str | None = COST,
-    noise: str | None = NOISE,
+    over: Overrides = Overrides(),
     replay_targets: Path | None = REPLAY,
     out: Path = typer.Option(Path("runs/run.mcap"), "--out", help="MCAP log to write."),
     summary: Path | None = typer.Option(None, "--summary", help="Summary JSON (default: beside --out)."),
@@ -55,18 +35,13 @@ def run(
     deadline: str = RUN_DEADLINE,
     run_name: str | None = typer.Option(None, "--run", help="Run name (default: scenario-pid)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress line."),
-    mirror: bool = MIRROR,
-    every: int = EVERY,
-    ranges: bool = RANGES,
-    lambda2_every: int = LAMBDA2_EVERY,
-    live: str | None = LIVE,
+    record: Record = Record(),
 ):
     """Run world, agents and monitor as separate processes on loopback, end to end."""
     from tether import launch, options
 
     with clean_errors():
-        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets, law, law_set)
-        options.seed(noise_seed, "--noise-seed")
+        loaded = over.scenario(scenario, replay_targets)
         options.count(agents, "--agents", 1, loaded.robots)
         wait = options.deadline(deadline)
         if run_name is not None:
@@ -75,9 +50,6 @@ def run(
             options.endpoint(endpoint)
         summary = summary or out.with_suffix(".json")
         options.outputs(out=out, summary=summary, logs=launch.logs_of(out))
-        record = recording(mirror, every, ranges, lambda2_every)
-        if live is not None:
-            options.live(live)
         plan = launch.Plan(
             scenario,
             agents,
@@ -86,27 +58,8 @@ def run(
             endpoint,
             wait,
             run=run_name,
-            scenario_args=as_flags(
-                ticks=ticks,
-                seed=seed,
-                noise_seed=noise_seed,
-                robots=robots,
-                bound=bound,
-                cost=cost,
-                noise=noise,
-                replay_targets=replay_targets,
-                law=law,
-            )
-            + tuple(part for item in law_set for part in ("--law-set", item)),
-            monitor_args=(
-                "--mirror" if record.mirror else "--no-mirror",
-                "--every",
-                str(record.every),
-                "--ranges" if record.ranges else "--no-ranges",
-                "--lambda2-every",
-                str(record.lambda2_every),
-                *(("--live", live) if live is not None else ()),
-            ),
+            scenario_args=over.flags() + as_flags(replay_targets=replay_targets),
+            monitor_args=record.flags(),
         )
         typer.echo(
             f"tether run: {loaded.name}, {loaded.robots} robots, {loaded.ticks} ticks, {agents} agent "
@@ -125,17 +78,10 @@ def run(
         typer.echo(summary_text(result, AUDIT))
 
 
+@grouped
 def sim(
     scenario: str = SCENARIO,
-    ticks: int | None = TICKS,
-    seed: int | None = SEED,
-    noise_seed: int | None = NOISE_SEED,
-    robots: int | None = ROBOTS_N,
-    bound: str | None = BOUND,
-    law: str | None = LAW,
-    law_set: list[str] = LAW_SET,
-    cost: str | None = COST,
-    noise: str | None = NOISE,
+    over: Overrides = Overrides(),
     replay_targets: Path | None = REPLAY,
     summary: Path | None = typer.Option(None, "--summary", help="Write the summary and link curve as JSON."),
 ):
@@ -144,10 +90,9 @@ def sim(
     from tether.sim import simulate
 
     with clean_errors():
-        loaded = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, replay_targets, law, law_set)
-        options.seed(noise_seed, "--noise-seed")
+        loaded = over.scenario(scenario, replay_targets)
         options.outputs(summary=summary)
-        result = simulate(loaded, seed=noise_seed)
+        result = simulate(loaded, seed=over.noise_seed)
         data = {**result.summary(), "links": result.links}
         if summary is not None:
             summary.parent.mkdir(parents=True, exist_ok=True)
@@ -162,24 +107,11 @@ def law_text(chosen) -> str:
     return f"law {chosen.name} {chosen.version}" + (f" {chosen.params}" if chosen.params else "")
 
 
-def check(
-    scenario: str = SCENARIO,
-    ticks: int | None = TICKS,
-    seed: int | None = SEED,
-    noise_seed: int | None = NOISE_SEED,
-    robots: int | None = ROBOTS_N,
-    bound: str | None = BOUND,
-    law: str | None = LAW,
-    law_set: list[str] = LAW_SET,
-    cost: str | None = COST,
-    noise: str | None = NOISE,
-):
+@grouped
+def check(scenario: str = SCENARIO, over: Overrides = Overrides()):
     """Validate a scenario and its overrides without running it."""
-    from tether import options
-
     with clean_errors():
-        s = scenario_of(scenario, ticks, seed, robots, bound, cost, noise, law=law, law_set=law_set)
-        options.seed(noise_seed, "--noise-seed")
+        s = over.scenario(scenario)
         leader = "no leader" if s.leader is None else f"leader {s.leader}, {len(s.turns)} turns"
         typer.echo(
             f"ok: {s.name}: {s.dim}D, {s.robots} robots, {s.initial_links} links at tick 0 (connected), "
