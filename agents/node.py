@@ -311,30 +311,34 @@ def main(
     released."""
     keys.check_name(run)
     warm()  # the kernels, before the first tick's deadline
-    with bus.open_session(conf) as session:
+    with bus.open_session(conf) as session, bus.Held() as kept:  # (kept: released before the session closes)
         agent = agent or f"a{session.zid()}"
         keys.check_name(agent, "agent id")
         info = bus.fetch_info(session, run, info_timeout)
         if steer is None:
             steer = run_law(info, law)
+        if isinstance(steer, Contained):
+            kept.callback(steer.close)  # (its worker thread: closed with the loop, or by this)
         unknown = [r for r in robots or [] if not 0 <= r < info.known]
         if unknown:
             raise RunError(f"run {run!r} has {info.known} robots; no robot {unknown[0]}")
         wanted = None if robots is None else frozenset(robots)
         roster = Roster(run, info.known, agent, wanted, adopt, newcomers=newcomers, naming=info.robots)
         roster.departed.update(info.departed)
-        regrouped = bus.subscriber(session, keys.regrouped(run), capacity=1024)
+        regrouped = kept.keep(bus.subscriber(session, keys.regrouped(run), capacity=1024))
         fifo = zenoh.handlers.FifoChannel
         watch = [
-            session.liveliness().declare_subscriber(keys.claims(run), fifo(bus.FIFO_CAPACITY), history=True),
-            session.liveliness().declare_subscriber(keys.adopters(run), fifo(1024), history=True),
+            kept.keep(session.liveliness().declare_subscriber(keys.claims(run), fifo(bus.FIFO_CAPACITY), history=True)),
+            kept.keep(session.liveliness().declare_subscriber(keys.adopters(run), fifo(1024), history=True)),
         ]
-        token = session.liveliness().declare_token(keys.adopter(run, agent)) if adopt else None
+        token = kept.keep(session.liveliness().declare_token(keys.adopter(run, agent))) if adopt else None
         claimed(roster, watch)
         controller = Controller(Params.from_dict(info.params), agent, info.dim, steer, info.known)
-        status = bus.subscriber(session, keys.status(run), capacity=1024)
+        status = kept.keep(bus.subscriber(session, keys.status(run), capacity=1024))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
+        kept.keep(world.sub)
         loop = Agent(session, info, roster, controller, watch)
+        kept.callback(loop.close)  # (its bell: closed after the loop, or by this on the way out of an error)
         loop.membership(settled=True)
         log.info("agent %s steers %d robots of run %s%s", agent, len(roster.mine), run, " (adopting)" if adopt else "")
         bus.settle()
@@ -362,7 +366,8 @@ def main(
         finally:
             loop.close()
         stats = loop.stats()
-        del token
+        if token is not None:  # the adopter leaves before it says its stats
+            token.undeclare()
         session.put(keys.agent_stats(run, agent), stats.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
         time.sleep(0.2)
         return stats

@@ -13,8 +13,9 @@ import threading
 import time
 from collections import deque
 from collections.abc import Iterable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
+from typing import Protocol, TypeVar
 
 import zenoh
 
@@ -75,6 +76,35 @@ def open_session(conf: zenoh.Config) -> Iterator[zenoh.Session]:
             session.close()
         except zenoh.ZError as exc:
             log.warning("closing the zenoh session: %s", exc)
+
+
+class Declaration(Protocol):
+    def undeclare(self) -> None: ...
+
+
+Declared = TypeVar("Declared", bound=Declaration)
+
+
+@contextmanager
+def declared(entity: Declared) -> Iterator[Declared]:
+    """A zenoh declaration (subscriber, publisher, liveliness token, queryable) undeclared on the
+    way out, unless it was already (`ExitStack.enter_context(declared(...))`: no exception leaves
+    one behind, and the loop may still undeclare it early, e.g. a token to say it is leaving)."""
+    try:
+        yield entity
+    finally:
+        try:
+            entity.undeclare()
+        except zenoh.ZError:  # undeclared already (zenoh says so with an error), or its session closed
+            pass
+
+
+class Held(ExitStack):
+    """What a process holds on its session, released in reverse on the way out, an error's way
+    too: its declarations (`keep`), pumps (`contextlib.closing`) and any other callback."""
+
+    def keep(self, entity: Declared) -> Declared:
+        return self.enter_context(declared(entity))
 
 
 def endpoints(conf: zenoh.Config, which: str) -> list[str]:

@@ -8,6 +8,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from contextlib import closing
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -418,18 +419,16 @@ def main(
     keys.check_name(run)
     warm()  # the kernels, before the first tick's deadline
     ticks = scenario.ticks if ticks is None else ticks
-    with bus.open_session(conf) as session:
+    with bus.open_session(conf) as session, bus.Held() as kept:  # (kept: released before the session closes)
         others = served_by(session, run)
         if others:
             raise RunError(f"run {run!r} is already served by world {min(others)}: choose another --run name")
         resumed = {} if resume is None else {"tick": resume.state.tick, "log": resume.log}
         seed = seed if seed is not None else scenario.seed
         world = World(session, scenario, run, ticks, seed, timing, resumed)
-        try:
-            world.check_owner()
-        except RunError:
-            world.commands.close()
-            raise
+        kept.enter_context(closing(world.commands))  # (its thread: closed after the run, or on an error's way out)
+        kept.keep(world.token)
+        world.check_owner()
         if resume is None:
             state, held = initial(scenario, world.setup), np.zeros(0, dtype=np.int64)
         else:

@@ -10,6 +10,7 @@ import json
 import logging
 import os
 import time
+from contextlib import closing
 from dataclasses import asdict
 from pathlib import Path
 
@@ -100,28 +101,32 @@ def main(
     With `live` (host, port), serve it to Foxglove viewers too, and forward their new targets."""
     keys.check_name(run)
     warm()  # the kernels, before the first tick's traffic
-    with bus.open_session(conf) as session:
+    with bus.open_session(conf) as session, bus.Held() as kept:  # (kept: released before the session closes)
         info = bus.fetch_info(session, run, info_timeout)
         monitor = Monitor(info, recording)
         me = name or f"m{session.zid()}"
         out, segment = segment_of(Path(out), info)
         view = None if live is None else LiveView(info.dim, *live, name=f"tether {run}")
-        recorder = Recorder(out, Scene(monitor.params.d_max, monitor.rids, recording.ranges), FLUSH_EVERY, view)
+        if view is not None:
+            kept.callback(view.stop)  # (last: after the log is closed)
+        scene = Scene(monitor.params.d_max, monitor.rids, recording.ranges)
+        recorder = kept.enter_context(closing(Recorder(out, scene, FLUSH_EVERY, view)))  # (closed once: Recorder.close)
         for record, data in metadata(info, asdict(recording), segment).items():
             recorder.metadata(record, data)
         declared = bus.declare_keys(session, monitor.routes)  # noqa: F841 (kept alive)
         depth = backlog(info.robots)
-        traffic = bus.Pump(
-            bus.subscriber(session, keys.everything(run), capacity=depth), capacity=depth, name="tether-traffic"
+        traffic = kept.enter_context(
+            closing(bus.Pump(bus.subscriber(session, keys.everything(run), capacity=depth), depth, "tether-traffic"))
         )
         fifo: zenoh.handlers.FifoChannel[zenoh.Sample] = zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY)
-        claims = session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True)
-        forward = bus.publisher(session, keys.target(run, me)) if view is not None else None
-        regroup = bus.publisher(session, keys.request(run, me)) if view is not None else None
-        token = session.liveliness().declare_token(keys.monitor(run, me))
-        said = bus.publisher(session, keys.recorded(run, me))  # the last tick recorded, for the world's lag
+        claims = kept.keep(session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True))
+        forward = kept.keep(bus.publisher(session, keys.target(run, me))) if view is not None else None
+        regroup = kept.keep(bus.publisher(session, keys.request(run, me))) if view is not None else None
+        token = kept.keep(session.liveliness().declare_token(keys.monitor(run, me)))
+        said = kept.keep(bus.publisher(session, keys.recorded(run, me)))  # the last tick recorded, for the world's lag
         throttle, told, backlog_max = float(os.environ.get(THROTTLE) or 0.0), -1, 0
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
+        kept.keep(world.sub)
         bus.settle()
         until, cpu_from, cpu_to, opened = None, None, None, False
         try:
@@ -182,8 +187,6 @@ def main(
             result["profile"]["monitor"]["backlog_max"] = backlog_max  # the most samples waiting in its queue
             recorder.metadata(SUMMARY, result)
             recorder.close()
-            if view is not None:
-                view.stop()
         size = Path(out).stat().st_size
         result.update(mcap_bytes=size, bytes_per_tick=round(size / max(monitor.tally.ticks_seen, 1)))
         if summary is not None:  # a segment's summary is the segment's too: x.1.json beside x.1.mcap

@@ -101,3 +101,24 @@ def test_replies_end_with_their_stream_or_at_the_deadline(session):
     started = time.monotonic()
     bus.replies(session.get("test/replies/here", timeout=30.0), 0.3)  # nobody answers: the deadline ends it
     assert time.monotonic() - started < 2.0
+
+
+def test_held_releases_every_declaration_on_an_error_s_way_out(session):
+    """bus.Held: declarations, a pump and callbacks released in reverse when an error leaves the
+    block; one the code undeclared early (a token, say) is passed over."""
+    from contextlib import closing
+
+    import zenoh
+
+    released = []
+    with pytest.raises(RuntimeError, match="boom"), bus.Held() as kept:
+        kept.callback(released.append, "last")
+        token = kept.keep(session.liveliness().declare_token("test/held/token"))
+        pump = kept.enter_context(closing(bus.Pump(bus.subscriber(session, "test/held/pump"))))
+        sub = kept.keep(bus.subscriber(session, "test/held/sub"))
+        token.undeclare()  # early: its exit passes it over
+        raise RuntimeError("boom")
+    assert released == ["last"] and not pump.thread.is_alive()
+    for entity in (token, sub):
+        with pytest.raises(zenoh.ZError):
+            entity.undeclare()  # undeclared already
