@@ -5,10 +5,11 @@ at a time, every robot's reading and command. It does no I/O of its own."""
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -60,6 +61,49 @@ class Recording:
     lambda2_every: int = 0
 
 
+@dataclass
+class Latest:
+    """The world as its latest state showed it: that state's tick, positions, leader and links (the
+    next check's previous pairs), the last λ2 computed and its tick, and the first tick recorded."""
+
+    first_tick: int | None = None
+    last_tick: int = -1
+    positions: np.ndarray | None = None
+    leader: int = -1
+    pairs: np.ndarray | None = None
+    lambda2: tuple[float, int] = (math.nan, -1)
+
+
+@dataclass
+class Steering:
+    """Who steers what: the live claims, as the world keeps them (`holders`), every agent that ever
+    claimed a robot (each owes its stats at the end) and every robot ever claimed."""
+
+    holders: claims.Holders
+    claimants: set[str] = field(default_factory=set)
+    steered: set[int] = field(default_factory=set)
+
+    @property
+    def owners(self) -> dict[int, str]:
+        """Robot -> its owner (tether.wire.claims.owner)."""
+        return self.holders.owners
+
+
+@dataclass
+class Outcome:
+    """What the run came to, for the summary: the robots in the group at the start and latest, the
+    world's final status, the clock (ns) at the first state and at the final status, the agents'
+    stats, the world's decisions on targets and on joins and leaves, and the targets reached."""
+
+    members: tuple[int, int]
+    final: Status | None = None
+    span: list[int | None] = field(default_factory=lambda: [None, None])
+    agents: dict[str, AgentStats] = field(default_factory=dict)
+    targets: list[TargetChange] = field(default_factory=list)
+    groups: list[GroupChange] = field(default_factory=list)
+    reached: list[tuple[int, np.ndarray]] = field(default_factory=list)
+
+
 class Monitor:
     """Handler: takes bus samples (key, payload), returns log entries."""
 
@@ -71,26 +115,12 @@ class Monitor:
         self.audit = Audit(self.params, info.robots, info.dim, not info.law or info.law["name"] in laws.OWN)
         self.tally, self.travel = Tally(), Travel(info.robots)
         self.lambda2_every = recording.lambda2_every or lambda2_every(info.robots)
-        self.lambda2 = (float("nan"), -1)  # the last λ2 computed, and its tick
-        self.previous: np.ndarray | None = None
-        self.positions: np.ndarray | None = None
-        self.leader = -1
+        self.reach = float((info.scenario.get("leader") or {}).get("reach") or REACH)
         self.rejections = Rejections(log)
         self.events = Events(self.rids)
-        self.final: Status | None = None
-        self.agents: dict[str, AgentStats] = {}
-        self.first_tick: int | None = None
-        self.last_tick = -1
-        self.claimants: set[str] = set()
-        self.holders = claims.Holders(info.run, info.robots, naming=info.robots)  # the live claims, as the world keeps
-        self.owners = self.holders.owners  # robot -> its owner (tether.wire.claims.owner)
-        self.steered: set[int] = set()  # robots ever claimed
-        self.targets: list[TargetChange] = []
-        self.reached: list[tuple[int, np.ndarray]] = []
-        self.reach = float((info.scenario.get("leader") or {}).get("reach") or REACH)
-        self.span: list[int | None] = [None, None]  # clock (ns) at the first state and at the final status
-        self.groups: list[GroupChange] = []  # the world's decisions on joins and leaves
-        self.members = (info.known - len(info.departed), info.known - len(info.departed))  # at start, latest
+        self.latest = Latest()
+        self.steering = Steering(claims.Holders(info.run, info.robots, naming=info.robots))
+        self.outcome = Outcome((info.known - len(info.departed), info.known - len(info.departed)))
         self.grow(info.known)
 
     def grow(self, robots: int) -> None:
@@ -157,7 +187,7 @@ class Monitor:
         command for no tick of the run or far ahead of the world, or from an agent that does not
         own the robot (a robot whose claims are not in yet takes any)."""
         out: dict[int, WireError] = {}
-        ticks, last = np.array(decoded.ticks, dtype=np.int64), self.last_tick
+        ticks, last = np.array(decoded.ticks, dtype=np.int64), self.latest.last_tick
         wrong = ticks >= self.info.ticks
         if isinstance(decoded, ReadingsIn):
             for b in np.flatnonzero(too_many_rows(decoded.readings.counts, len(self.rids))).tolist():
@@ -169,7 +199,7 @@ class Monitor:
         for b in np.flatnonzero(wrong).tolist():
             out.setdefault(b, WireError(Rejection.WRONG_TICK, f"tick {ticks[b]}, the world's is {last}"))
         if isinstance(decoded, CommandsIn):
-            owners = [self.owners.get(robot) for robot in robots]
+            owners = [self.steering.owners.get(robot) for robot in robots]
             for b, (owner, agent) in enumerate(zip(owners, decoded.agents)):
                 if owner is not None and agent != owner:
                     out.setdefault(
@@ -203,7 +233,7 @@ class Monitor:
                 stats = AgentStats.decode(payload)
                 if stats.agent != parsed.name:
                     raise WireError(Rejection.SCHEMA, f"stats of agent {stats.agent!r} on the key of {parsed.name!r}")
-                self.agents[stats.agent] = stats
+                self.outcome.agents[stats.agent] = stats
                 return [self._entry(stats), *self._events(self.events.stats(stats))]
             if parsed.kind == Kind.REGROUP:
                 return self.on_group(GroupChange.decode(payload))
@@ -212,7 +242,7 @@ class Monitor:
                 return []
             if parsed.kind == Kind.RETARGET:
                 change = TargetChange.decode(payload)
-                self.targets.append(change)
+                self.outcome.targets.append(change)
                 return [self._entry(change), *self._events(self.events.target(change))]
         except WireError as exc:
             return self.reject(WireError(exc.reason, exc.detail, key))
@@ -228,13 +258,13 @@ class Monitor:
             claim = claims.parse(key, self.info.run, len(self.rids), self.info.robots)
             if claim is None:
                 continue
-            self.claimants.add(claim.agent)
-            if alive and claim.robot in self.steered and not self.holders.holding(claim.robot):
+            self.steering.claimants.add(claim.agent)
+            if alive and claim.robot in self.steering.steered and not self.steering.holders.holding(claim.robot):
                 adopted.setdefault(claim.agent, []).append(claim.robot)  # its agent had left: an adoption
-            self.steered.add(claim.robot)
-            self.holders.apply(claim, alive)
+            self.steering.steered.add(claim.robot)
+            self.steering.holders.apply(claim, alive)
             changes.setdefault(claim.agent, ([], []))[0 if alive else 1].append(claim.robot)
-        return self._events(self.events.claims(changes, adopted, self.last_tick))
+        return self._events(self.events.claims(changes, adopted, self.latest.last_tick))
 
     def on_status(self, status: Status) -> list[r.Entry]:
         if status.ticks != self.info.ticks or status.live > len(self.rids):
@@ -243,16 +273,16 @@ class Monitor:
             raise WireError(Rejection.WRONG_TICK, f"a status at tick {status.tick} of {self.info.ticks}")
         out = [self._entry(status)]
         if status.phase in ("done", "aborted"):
-            self.final, self.span[1] = status, self.clock()
+            self.outcome.final, self.outcome.span[1] = status, self.clock()
         return out + self._events(self.events.status(status))
 
     def on_group(self, change: GroupChange) -> list[r.Entry]:
         """A join or leave the world applied or refused (§VII): newcomers get their routes."""
         if change.robots > len(self.rids):
             self.grow(change.robots)
-        self.groups.append(change)
+        self.outcome.groups.append(change)
         if change.applied:
-            self.members = (self.members[0], change.members)
+            self.outcome.members = (self.outcome.members[0], change.members)
         return [self._entry(change), *self._events(self.events.group(change))]
 
     def on_state(self, state: State) -> list[r.Entry]:
@@ -263,25 +293,25 @@ class Monitor:
             raise WireError(Rejection.SCHEMA, f"positions of shape {state.positions.shape}")
         if not -1 <= state.leader < n or (len(state.held) and not 0 <= state.held.min() <= state.held.max() < n):
             raise WireError(Rejection.SCHEMA, f"a leader or held robot out of [0, {n})")
-        if state.tick > self.info.ticks or (self.last_tick >= 0 and state.tick != self.last_tick + 1):
-            raise WireError(Rejection.WRONG_TICK, f"state of tick {state.tick} after {self.last_tick}")
-        if self.first_tick is None:
-            self.first_tick, self.span[0] = state.tick, self.clock()
+        if state.tick > self.info.ticks or (self.latest.last_tick >= 0 and state.tick != self.latest.last_tick + 1):
+            raise WireError(Rejection.WRONG_TICK, f"state of tick {state.tick} after {self.latest.last_tick}")
+        if self.latest.first_tick is None:
+            self.latest.first_tick, self.outcome.span[0] = state.tick, self.clock()
             if state.tick > 0:
                 log.warning("recording from tick %d: the ticks before were not seen", state.tick)
-        self.last_tick, self.positions, self.leader = state.tick, state.positions, state.leader
+        self.latest.last_tick, self.latest.positions, self.latest.leader = state.tick, state.positions, state.leader
         out = self._settled(self.audit.advance(state.tick, state.held, state.present))
         c = check(
             state.tick,
             state.positions,
             self.params.d_max,
-            self.previous,
+            self.latest.pairs,
             with_lambda2=state.tick % self.lambda2_every == 0,
             present=state.present,
         )
         if c.lambda2 == c.lambda2:  # computed this tick (not NaN)
-            self.lambda2 = (c.lambda2, c.tick)
-        self.previous = c.pairs
+            self.latest.lambda2 = (c.lambda2, c.tick)
+        self.latest.pairs = c.pairs
         self.tally.add(c)
         self.travel.add(state.positions, state.leader, state.present)
         out += self._arrival(state)
@@ -295,7 +325,7 @@ class Monitor:
             rejected,
             self.audit.violations,
             self.audit.unaudited,
-            *self.lambda2,
+            *self.latest.lambda2,
             self.travel.to_json(),
         )
         out += [self._entry(state), self._entry(link)]
@@ -308,11 +338,11 @@ class Monitor:
 
     def group_summary(self) -> dict:
         """Robots at start and end, joins and leaves applied, refusals by reason (§VII)."""
-        applied = [g for g in self.groups if g.applied]
-        refused = Counter(g.reason for g in self.groups if not g.applied)
+        applied = [g for g in self.outcome.groups if g.applied]
+        refused = Counter(g.reason for g in self.outcome.groups if not g.applied)
         return {
-            "robots_start": self.members[0],
-            "robots_end": self.members[1],
+            "robots_start": self.outcome.members[0],
+            "robots_end": self.outcome.members[1],
             "joins": sum(g.kind == "join" for g in applied),
             "leaves": sum(g.kind == "leave" for g in applied),
             "refusals": dict(sorted(refused.items())),
@@ -325,18 +355,19 @@ class Monitor:
                     **({"reason": g.reason, "detail": g.detail} if not g.applied else {}),
                     "source": g.source,
                 }
-                for g in self.groups
+                for g in self.outcome.groups
             ],
         }
 
     def _arrival(self, state: State) -> list[r.Entry]:
         """The first tick the leader is within reach of its target (once per target)."""
         target = state.target
-        if target is None or state.leader < 0 or (self.reached and np.array_equal(self.reached[-1][1], target)):
+        reached = self.outcome.reached
+        if target is None or state.leader < 0 or (reached and np.array_equal(reached[-1][1], target)):
             return []
         if not arrived(state.positions[state.leader], target, self.reach):
             return []
-        self.reached.append((state.tick, target.copy()))
+        self.outcome.reached.append((state.tick, target.copy()))
         return self._events(self.events.arrived(state.tick, target))
 
     def on_viewer(self, source: str, point, name: str, kind: str = "target") -> list[r.Entry]:
@@ -366,7 +397,7 @@ class Monitor:
                     v.agent,
                     v.bound,
                     v.step,
-                    None if self.positions is None else self.positions[v.robot],
+                    None if self.latest.positions is None else self.latest.positions[v.robot],
                 )
                 out += [self._entry(offence), *self._events(self.events.violation(offence))]
         return out
@@ -388,23 +419,24 @@ class Monitor:
         return [self._entry(e) for e in events]
 
     def summary(self, mcap: str) -> dict:
-        final = self.final
+        final = self.outcome.final
         rejected: Counter = Counter(self.rejections.counts)
         if final is not None:
             rejected.update(final.rejected)
         faults: Counter = Counter()
-        for stats in self.agents.values():
+        for stats in self.outcome.agents.values():
             rejected.update(stats.rejected)
             faults.update(stats.law_faults)
         seconds = final.seconds if final else 0.0
-        ticks = final.tick if final else max(self.last_tick, 0)
-        recorded = (self.span[1] - self.span[0]) / 1e9 if self.span[0] is not None and self.span[1] is not None else 0.0
+        ticks = final.tick if final else max(self.latest.last_tick, 0)
+        began, ended = self.outcome.span
+        recorded = (ended - began) / 1e9 if began is not None and ended is not None else 0.0
         return {
             "run": self.info.run,
             "law": dict(self.info.law),
             "robots": self.info.robots,
             "ticks": ticks,
-            "first_tick": self.first_tick,
+            "first_tick": self.latest.first_tick,
             **self.tally.to_json(),
             "states_recorded": self.tally.ticks_seen,
             **self.travel.to_json(),
@@ -414,7 +446,7 @@ class Monitor:
             "law_faults": dict(faults),
             **self.audit.to_json(),
             "violators": self.audit.violators(self.rids),
-            "agents": len(self.agents),
+            "agents": len(self.outcome.agents),
             **self.group_summary(),
             "targets": [
                 {
@@ -424,9 +456,9 @@ class Monitor:
                     "reason": t.reason,
                     "source": t.source,
                 }
-                for t in self.targets
+                for t in self.outcome.targets
             ],
-            "reached": [{"tick": tick, "target": target.tolist()} for tick, target in self.reached],
+            "reached": [{"tick": tick, "target": target.tolist()} for tick, target in self.outcome.reached],
             "phase": final.phase if final else "incomplete",
             "reason": final.reason if final else "no final status from the world",
             "world_seconds": round(seconds, 3),
@@ -438,7 +470,7 @@ class Monitor:
             "mcap": mcap,
             "profile": {
                 "world": dict(final.profile) if final else {},
-                "agents": {a: dict(s.profile) for a, s in sorted(self.agents.items())},
+                "agents": {a: dict(s.profile) for a, s in sorted(self.outcome.agents.items())},
                 "monitor": {"peak_rss_mb": round(peak_rss_mb(), 1)},
             },
         }

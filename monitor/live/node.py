@@ -68,7 +68,7 @@ def segment_of(out: Path, info) -> tuple[Path, dict]:
 def opening(monitor: Monitor, info, segment: dict) -> list[r.Entry]:
     """The events of a log's first state: where a resumed world took the run up, and the gap since
     the segment before."""
-    tick, out = monitor.first_tick, []
+    tick, out = monitor.latest.first_tick, []
     if info.resumed:
         text = f"the world resumed the run at tick {info.resumed['tick']} from {info.resumed['log']}"
         out.append(r.Event(r.INFO, text, "world/resume"))
@@ -132,14 +132,14 @@ def main(
         try:
             while until is None or time.monotonic() < until:
                 samples = traffic.take(timeout=WAKE, limit=4096)
-                if cpu_from is None and monitor.positions is not None:
+                if cpu_from is None and monitor.latest.positions is not None:
                     cpu_from = time.process_time()  # the run's own cost starts with its first state
                 changes = [(str(s.key_expr), s.kind == zenoh.SampleKind.PUT) for s in bus.drain(claims)]
                 entries = (
                     monitor.on_claims(changes) if changes else []
                 )  # first: a new owner's commands follow its token
                 entries += monitor.on_samples([(str(s.key_expr), s.payload.to_bytes()) for s in samples])
-                if not opened and monitor.first_tick is not None:
+                if not opened and monitor.latest.first_tick is not None:
                     entries, opened = entries + opening(monitor, info, segment), True
                 if view is not None and forward is not None and regroup is not None:
                     for source, point in view.wanted():
@@ -152,16 +152,16 @@ def main(
                         entries += monitor.on_refused(source, why)
                 recorder.write(entries)
                 backlog_max = max(backlog_max, len(traffic.items))
-                if monitor.last_tick > told:
+                if monitor.latest.last_tick > told:
                     if throttle:
-                        time.sleep(throttle * (monitor.last_tick - told if told >= 0 else 1))
-                    told = monitor.last_tick
+                        time.sleep(throttle * (monitor.latest.last_tick - told if told >= 0 else 1))
+                    told = monitor.latest.last_tick
                     said.put(Recorded(told).encode())
-                if monitor.final is not None and until is None:
+                if monitor.outcome.final is not None and until is None:
                     until = time.monotonic() + grace
                     cpu_to = time.process_time()  # the run's cost ends with its final status, not with the
                     # end of the run's claims (at 10,000 robots, as many liveliness deletions)
-                if until is not None and monitor.claimants <= set(monitor.agents):
+                if until is not None and monitor.steering.claimants <= set(monitor.outcome.agents):
                     until = min(until, time.monotonic() + 0.05)
                 if until is None and not samples and world.lost():  # a backlog still holds the world's words
                     log.warning("the world of run %s is gone for %g s; closing the log", run, orphan_timeout)
@@ -180,7 +180,7 @@ def main(
                 rate = max(seconds, result["monitor_seconds"])
                 result["recorded_ticks_per_second"] = round(done / rate, 2) if seconds else None
             if segment:
-                result["segment"] = {**segment, "gap": segments.gap(segment, monitor.first_tick)}
+                result["segment"] = {**segment, "gap": segments.gap(segment, monitor.latest.first_tick)}
             result["not_reproducible"] = not_reproducible(result["held_steps"])  # in words, or None
             now = time.process_time()
             result["profile"]["monitor"]["cpu_seconds"] = round((cpu_to or now) - (cpu_from or now), 6)

@@ -751,6 +751,6 @@ def test_the_monitor_rejects_what_crashed_it_or_slipped_past_it():
     ]
     entries += monitor.on_samples(bad)
     recordable(entries)
-    assert monitor.rejections.total == len(bad) and monitor.owners == {i: "a1" for i in range(N)}
-    assert monitor.last_tick == 0 and not monitor.agents and monitor.claimants == {"a1"}
+    assert monitor.rejections.total == len(bad) and monitor.steering.owners == {i: "a1" for i in range(N)}
+    assert monitor.latest.last_tick == 0 and not monitor.outcome.agents and monitor.steering.claimants == {"a1"}
     tally("regressions", monitor.rejections.counts.elements(), tried=len(bad) + 1)
