@@ -8,6 +8,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from contextlib import closing
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -17,7 +18,7 @@ from tether import bus
 from tether.errors import Incomplete, RunError, WireError
 from tether.model import WorldState, fit, initial, observation, present, regroup, retarget, setup, transition
 from tether.model.course import check_target
-from tether.model.group import MALFORMED, Decision
+from tether.model.group import Decision, Refusal
 from tether.profile import Stages
 from tether.warm import warm
 from tether.wire import (
@@ -162,7 +163,7 @@ class World:
             busy = True
         for sample in bus.drain(self.monitor_tokens):
             key = keys.parse(str(sample.key_expr))
-            if key is not None and key.kind == keys.MONITOR:
+            if key is not None and key.kind == keys.Kind.MONITOR:
                 (self.monitors.add if sample.kind == zenoh.SampleKind.PUT else self.monitors.discard)(key.name)
                 if sample.kind != zenoh.SampleKind.PUT:
                     self.recorded.pop(key.name, None)
@@ -175,7 +176,7 @@ class World:
     def on_recorded(self, key_expr: str, payload: bytes) -> None:
         key = keys.parse(key_expr)
         try:
-            if key is None or key.kind != keys.RECORDED:
+            if key is None or key.kind != keys.Kind.RECORDED:
                 raise WireError(Rejection.UNKNOWN_KEY, "not a monitor's recorded key", key_expr)
             tick = Recorded.decode(payload).tick
         except WireError as exc:
@@ -314,7 +315,7 @@ class World:
                 wanted = GroupRequest.decode(sample.payload.to_bytes())
             except WireError as exc:
                 self.rejections.add(WireError(exc.reason, exc.detail, str(sample.key_expr)))
-                decided.append(Decision(state.tick, "request", False, -1, None, MALFORMED, exc.detail, source))
+                decided.append(Decision(state.tick, "request", False, -1, None, Refusal.MALFORMED, exc.detail, source))
                 continue
             source = wanted.source or source
             if wanted.kind == JOIN:
@@ -418,18 +419,16 @@ def main(
     keys.check_name(run)
     warm()  # the kernels, before the first tick's deadline
     ticks = scenario.ticks if ticks is None else ticks
-    with bus.open_session(conf) as session:
+    with bus.open_session(conf) as session, bus.Held() as kept:  # (kept: released before the session closes)
         others = served_by(session, run)
         if others:
             raise RunError(f"run {run!r} is already served by world {min(others)}: choose another --run name")
         resumed = {} if resume is None else {"tick": resume.state.tick, "log": resume.log}
         seed = seed if seed is not None else scenario.seed
         world = World(session, scenario, run, ticks, seed, timing, resumed)
-        try:
-            world.check_owner()
-        except RunError:
-            world.commands.close()
-            raise
+        kept.enter_context(closing(world.commands))  # (its thread: closed after the run, or on an error's way out)
+        kept.keep(world.token)
+        world.check_owner()
         if resume is None:
             state, held = initial(scenario, world.setup), np.zeros(0, dtype=np.int64)
         else:

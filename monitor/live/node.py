@@ -10,6 +10,7 @@ import json
 import logging
 import os
 import time
+from contextlib import closing
 from dataclasses import asdict
 from pathlib import Path
 
@@ -67,7 +68,7 @@ def segment_of(out: Path, info) -> tuple[Path, dict]:
 def opening(monitor: Monitor, info, segment: dict) -> list[r.Entry]:
     """The events of a log's first state: where a resumed world took the run up, and the gap since
     the segment before."""
-    tick, out = monitor.first_tick, []
+    tick, out = monitor.latest.first_tick, []
     if info.resumed:
         text = f"the world resumed the run at tick {info.resumed['tick']} from {info.resumed['log']}"
         out.append(r.Event(r.INFO, text, "world/resume"))
@@ -100,43 +101,47 @@ def main(
     With `live` (host, port), serve it to Foxglove viewers too, and forward their new targets."""
     keys.check_name(run)
     warm()  # the kernels, before the first tick's traffic
-    with bus.open_session(conf) as session:
+    with bus.open_session(conf) as session, bus.Held() as kept:  # (kept: released before the session closes)
         info = bus.fetch_info(session, run, info_timeout)
         monitor = Monitor(info, recording)
         me = name or f"m{session.zid()}"
         out, segment = segment_of(Path(out), info)
         view = None if live is None else LiveView(info.dim, *live, name=f"tether {run}")
-        recorder = Recorder(out, Scene(monitor.params.d_max, monitor.rids, recording.ranges), FLUSH_EVERY, view)
+        if view is not None:
+            kept.callback(view.stop)  # (last: after the log is closed)
+        scene = Scene(monitor.params.d_max, monitor.rids, recording.ranges)
+        recorder = kept.enter_context(closing(Recorder(out, scene, FLUSH_EVERY, view)))  # (closed once: Recorder.close)
         for record, data in metadata(info, asdict(recording), segment).items():
             recorder.metadata(record, data)
         declared = bus.declare_keys(session, monitor.routes)  # noqa: F841 (kept alive)
         depth = backlog(info.robots)
-        traffic = bus.Pump(
-            bus.subscriber(session, keys.everything(run), capacity=depth), capacity=depth, name="tether-traffic"
+        traffic = kept.enter_context(
+            closing(bus.Pump(bus.subscriber(session, keys.everything(run), capacity=depth), depth, "tether-traffic"))
         )
-        fifo = zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY)
-        claims = session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True)
-        forward = bus.publisher(session, keys.target(run, me)) if view is not None else None
-        regroup = bus.publisher(session, keys.request(run, me)) if view is not None else None
-        token = session.liveliness().declare_token(keys.monitor(run, me))
-        said = bus.publisher(session, keys.recorded(run, me))  # the last tick recorded, for the world's lag
+        fifo: zenoh.handlers.FifoChannel[zenoh.Sample] = zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY)
+        claims = kept.keep(session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True))
+        forward = kept.keep(bus.publisher(session, keys.target(run, me))) if view is not None else None
+        regroup = kept.keep(bus.publisher(session, keys.request(run, me))) if view is not None else None
+        token = kept.keep(session.liveliness().declare_token(keys.monitor(run, me)))
+        said = kept.keep(bus.publisher(session, keys.recorded(run, me)))  # the last tick recorded, for the world's lag
         throttle, told, backlog_max = float(os.environ.get(THROTTLE) or 0.0), -1, 0
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
+        kept.keep(world.sub)
         bus.settle()
         until, cpu_from, cpu_to, opened = None, None, None, False
         try:
             while until is None or time.monotonic() < until:
                 samples = traffic.take(timeout=WAKE, limit=4096)
-                if cpu_from is None and monitor.positions is not None:
+                if cpu_from is None and monitor.latest.positions is not None:
                     cpu_from = time.process_time()  # the run's own cost starts with its first state
                 changes = [(str(s.key_expr), s.kind == zenoh.SampleKind.PUT) for s in bus.drain(claims)]
                 entries = (
                     monitor.on_claims(changes) if changes else []
                 )  # first: a new owner's commands follow its token
                 entries += monitor.on_samples([(str(s.key_expr), s.payload.to_bytes()) for s in samples])
-                if not opened and monitor.first_tick is not None:
+                if not opened and monitor.latest.first_tick is not None:
                     entries, opened = entries + opening(monitor, info, segment), True
-                if view is not None and forward is not None:
+                if view is not None and forward is not None and regroup is not None:
                     for source, point in view.wanted():
                         forward.put(Target(np.array(point), f"{me} {source}").encode())
                         entries += monitor.on_viewer(source, point, me)
@@ -147,16 +152,16 @@ def main(
                         entries += monitor.on_refused(source, why)
                 recorder.write(entries)
                 backlog_max = max(backlog_max, len(traffic.items))
-                if monitor.last_tick > told:
+                if monitor.latest.last_tick > told:
                     if throttle:
-                        time.sleep(throttle * (monitor.last_tick - told if told >= 0 else 1))
-                    told = monitor.last_tick
+                        time.sleep(throttle * (monitor.latest.last_tick - told if told >= 0 else 1))
+                    told = monitor.latest.last_tick
                     said.put(Recorded(told).encode())
-                if monitor.final is not None and until is None:
+                if monitor.outcome.final is not None and until is None:
                     until = time.monotonic() + grace
                     cpu_to = time.process_time()  # the run's cost ends with its final status, not with the
                     # end of the run's claims (at 10,000 robots, as many liveliness deletions)
-                if until is not None and monitor.claimants <= set(monitor.agents):
+                if until is not None and monitor.steering.claimants <= set(monitor.outcome.agents):
                     until = min(until, time.monotonic() + 0.05)
                 if until is None and not samples and world.lost():  # a backlog still holds the world's words
                     log.warning("the world of run %s is gone for %g s; closing the log", run, orphan_timeout)
@@ -175,15 +180,13 @@ def main(
                 rate = max(seconds, result["monitor_seconds"])
                 result["recorded_ticks_per_second"] = round(done / rate, 2) if seconds else None
             if segment:
-                result["segment"] = {**segment, "gap": segments.gap(segment, monitor.first_tick)}
+                result["segment"] = {**segment, "gap": segments.gap(segment, monitor.latest.first_tick)}
             result["not_reproducible"] = not_reproducible(result["held_steps"])  # in words, or None
             now = time.process_time()
             result["profile"]["monitor"]["cpu_seconds"] = round((cpu_to or now) - (cpu_from or now), 6)
             result["profile"]["monitor"]["backlog_max"] = backlog_max  # the most samples waiting in its queue
             recorder.metadata(SUMMARY, result)
             recorder.close()
-            if view is not None:
-                view.stop()
         size = Path(out).stat().st_size
         result.update(mcap_bytes=size, bytes_per_tick=round(size / max(monitor.tally.ticks_seen, 1)))
         if summary is not None:  # a segment's summary is the segment's too: x.1.json beside x.1.mcap

@@ -52,7 +52,7 @@ from tether.wire import (
 )
 from tether.world.referee import Claims, Collector
 
-REASONS = {v for k, v in vars(Rejection).items() if k.isupper()}
+REASONS = set(Rejection)
 INT_MAX = 2**63 - 1
 RUN, TICKS = "fuzz", 6
 FUZZ = settings(
@@ -398,7 +398,7 @@ def test_claims_of_any_key_never_raise_and_the_smallest_claimant_owns(samples):
         robot = judged("claims", lambda key=key, alive=alive: claims.update(key, alive))
         if robot is None:
             continue
-        assert parsed is not None and parsed.kind == keys.CLAIM and parsed.run == RUN
+        assert parsed is not None and parsed.kind == keys.Kind.CLAIM and parsed.run == RUN
         assert 0 <= robot < 8 and parsed.rid == keys.rid(robot, 8)
         (truth.setdefault(robot, set()).add if alive else truth.setdefault(robot, set()).discard)(parsed.name)
     assert claims.owners == {robot: min(names) for robot, names in truth.items() if names}
@@ -751,6 +751,6 @@ def test_the_monitor_rejects_what_crashed_it_or_slipped_past_it():
     ]
     entries += monitor.on_samples(bad)
     recordable(entries)
-    assert monitor.rejections.total == len(bad) and monitor.owners == {i: "a1" for i in range(N)}
-    assert monitor.last_tick == 0 and not monitor.agents and monitor.claimants == {"a1"}
+    assert monitor.rejections.total == len(bad) and monitor.steering.owners == {i: "a1" for i in range(N)}
+    assert monitor.latest.last_tick == 0 and not monitor.outcome.agents and monitor.steering.claimants == {"a1"}
     tally("regressions", monitor.rejections.counts.elements(), tried=len(bad) + 1)
