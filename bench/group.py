@@ -156,7 +156,8 @@ def rates(times: dict[int, float], before: int, during: int, after: int) -> dict
     steady = [times[t] - times[t - 1] for t in range(before // 4 + 1, first) if t in times and t - 1 in times]
     out["tick_seconds_before_median"] = float(np.median(steady)) if steady else None
     for name in ("during", "after"):
-        out[f"{name}_over_before"] = out[name] / out["before"] if out[name] and out["before"] else None
+        now, then = out[name], out["before"]
+        out[f"{name}_over_before"] = now / then if now and then else None
     return out
 
 

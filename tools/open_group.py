@@ -280,6 +280,7 @@ def main() -> None:
     if args.scale:
         print(json.dumps(scale()))
         return
+    jobs: list[tuple[str, int, str, int, int, float | None]]
     if args.bus:
         jobs = [
             ("claim", d, b, s, args.ticks, None)
@@ -294,7 +295,7 @@ def main() -> None:
     if args.from_json:
         write(table(json.loads(RESULTS.read_text())))
         return
-    jobs: list[tuple[str, int, str, int, int, float | None]] = [
+    jobs = [
         ("claim", dim, bound, seed, args.ticks, None)
         for bound in args.bounds.split(",")
         for dim in (2, 3)

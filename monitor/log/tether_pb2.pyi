@@ -69,7 +69,7 @@ class TargetChange(_message.Message):
     def __init__(self, tick: _Optional[int] = ..., target: _Optional[_Iterable[float]] = ..., accepted: _Optional[bool] = ..., reason: _Optional[str] = ..., source: _Optional[str] = ...) -> None: ...
 
 class Connectivity(_message.Message):
-    __slots__ = ("tick", "links", "components", "lambda2", "lambda2_tick", "breaks", "broken_links", "held", "held_steps", "rejected", "violations", "unaudited", "leader_path", "centroid_path", "leader_lag")
+    __slots__ = ("tick", "links", "components", "lambda2", "lambda2_tick", "breaks", "broken_links", "held", "held_steps", "rejected", "violations", "unaudited", "leader_path", "centroid_path", "leader_lag", "over_eq3")
     TICK_FIELD_NUMBER: _ClassVar[int]
     LINKS_FIELD_NUMBER: _ClassVar[int]
     COMPONENTS_FIELD_NUMBER: _ClassVar[int]
@@ -85,6 +85,7 @@ class Connectivity(_message.Message):
     LEADER_PATH_FIELD_NUMBER: _ClassVar[int]
     CENTROID_PATH_FIELD_NUMBER: _ClassVar[int]
     LEADER_LAG_FIELD_NUMBER: _ClassVar[int]
+    OVER_EQ3_FIELD_NUMBER: _ClassVar[int]
     tick: int
     links: int
     components: int
@@ -100,7 +101,8 @@ class Connectivity(_message.Message):
     leader_path: float
     centroid_path: float
     leader_lag: float
-    def __init__(self, tick: _Optional[int] = ..., links: _Optional[int] = ..., components: _Optional[int] = ..., lambda2: _Optional[float] = ..., lambda2_tick: _Optional[int] = ..., breaks: _Optional[int] = ..., broken_links: _Optional[_Iterable[int]] = ..., held: _Optional[int] = ..., held_steps: _Optional[int] = ..., rejected: _Optional[int] = ..., violations: _Optional[int] = ..., unaudited: _Optional[int] = ..., leader_path: _Optional[float] = ..., centroid_path: _Optional[float] = ..., leader_lag: _Optional[float] = ...) -> None: ...
+    over_eq3: int
+    def __init__(self, tick: _Optional[int] = ..., links: _Optional[int] = ..., components: _Optional[int] = ..., lambda2: _Optional[float] = ..., lambda2_tick: _Optional[int] = ..., breaks: _Optional[int] = ..., broken_links: _Optional[_Iterable[int]] = ..., held: _Optional[int] = ..., held_steps: _Optional[int] = ..., rejected: _Optional[int] = ..., violations: _Optional[int] = ..., unaudited: _Optional[int] = ..., leader_path: _Optional[float] = ..., centroid_path: _Optional[float] = ..., leader_lag: _Optional[float] = ..., over_eq3: _Optional[int] = ...) -> None: ...
 
 class Violation(_message.Message):
     __slots__ = ("tick", "robot", "rid", "agent", "bound", "length", "step")
