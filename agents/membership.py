@@ -1,5 +1,6 @@
 """Which robots an agent steers, decided from what every agent can see: the claim tokens of the
-run (`robot/<group>/<rid>/claim/<agent>`, `.../claim/<agent>.adopt`) and the adopters' tokens
+run (`robot/<group>/<rid>/claim/<agent>`, `.../claim/<agent>.adopt`, or `<first>-<last>` in place
+of `<rid>` for a run of robots) and the adopters' tokens
 (`agent/<id>/adopt`). No agent talks to another; each applies the rules of `tether.wire.claims` to
 the same tokens, so they agree once the tokens have reached them all, and the world and the monitor
 (which apply its owner rule too) agree with them:
@@ -79,11 +80,12 @@ class Roster:
         if claim is None:
             return None
         if claim.agent != self.agent:  # (its own tokens, echoed, say nothing new)
-            self.others.apply(claim, alive)
-        if self.others.holding(claim.robot):
-            self.unheld_since.pop(claim.robot, None)
-        elif claim.robot not in self.mine:
-            self.unheld_since.setdefault(claim.robot, now)
+            self.others.apply(claim, alive, key)
+        for robot in claim.robots:
+            if self.others.holding(robot):
+                self.unheld_since.pop(robot, None)
+            elif robot not in self.mine:
+                self.unheld_since.setdefault(robot, now)
         return claim.robot if claim.robot < self.robots else None
 
     def holders(self, robot: int) -> dict[str, bool]:

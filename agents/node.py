@@ -18,7 +18,7 @@ from tether.errors import LawError, RunError, WireError
 from tether.params import Params
 from tether.profile import Stages
 from tether.warm import warm
-from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, keys
+from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, claims, keys
 
 log = logging.getLogger("tether.agent")
 FULL_SCAN = 5e-3
@@ -31,8 +31,9 @@ MEMBERSHIP_EVERY = 0.25  # seconds between looks at who steers what
 
 
 class Bus:
-    """This agent's ends of the run: a readings subscriber per key group it steers robots in, and
-    per robot a command publisher and a claim token."""
+    """This agent's ends of the run: a readings subscriber per key group it steers robots in, per
+    robot a command publisher, and a claim token per run of its robots in a key group
+    (`tether.wire.claims.runs`)."""
 
     def __init__(
         self, session: zenoh.Session, run: str, robots: int, agent: str, naming: int | None = None, adopt: bool = False
@@ -44,7 +45,7 @@ class Bus:
         self.groups: dict[str, object] = {}
         self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
         self.publishers: dict[int, zenoh.Publisher] = {}
-        self.tokens: dict[int, object] = {}
+        self.tokens: dict[tuple[int, int], object] = {}  # (first, last) robot -> its claim token
         self.rids: list[str] = []
         self.keys: dict[str, int] = {}
         self.grow(robots)
@@ -61,16 +62,14 @@ class Bus:
         for robot in robots:
             self.publishers[robot] = bus.publisher(self.session, keys.command(self.run, self.rids[robot]))
         self.resubscribe()
-        for robot in robots:  # tokens last: the world may count the robot once its token is seen
-            self.tokens[robot] = self.session.liveliness().declare_token(
-                keys.claim(self.run, self.rids[robot], self.agent, self.adopt)
-            )
+        self.retoken()  # tokens last: the world may count the robot once its token is seen
 
     def release(self, robots: list[int]) -> None:
         for robot in robots:
-            for entity in (self.tokens.pop(robot, None), self.publishers.pop(robot, None)):
-                if entity is not None:
-                    entity.undeclare()
+            publisher = self.publishers.pop(robot, None)
+            if publisher is not None:
+                publisher.undeclare()
+        self.retoken()
         used = {keys.group(self.rids[r]) for r in self.publishers}
         for name in [g for g in self.groups if g not in used]:
             self.declared.pop(name, None)
@@ -78,6 +77,17 @@ class Bus:
                 self.groups.pop(name).undeclare()
             except zenoh.ZError:  # the bell's, undeclared with it already
                 pass
+
+    def retoken(self) -> None:
+        """One claim token per run of the robots steered here in a key group: the new runs'
+        tokens first, then the old ones undeclared, so that a robot kept is never unclaimed."""
+        wanted = claims.runs(self.publishers)
+        for first, last in wanted:
+            if (first, last) not in self.tokens:
+                key = keys.claim(self.run, self.rids[first], self.agent, self.adopt, self.rids[last])
+                self.tokens[(first, last)] = self.session.liveliness().declare_token(key)
+        for run in [run for run in self.tokens if run not in set(wanted)]:
+            self.tokens.pop(run).undeclare()
 
     def resubscribe(self) -> None:
         """A readings subscriber on every key group with a robot steered here, and the group's

@@ -202,9 +202,10 @@ class World:
             self.lag_max = max(self.lag_max, tick - min(self.recorded.values()))
 
     def claim(self, sample, collector: Collector | None) -> None:
-        robot = self.claims.update(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
-        if robot is not None and collector is not None:
-            collector.claimed(robot)
+        robots = self.claims.change(str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
+        if collector is not None:
+            for robot in robots:
+                collector.claimed(robot)
 
     def status(self, phase: str, tick: int, reason: str = "", seconds: float = 0.0) -> Status:
         status = Status(

@@ -35,9 +35,14 @@ class Claims:
         return self.holders.naming
 
     def update(self, key: str, alive: bool) -> int | None:
-        """Apply one liveliness sample; returns the robot it concerns (None if not a claim)."""
+        """Apply one liveliness sample; returns the (first) robot it concerns (None if not a claim)."""
+        robots = self.change(key, alive)
+        return robots[0] if robots else None
+
+    def change(self, key: str, alive: bool) -> range:
+        """Apply one liveliness sample; the robots it concerns (none if not a claim)."""
         claim = self.holders.update(key, alive)
-        return None if claim is None else claim.robot
+        return range(0) if claim is None else claim.robots
 
     def owner(self, robot: int) -> str | None:
         return self.owners.get(robot)

@@ -228,11 +228,16 @@ class Monitor:
             if claim is None:
                 continue
             self.claimants.add(claim.agent)
-            if alive and claim.robot in self.steered and not self.holders.holding(claim.robot):
-                adopted.setdefault(claim.agent, []).append(claim.robot)  # its agent had left: an adoption
-            self.steered.add(claim.robot)
-            self.holders.apply(claim, alive)
-            changes.setdefault(claim.agent, ([], []))[0 if alive else 1].append(claim.robot)
+            before = [claim.agent in self.holders.holding(robot) for robot in claim.robots]
+            for robot in claim.robots:
+                if alive and robot in self.steered and not self.holders.holding(robot):
+                    adopted.setdefault(claim.agent, []).append(robot)  # its agent had left: an adoption
+                self.steered.add(robot)
+            self.holders.apply(claim, alive, key)
+            claimed, released = changes.setdefault(claim.agent, ([], []))
+            for robot, held in zip(claim.robots, before):  # (a token may cover robots another covers too)
+                if held != (claim.agent in self.holders.holding(robot)):
+                    (released if held else claimed).append(robot)
         return self._events(self.events.claims(changes, adopted, self.last_tick))
 
     def on_status(self, status: Status) -> list[r.Entry]:

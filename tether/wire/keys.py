@@ -26,6 +26,7 @@ MONITOR, TARGET, RETARGET, ALIVE, ADOPTER = "monitor", "target", "retarget", "al
 REQUEST, REGROUP = "request", "group"
 RECORDED = "recorded"
 ADOPTED = ".adopt"  # the suffix of an adopted claim's agent chunk (an agent id has no '.')
+RANGE = "-"  # between the first and last robot ids of a claim on a run of robots ('r00000-r00255')
 GROUP = 256
 """Robots per key group (measured in bench/micro.py's `declarations`)."""
 
@@ -66,12 +67,15 @@ def command(run: str, rid_: str) -> str:
     return f"{_robot(run, rid_)}/command"
 
 
-def claim(run: str, rid_: str, agent: str, adopted: bool = False) -> str:
-    """Liveliness token an agent holds while it steers robot `rid_`: `claim/<agent>` for a robot it
-    was given (`--robots`, or every robot), `claim/<agent>.adopt` for one it adopted (a given robot
-    goes before an adopted one: `tether.wire.claims.owner`). One chunk either way, so that every
-    claim matches `claims(run)` and the router's access-control rule on `claim/*`."""
-    return f"{_robot(run, rid_)}/claim/{agent}" + (ADOPTED if adopted else "")
+def claim(run: str, rid_: str, agent: str, adopted: bool = False, last: str = "") -> str:
+    """Liveliness token an agent holds while it steers robot `rid_` (with `last`, every robot from
+    `rid_` to `last` of one key group, `robot/<g>/<rid_>-<last>/claim/...`: one token for a run of
+    robots): `claim/<agent>` for a robot it was given (`--robots`, or every robot),
+    `claim/<agent>.adopt` for one it adopted (a given robot goes before an adopted one:
+    `tether.wire.claims.owner`). One chunk either way, so that every claim matches `claims(run)`
+    and the router's access-control rule on `claim/*`."""
+    robot = _robot(run, rid_) + (f"{RANGE}{last}" if last and last != rid_ else "")
+    return f"{robot}/claim/{agent}" + (ADOPTED if adopted else "")
 
 
 def claims(run: str) -> str:
@@ -163,6 +167,23 @@ class Key(NamedTuple):
     robot: int | None = None
     name: str = ""
     adopted: bool = False
+    last: str = ""  # a claim on a run of robots: the last robot's id (`rid` is the first's)
+
+
+def _range_claim(run: str, parts: list[str]) -> Key | None:
+    """A claim on a run of robots of one key group, first before last; None for any other."""
+    first, _, last = parts[4].partition(RANGE)
+    lo, hi = robot_index(first), robot_index(last)
+    if (
+        lo is None
+        or hi is None
+        or not lo < hi
+        or not parts[3] == group(first) == group(last)
+        or len(first) != len(last)
+    ):
+        return None
+    name, adopted = parts[6], parts[6].endswith(ADOPTED)
+    return Key(run, CLAIM, first, lo, name[: -len(ADOPTED)] if adopted else name, adopted, last)
 
 
 def parse(key: str) -> Key | None:
@@ -172,6 +193,8 @@ def parse(key: str) -> Key | None:
         return None
     run, branch = parts[1], parts[2]
     if branch == "robot":
+        if len(parts) == 7 and parts[5] == CLAIM and RANGE in parts[4]:
+            return _range_claim(run, parts)
         if len(parts) < 6 or parts[3] != group(parts[4]):
             return None  # (a robot id in another's group names no key of the contract)
         if len(parts) == 6 and parts[5] in (READING, COMMAND):
