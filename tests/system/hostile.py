@@ -40,7 +40,7 @@ from tether.agents.controller import Controller
 from tether.errors import WireError
 from tether.params import Params
 from tether.readings import Readings
-from tether.wire import AgentStats, Rejection, Rejections, State, Status, decode_commands, encode_command, keys
+from tether.wire import AgentStats, Rejection, Rejections, State, Status, claims, decode_commands, encode_command, keys
 from tether.wire.robots import encode_readings
 
 log = logging.getLogger("hostile")
@@ -81,9 +81,11 @@ def rogue(config: dict, agent: str, robots: str, scale: float) -> None:
             """Track the claims until `done` holds of every robot's other claimants, or fail at `until`."""
             while True:
                 for sample in bus.drain(rivals):
-                    key = keys.parse(str(sample.key_expr))
-                    if key is not None and key.kind == keys.CLAIM and key.rid in holders:
-                        (holders[key.rid].add if sample.kind == PUT else holders[key.rid].discard)(key.name)
+                    claim = claims.parse(str(sample.key_expr), run, info.known)  # (a token may claim a run of robots)
+                    for robot in claim.robots if claim is not None else ():
+                        rid = keys.rid(robot, info.robots)
+                        if rid in holders:
+                            (holders[rid].add if sample.kind == PUT else holders[rid].discard)(claim.agent)
                 if done({rid: holders[rid] - {agent} for rid in rids}):
                     return
                 if time.monotonic() > until:
