@@ -41,7 +41,6 @@ log = logging.getLogger("tether.world")
 OWNER_WAIT = 1.0  # seconds a world waits for another world of its run to answer before it serves it
 SERVICE_EVERY = 5e-3  # seconds between looks at queries and claims while a tick waits for its commands
 LAG = 8  # ticks a monitor the world waits for may be behind: tick k starts once it has recorded k - LAG
-DECLARE_BURST = 256  # robots' keys declared between two looks at info queries and claims
 LAG_WARN_EVERY = 10.0  # seconds between warnings while the world waits for a monitor
 
 
@@ -105,6 +104,9 @@ class World:
         self.lag_max = 0  # the most ticks a monitor the world waits for was behind a tick's start
         self.held_steps = 0
         self.stages = Stages()
+        self.routes = {keys.command(run, rid): i for i, rid in enumerate(self.rids)}
+        self.declared = bus.declare_keys(session, self.routes)
+        self.readings = [bus.publisher(session, keys.reading(run, rid)) for rid in self.rids]
         self.state_pub = bus.publisher(session, keys.state(run))
         self.status_pub = bus.publisher(session, keys.status(run))
         self.commands = bus.Pump(bus.subscriber(session, keys.commands(run)), name="tether-commands")
@@ -123,23 +125,6 @@ class World:
         self.decisions: list[Decision] = []
         self.scheduled_done = -1  # the tick whose scheduled joins and leaves are applied already
         self.token = session.liveliness().declare_token(keys.world_alive(run))
-        self.routes: dict[str, int] = {}
-        self.declared: list = []
-        self.readings: list[zenoh.Publisher] = []
-        self.declare(self.rids)
-
-    def declare(self, rids: list[str]) -> None:
-        """The robots' command keys and reading publishers (20,000 declarations at 10,000 robots),
-        answering info queries and taking claims between every `DECLARE_BURST`: agents and
-        monitors that ask for the run's info meanwhile start their own declarations at once."""
-        for at in range(0, len(rids), DECLARE_BURST):
-            burst = rids[at : at + DECLARE_BURST]
-            commands = [keys.command(self.run, rid) for rid in burst]
-            first = len(self.routes)  # (robot i's command key is route i)
-            self.routes.update({key: first + k for k, key in enumerate(commands)})
-            self.declared += bus.declare_keys(self.session, commands)
-            self.readings += [bus.publisher(self.session, keys.reading(self.run, rid)) for rid in burst]
-            self.service()
 
     def check_owner(self, timeout: float = OWNER_WAIT) -> None:
         """Raise RunError if another world serves this run. Asked once this world answers the info
@@ -368,13 +353,15 @@ class World:
     def grow(self, state: WorldState) -> None:
         """Keys, publishers and claims for the robots that joined; the info says who is in the group."""
         n, total = self.scenario.robots, len(state.positions)
-        # the run's naming stays the first robots' ('r012' for robot 12 of 32)
-        newcomers = [keys.rid(i, n) for i in range(len(self.rids), total)]
-        self.rids += newcomers
+        for i in range(len(self.rids), total):
+            rid = keys.rid(i, n)  # the run's naming stays the first robots' ('r012' for robot 12 of 32)
+            self.rids.append(rid)
+            self.routes[keys.command(self.run, rid)] = i
+            self.declared += bus.declare_keys(self.session, [keys.command(self.run, rid)])
+            self.readings.append(bus.publisher(self.session, keys.reading(self.run, rid)))
         self.claims.robots = total
         departed = tuple(np.flatnonzero(~present(state)).tolist())
         self.info = replace(self.info, total=total, departed=departed)
-        self.declare(newcomers)
 
     def publish(self, state: WorldState, held: np.ndarray) -> None:
         self.state_pub.put(
