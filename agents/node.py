@@ -18,7 +18,7 @@ from tether.errors import LawError, RunError, WireError
 from tether.params import Params
 from tether.profile import Stages
 from tether.warm import warm
-from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, keys
+from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, claims, keys
 
 log = logging.getLogger("tether.agent")
 FULL_SCAN = 5e-3
@@ -31,8 +31,9 @@ MEMBERSHIP_EVERY = 0.25  # seconds between looks at who steers what
 
 
 class Bus:
-    """This agent's ends of the run: a readings subscriber per key group it steers robots in, and
-    per robot a command publisher and a claim token."""
+    """This agent's ends of the run: a readings subscriber per key group it steers robots in, per
+    robot a command publisher, and a claim token per run of its robots in a key group
+    (`tether.wire.claims.runs`)."""
 
     def __init__(
         self, session: zenoh.Session, run: str, robots: int, agent: str, naming: int | None = None, adopt: bool = False
@@ -44,7 +45,7 @@ class Bus:
         self.groups: dict[str, zenoh.Subscriber[zenoh.handlers.Handler[zenoh.Sample]]] = {}
         self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
         self.publishers: dict[int, zenoh.Publisher] = {}
-        self.tokens: dict[int, zenoh.LivelinessToken] = {}
+        self.tokens: dict[tuple[int, int], zenoh.LivelinessToken] = {}  # (first, last) robot -> its claim
         self.rids: list[str] = []
         self.keys: dict[str, int] = {}
         self.grow(robots)
@@ -63,20 +64,18 @@ class Bus:
             self.publishers[robot] = bus.publisher(self.session, keys.command(self.run, self.rids[robot]))
         self.resubscribe()
 
-    def announce(self, robots: list[int]) -> None:
+    def announce(self) -> None:
         """The claim tokens, last: the world may count a robot once its token is seen, and a tick
         with newcomers publishes its readings once they are claimed (world.node's await_claims),
         so every subscriber, the moved bell's too, must be up before."""
-        for robot in robots:
-            self.tokens[robot] = self.session.liveliness().declare_token(
-                keys.claim(self.run, self.rids[robot], self.agent, self.adopt)
-            )
+        self.retoken()
 
     def release(self, robots: list[int]) -> None:
         for robot in robots:
-            for entity in (self.tokens.pop(robot, None), self.publishers.pop(robot, None)):
-                if entity is not None:
-                    entity.undeclare()
+            publisher = self.publishers.pop(robot, None)
+            if publisher is not None:
+                publisher.undeclare()
+        self.retoken()
         used = {keys.group(self.rids[r]) for r in self.publishers}
         for name in [g for g in self.groups if g not in used]:
             self.declared.pop(name, None)
@@ -84,6 +83,17 @@ class Bus:
                 self.groups.pop(name).undeclare()
             except zenoh.ZError:  # the bell's, undeclared with it already
                 pass
+
+    def retoken(self) -> None:
+        """One claim token per run of the robots steered here in a key group: the new runs'
+        tokens first, then the old ones undeclared, so that a robot kept is never unclaimed."""
+        wanted = claims.runs(self.publishers)
+        for first, last in wanted:
+            if (first, last) not in self.tokens:
+                key = keys.claim(self.run, self.rids[first], self.agent, self.adopt, self.rids[last])
+                self.tokens[(first, last)] = self.session.liveliness().declare_token(key)
+        for run in [run for run in self.tokens if run not in set(wanted)]:
+            self.tokens.pop(run).undeclare()
 
     def resubscribe(self) -> None:
         """A readings subscriber on every key group with a robot steered here, and the group's
@@ -164,7 +174,7 @@ class Agent:
         if lost or gained:
             self.ring()  # (before the tokens: a bell moved in flight would lose a group's readings)
         if gained:
-            self.bus.announce(gained)
+            self.bus.announce()
         self.yielded = {r for r in self.roster.mine if self.roster.owner(r) != self.roster.agent}
 
     def regroup(self, samples) -> None:
