@@ -140,12 +140,23 @@ class Controller:
         return len(self.last)
 
     def handle(self, items: list[tuple[str, bytes]]) -> list[Result]:
-        """Each (robot id, reading payload) in order: its command's payload, or the WireError
-        that rejects the reading (a robot not steered here, a malformed reading, a tick other than
-        the one after the robot's last: the world publishes every tick's reading, in order, so any
-        other is stale, repeated or forged, and answering a far one would mute the robot until
-        then)."""
-        results: list[Result | None] = [None] * len(items)
+        """Each (robot id, reading payload) in order: its own `command`'s payload, or the WireError
+        that rejects the reading (as `answer` judges it)."""
+        errors, places, ticks, steps = self.answer(items)
+        results: list[Result | None] = list(errors)
+        if places:
+            for k, payload in zip(places, encode_commands(ticks, steps, self.agent)):
+                results[k] = payload
+        return results  # type: ignore[return-value]
+
+    def answer(self, items: list[tuple[str, bytes]]) -> tuple[list[WireError | None], list[int], list[int], np.ndarray]:
+        """Steer each (robot id, reading payload) in order: per item the WireError that rejects
+        its reading (None: answered), and for the answered items their positions in `items`,
+        ticks and steps (rows). A reading is rejected for a robot not steered here, a malformed
+        reading, a tick other than the one after the robot's last: the world publishes every
+        tick's reading, in order, so any other is stale, repeated or forged, and answering a far
+        one would mute the robot until then."""
+        results: list[WireError | None] = [None] * len(items)
         places, payloads = [], []
         for k, (rid, payload) in enumerate(items):
             if rid in self.last:
@@ -169,10 +180,9 @@ class Controller:
                 keep[b] = False
             else:
                 self.last[rid] = tick
-        if keep.any():
-            readings = decoded.readings if keep.all() else decoded.readings.select(keep)
-            chosen = [(places[j], tick) for (j, tick), k in zip(zip(decoded.index, decoded.ticks), keep) if k]
-            payloads = encode_commands([tick for _, tick in chosen], self.steer(self.params, readings), self.agent)
-            for (k, _), payload in zip(chosen, payloads):
-                results[k] = payload
-        return results  # type: ignore[return-value]
+        if not keep.any():
+            return results, [], [], np.zeros((0, self.dim))
+        readings = decoded.readings if keep.all() else decoded.readings.select(keep)
+        chosen = [(places[j], tick) for (j, tick), k in zip(zip(decoded.index, decoded.ticks), keep) if k]
+        steps = self.steer(self.params, readings)
+        return results, [k for k, _ in chosen], [tick for _, tick in chosen], steps

@@ -1,14 +1,16 @@
 """The agent process: claims robots with liveliness tokens (`agents.membership` decides which),
-subscribes to the readings of each key group it steers robots in, and publishes each robot's
-command. Each pass hands every reading that came to the Controller in one batch and publishes what
-it answers. It joins a run at any tick, adopts robots no one steers (`adopt`), and releases its
-robots when it leaves (its tokens vanish with its session)."""
+subscribes to the readings of each key group it steers robots in, and publishes its robots'
+commands, one `commands` message a tick on its own key. Each pass hands every reading that came to
+the Controller in one batch and publishes what it answers. It joins a run at any tick, adopts
+robots no one steers (`adopt`), and releases its robots when it leaves (its tokens vanish with its
+session)."""
 
 from __future__ import annotations
 
 import logging
 import time
 
+import numpy as np
 import zenoh
 
 from tether import bus, laws
@@ -18,7 +20,7 @@ from tether.errors import LawError, RunError, WireError
 from tether.params import Params
 from tether.profile import Stages
 from tether.warm import warm
-from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, keys
+from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, encode_batch, keys
 
 log = logging.getLogger("tether.agent")
 FULL_SCAN = 5e-3
@@ -31,8 +33,8 @@ MEMBERSHIP_EVERY = 0.25  # seconds between looks at who steers what
 
 
 class Bus:
-    """This agent's ends of the run: a readings subscriber per key group it steers robots in, and
-    per robot a command publisher and a claim token."""
+    """This agent's ends of the run: a readings subscriber per key group it steers robots in, its
+    commands publisher, and per robot a claim token."""
 
     def __init__(
         self, session: zenoh.Session, run: str, robots: int, agent: str, naming: int | None = None, adopt: bool = False
@@ -43,7 +45,8 @@ class Bus:
         self.naming = robots if naming is None else naming
         self.groups: dict[str, object] = {}
         self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
-        self.publishers: dict[int, zenoh.Publisher] = {}
+        self.steered: set[int] = set()
+        self.commands = bus.publisher(session, keys.agent_commands(run, agent))
         self.tokens: dict[int, object] = {}
         self.rids: list[str] = []
         self.keys: dict[str, int] = {}
@@ -58,8 +61,7 @@ class Bus:
         self.robots = max(self.robots, robots)
 
     def claim(self, robots: list[int]) -> None:
-        for robot in robots:
-            self.publishers[robot] = bus.publisher(self.session, keys.command(self.run, self.rids[robot]))
+        self.steered.update(robots)
         self.resubscribe()
         for robot in robots:  # tokens last: the world may count the robot once its token is seen
             self.tokens[robot] = self.session.liveliness().declare_token(
@@ -68,10 +70,11 @@ class Bus:
 
     def release(self, robots: list[int]) -> None:
         for robot in robots:
-            for entity in (self.tokens.pop(robot, None), self.publishers.pop(robot, None)):
-                if entity is not None:
-                    entity.undeclare()
-        used = {keys.group(self.rids[r]) for r in self.publishers}
+            self.steered.discard(robot)
+            token = self.tokens.pop(robot, None)
+            if token is not None:
+                token.undeclare()
+        used = {keys.group(self.rids[r]) for r in self.steered}
         for name in [g for g in self.groups if g not in used]:
             self.declared.pop(name, None)
             try:
@@ -82,14 +85,14 @@ class Bus:
     def resubscribe(self) -> None:
         """A readings subscriber on every key group with a robot steered here, and the group's
         reading keys declared, so that zenoh resolves each one's route once, not per message."""
-        for name in sorted({keys.group(self.rids[r]) for r in self.publishers} - set(self.groups)):
+        for name in sorted({keys.group(self.rids[r]) for r in self.steered} - set(self.groups)):
             if name not in self.declared:
                 members = [keys.reading(self.run, rid) for rid in self.rids if keys.group(rid) == name]
                 self.declared[name] = bus.declare_keys(self.session, members)
             self.groups[name] = bus.subscriber(self.session, keys.group_readings(self.run, name), 4 * keys.GROUP)
 
     def highest(self) -> int | None:
-        return max(self.publishers, default=None)
+        return max(self.steered, default=None)
 
 
 def claimed(roster: Roster, watch, seconds: float = CLAIMS_SETTLE) -> None:
@@ -223,7 +226,7 @@ class Agent:
             robot = self.bus.keys.get(key)
             if robot is None:
                 self.rejections.add(WireError(Rejection.UNKNOWN_ROBOT, "no robot of this run", key))
-            elif robot in self.bus.publishers:
+            elif robot in self.bus.steered:
                 items.append((self.bus.rids[robot], sample.payload.to_bytes()))
                 where.append((robot, key))
             # (any other robot of a group steered here belongs to another agent)
@@ -233,14 +236,17 @@ class Agent:
             self.stages.begin()  # the run's own cost starts with its first reading
         self.readings += len(items)
         with self.stages.stage("steering"):
-            results = self.controller.handle(items)
+            errors, places, ticks, steps = self.controller.answer(items)
         with self.stages.stage("publishing"):
-            for (robot, key), result in zip(where, results):
-                if isinstance(result, WireError):
-                    self.rejections.add(WireError(result.reason, result.detail, key))
-                elif robot not in self.yielded:
-                    self.bus.publishers[robot].put(result)
-                    self.commands += 1
+            for (_, key), error in zip(where, errors):
+                if error is not None:
+                    self.rejections.add(WireError(error.reason, error.detail, key))
+            answered = [(ticks[j], where[k][0], j) for j, k in enumerate(places) if where[k][0] not in self.yielded]
+            for tick in sorted({tick for tick, _, _ in answered}):  # (one tick, but for an agent that fell behind)
+                rows = [(robot, j) for t, robot, j in answered if t == tick]
+                robots = np.array([robot for robot, _ in rows], dtype=np.int64)
+                self.bus.commands.put(encode_batch(tick, robots, steps[[j for _, j in rows]], self.roster.agent))
+            self.commands += len(answered)
 
     def stats(self) -> AgentStats:
         mine = [self.bus.rids[r] for r in sorted(self.roster.mine)]

@@ -166,34 +166,41 @@ def drain(handler, limit: int = 1 << 30) -> list:
 
 
 class Pump:
-    """A thread that waits on one FIFO subscriber, blocked in its channel's `recv` (no polling), and moves
-    what arrives to the process's loop in bursts: `take(timeout)` returns the samples so far,
-    waiting up to `timeout` s for the first, so a loop with nothing to do sleeps in the kernel.
+    """Threads that wait on FIFO subscribers, each blocked in its channel's `recv` (no polling), and move
+    what arrives to the process's loop in bursts: `take(timeout)` returns the samples so far (of
+    every subscriber, in the order they came), waiting up to `timeout` s for the first, so a loop
+    with nothing to do sleeps in the kernel.
     At most `capacity` samples wait here; beyond that the pump stops draining the subscriber,
     whose FIFO then fills and holds the publishers back (BLOCK congestion control), as before.
     `close()` it before its session closes: a thread still blocked in zenoh when the interpreter
     exits is torn down inside native code, which aborts the process."""
 
-    def __init__(self, subscriber, capacity: int = FIFO_CAPACITY, name: str = "tether-pump"):
+    def __init__(self, subscriber, *others, capacity: int = FIFO_CAPACITY, name: str = "tether-pump"):
         # the pump blocks on the subscriber's channel, not on the subscriber itself, which stays
         # free to be undeclared from the loop (the channel then ends, and so does the pump)
-        self.subscriber, self.channel, self.capacity = subscriber, subscriber.handler, capacity
+        self.subscribers, self.capacity = [subscriber, *others], capacity
+        self.subscriber = subscriber
         self.items: deque = deque()
         self.ready = threading.Condition()
         self.closed = False
-        self.thread = threading.Thread(target=self._run, name=name, daemon=True)
-        self.thread.start()
+        self.running = len(self.subscribers)
+        self.threads = [
+            threading.Thread(target=self._run, args=(sub.handler,), name=name, daemon=True) for sub in self.subscribers
+        ]
+        for thread in self.threads:
+            thread.start()
 
-    def _run(self) -> None:
+    def _run(self, channel) -> None:
         while True:
             try:
-                burst = [self.channel.recv()]
+                burst = [channel.recv()]
             except Exception:  # the subscriber or its session closed
                 with self.ready:
-                    self.closed = True
+                    self.running -= 1
+                    self.closed = self.closed or not self.running
                     self.ready.notify_all()
                 return
-            burst += drain(self.channel, self.capacity)
+            burst += drain(channel, self.capacity)
             with self.ready:
                 while len(self.items) >= self.capacity and not self.closed:
                     self.ready.wait(0.1)
@@ -201,15 +208,17 @@ class Pump:
                 self.ready.notify_all()
 
     def close(self, timeout: float = 5.0) -> None:
-        """Undeclare the subscriber, which ends the channel and so the thread; wait for it."""
+        """Undeclare the subscribers, which ends the channels and so the threads; wait for them."""
         with self.ready:
             self.closed = True
             self.ready.notify_all()
-        try:
-            self.subscriber.undeclare()
-        except Exception:  # already undeclared, or its session is gone
-            pass
-        self.thread.join(timeout)
+        for sub in self.subscribers:
+            try:
+                sub.undeclare()
+            except Exception:  # already undeclared, or its session is gone
+                pass
+        for thread in self.threads:
+            thread.join(timeout)
 
     def take(self, timeout: float = 0.0, limit: int = 1 << 30) -> list:
         with self.ready:

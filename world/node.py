@@ -109,7 +109,11 @@ class World:
         self.readings = [bus.publisher(session, keys.reading(run, rid)) for rid in self.rids]
         self.state_pub = bus.publisher(session, keys.state(run))
         self.status_pub = bus.publisher(session, keys.status(run))
-        self.commands = bus.Pump(bus.subscriber(session, keys.commands(run)), name="tether-commands")
+        self.commands = bus.Pump(  # the agents' commands of a tick, and any robot's own (an external controller's)
+            bus.subscriber(session, keys.agents_commands(run)),
+            bus.subscriber(session, keys.commands(run)),
+            name="tether-commands",
+        )
         self.liveliness = session.liveliness().declare_subscriber(
             keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True
         )
@@ -266,7 +270,7 @@ class World:
             if samples:  # the claims first: a new claimant's first commands may come with its token
                 for sample in bus.drain(self.liveliness):
                     self.claim(sample, collector)
-            for exc in collector.offer([(str(s.key_expr), s.payload.to_bytes()) for s in samples]):
+            for exc in collector.judge([(str(s.key_expr), s.payload.to_bytes()) for s in samples]):
                 self.rejections.add(exc)
             if not samples:
                 self.service(collector)

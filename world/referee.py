@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from tether.errors import WireError
-from tether.wire import Rejection, claims, decode_commands, keys
+from tether.wire import Rejection, claims, decode_batch, decode_commands, keys
 
 
 class Claims:
@@ -46,6 +46,9 @@ class Claims:
         return len(self.owners)
 
 
+BATCH = f"/{keys.COMMANDS}"
+
+
 class Collector:
     """The commands of one tick: the step of every robot whose claimant answered it, zero for the rest."""
 
@@ -70,6 +73,23 @@ class Collector:
         if present is not None:
             self.expected -= set(np.flatnonzero(~present).tolist())
             self.answered[~present] = True  # never held: it is not in the group
+
+    def judge(self, samples: list[tuple[str, bytes]]) -> list[WireError]:
+        """Judge the commands that came, in order: an agent's `commands` message (its key ends
+        in `/commands`) by `offer_batch`, each run of robots' own `command`s by `offer`."""
+        out: list[WireError] = []
+        run: list[tuple[str, bytes]] = []
+        for key, payload in samples:
+            if key.endswith(BATCH):
+                if run:
+                    out += self.offer(run)
+                    run = []
+                out += self.offer_batch(key, payload)
+            else:
+                run.append((key, payload))
+        if run:
+            out += self.offer(run)
+        return out
 
     def offer(self, samples: list[tuple[str, bytes]]) -> list[WireError]:
         """Judge each (key, payload) in order and keep the accepted steps; the rejections, in order."""
@@ -97,6 +117,36 @@ class Collector:
         if taken:  # a robot's step is taken once a tick at most, so the order of these writes is moot
             self.steps[robots] = decoded.steps[taken]
         return [v for v in verdicts if v is not None]
+
+    def offer_batch(self, key: str, payload: bytes) -> list[WireError]:
+        """Judge an agent's `commands` message (one a tick, every robot it answers): each row as
+        `offer` judges a robot's own command, by the same rules; the rejections, one per row
+        rejected (or one for a message that is none, or whose agent is not its key's)."""
+        parsed = keys.parse(key)
+        if parsed is None or parsed.kind != keys.COMMANDS or parsed.run != self.run:
+            return [WireError(Rejection.UNKNOWN_KEY, "not an agent's commands key", key)]
+        try:
+            batch = decode_batch(payload, self.dim)
+        except WireError as exc:
+            return [WireError(exc.reason, exc.detail, key)]
+        if batch.agent != parsed.name:
+            return [WireError(Rejection.SCHEMA, f"agent {batch.agent[:64]!r} on agent {parsed.name!r}'s key", key)]
+        out, robots, taken = [], [], []
+        for m, robot in enumerate(batch.robots.tolist()):
+            try:
+                if m in batch.errors:
+                    raise batch.errors[m]
+                if not 0 <= robot < self.claims.robots:
+                    raise WireError(Rejection.UNKNOWN_ROBOT, "no robot of this run")
+                self._judge(robot, key, batch.tick, batch.agent)
+            except WireError as exc:
+                out.append(WireError(exc.reason, f"robot {robot}: {exc.detail}", key))
+                continue
+            robots.append(robot)
+            taken.append(m)
+        if taken:
+            self.steps[robots] = batch.steps[taken]
+        return out
 
     def _robot(self, key: str) -> int:
         robot = self.routes.get(key)

@@ -35,6 +35,7 @@ from tether.wire import (
     Status,
     TargetChange,
     claims,
+    decode_batch,
     decode_commands,
     decode_readings,
     keys,
@@ -136,18 +137,49 @@ class Monitor:
             for j, exc in decoded.errors.items():
                 out += self.reject(WireError(exc.reason, exc.detail, samples[mine[j]][0]))
             robots = [routes[samples[mine[j]][0]][1] for j in decoded.index]
-            verdicts = self._verdicts(kind, robots, decoded)
-            if verdicts:
-                for b, exc in sorted(verdicts.items()):
-                    out += self.reject(WireError(exc.reason, exc.detail, samples[mine[decoded.index[b]]][0]))
-                keep = np.ones(len(robots), dtype=bool)
-                keep[list(verdicts)] = False
-                decoded, robots = self._keep(decoded, keep), [robot for robot, k in zip(robots, keep) if k]
-            if kind == keys.READING:
-                self.audit.take_readings(robots, decoded)  # type: ignore[arg-type]
+            out += self._judged(kind, robots, decoded, [samples[mine[j]][0] for j in decoded.index])
+        return out
+
+    def _judged(
+        self, kind: str, robots: list[int], decoded: ReadingsIn | CommandsIn, where: list[str]
+    ) -> list[r.Entry]:
+        """The decoded messages of `robots` (on keys `where`), judged by the world's rules
+        (`_verdicts`), into the audit; the rejections' entries, and the ticks the audit settles."""
+        out: list[r.Entry] = []
+        verdicts = self._verdicts(kind, robots, decoded)
+        if verdicts:
+            for b, exc in sorted(verdicts.items()):
+                out += self.reject(WireError(exc.reason, exc.detail, where[b]))
+            keep = np.ones(len(robots), dtype=bool)
+            keep[list(verdicts)] = False
+            decoded, robots = self._keep(decoded, keep), [robot for robot, k in zip(robots, keep) if k]
+        if kind == keys.READING:
+            self.audit.take_readings(robots, decoded)  # type: ignore[arg-type]
+        else:
+            self.audit.take_commands(robots, decoded)  # type: ignore[arg-type]
+            out += self._settled(self.audit.settle())  # a tick whose last command came
+        return out
+
+    def on_batch(self, key: str, agent: str, payload: bytes) -> list[r.Entry]:
+        """An agent's `commands` of a tick: each row judged as a robot's own command is (one
+        rejection per row rejected; one for a message that is none, or not its key's agent's)."""
+        batch = decode_batch(payload, self.info.dim)
+        if batch.agent != agent:
+            raise WireError(Rejection.SCHEMA, f"agent {batch.agent[:64]!r} on agent {agent!r}'s key")
+        out: list[r.Entry] = []
+        rows = []
+        for m, robot in enumerate(batch.robots.tolist()):
+            if m in batch.errors:
+                out += self.reject(WireError(batch.errors[m].reason, f"robot {robot}: {batch.errors[m].detail}", key))
+            elif not 0 <= robot < len(self.rids):
+                out += self.reject(WireError(Rejection.UNKNOWN_ROBOT, f"robot {robot}: no robot of this run", key))
             else:
-                self.audit.take_commands(robots, decoded)  # type: ignore[arg-type]
-                out += self._settled(self.audit.settle())  # a tick whose last command came
+                rows.append(m)
+        if rows:
+            decoded = CommandsIn(
+                list(range(len(rows))), [batch.tick] * len(rows), batch.steps[rows], [batch.agent] * len(rows), {}
+            )
+            out += self._judged(keys.COMMAND, batch.robots[rows].tolist(), decoded, [key] * len(rows))
         return out
 
     def _verdicts(self, kind: str, robots: list[int], decoded: ReadingsIn | CommandsIn) -> dict[int, WireError]:
@@ -194,6 +226,8 @@ class Monitor:
                 raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid[:32]!r} in this run")
             if parsed.kind in (keys.INFO, keys.CLAIM, keys.MONITOR, "world"):  # queried, or liveliness tokens
                 raise WireError(Rejection.UNKNOWN_KEY, f"nothing is put on a {parsed.kind} key")
+            if parsed.kind == keys.COMMANDS:
+                return self.on_batch(key, parsed.name, payload)
             if parsed.kind == keys.STATE:
                 return self.on_state(State.decode(payload))
             if parsed.kind == keys.STATUS:

@@ -1,5 +1,6 @@
 """The monitor's handler on real wire traffic (no zenoh): what it audits, checks and records."""
 
+import numpy as np
 import pytest
 from traffic import info_of, traffic
 
@@ -7,7 +8,7 @@ from tether.connectivity import lambda2_every
 from tether.monitor.live.handler import Monitor, Recording
 from tether.monitor.log import records as r
 from tether.scenario import resolve
-from tether.wire import State, keys
+from tether.wire import State, encode_batch, keys
 
 TICKS = 30
 
@@ -121,6 +122,29 @@ def test_bursts_and_message_order_change_nothing(strict):
         )
     assert all(result == results[0] for result in results[1:])
     assert results[0][1] > 0 and results[0][3] == {"undecodable": 1, "unknown-key": 1}
+
+
+def test_an_agents_commands_of_a_tick_are_audited_as_each_robots_own(strict):
+    """One `commands` message a tick from the agent: the same records and audit as one command
+    per robot; a bad row is rejected alone, a message on another agent's key whole."""
+    results = []
+    for batched in (False, True):
+        monitor = Monitor(info_of(strict, TICKS), clock=lambda: 7)
+        entries = feed(monitor, traffic(strict, TICKS, scale={5: 4.0}, silent=frozenset({3}), batched=batched))
+        summary = monitor.summary("x")
+        commands = [(t.tick, t.answered.tolist(), t.steps.tolist()) for t in of(entries, r.TickCommands)]
+        results.append((commands, summary["violations"], summary["audited"], summary["unaudited"]))
+    assert results[0] == results[1] and results[1][1] > 0 and results[1][3] == TICKS
+    messages = list(traffic(strict, TICKS, batched=True))
+    at = next(k for k, (key, _) in enumerate(messages) if key.endswith("/commands"))
+    key, payload = messages[at]
+    bad = encode_batch(0, np.array([0, 999]), np.array([[np.nan, 0.0], [0.0, 0.0]]), "a1")
+    messages[at:at] = [(key, bad), (keys.agent_commands("unit", "a2"), payload), (key, b"\x00")]
+    monitor = Monitor(info_of(strict, TICKS))
+    feed(monitor, messages)
+    summary = monitor.summary("x")
+    assert summary["rejected_by_reason"] == {"non-finite": 1, "unknown-robot": 1, "schema": 1, "undecodable": 1}
+    assert summary["audited"] == strict.robots * TICKS and summary["violations"] == 0
 
 
 def test_a_late_monitor_says_from_which_tick_it_recorded(strict):

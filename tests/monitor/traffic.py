@@ -5,7 +5,7 @@ import numpy as np
 
 from tether import law
 from tether.model import initial, observation, setup, transition
-from tether.wire import AgentStats, RunInfo, State, Status, encode_command, encode_readings, keys
+from tether.wire import AgentStats, RunInfo, State, Status, encode_batch, encode_command, encode_readings, keys
 
 RUN = "unit"
 
@@ -24,10 +24,12 @@ def traffic(
     agent: str = "a1",
     silent: frozenset = frozenset(),
     interleave: bool = True,
+    batched: bool = False,
 ):
     """(key, payload) of a whole run: per tick the state, every reading and every command (each
     robot's command right after its reading if `interleave`, else after all the readings). Robots
-    in `scale` command their step times that factor; robots in `silent` send no command (held)."""
+    in `scale` command their step times that factor; robots in `silent` send no command (held).
+    `batched`: the commands of a tick in one agent's `commands` message, after the readings."""
     world = setup(scenario)
     state = initial(scenario, world)
     n = scenario.robots
@@ -50,11 +52,15 @@ def traffic(
             for robot in range(n)
             if robot not in silent
         }
-        for robot in range(n):
+        if batched:
+            yield from ((keys.reading(run, rids[robot]), payloads[robot]) for robot in range(n))
+            robots = np.array(sorted(commands), dtype=np.int64)
+            yield keys.agent_commands(run, agent), encode_batch(state.tick, robots, steps[robots], agent)
+        for robot in range(n if not batched else 0):
             yield keys.reading(run, rids[robot]), payloads[robot]
             if interleave and robot in commands:
                 yield commands[robot]
-        if not interleave:
+        if not interleave and not batched:
             yield from commands.values()
         held = np.array(sorted(silent), dtype=np.int64)
         held_steps += len(held)

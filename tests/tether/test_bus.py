@@ -41,6 +41,18 @@ def test_a_pump_hands_over_every_sample_in_order(session, pumped):
     assert got == list(range(500))
 
 
+def test_a_pump_of_two_subscribers_hands_over_both(session, pumped):
+    pump = pumped(bus.subscriber(session, "test/pump/one"), bus.subscriber(session, "test/pump/two"))
+    one, two = bus.publisher(session, "test/pump/one"), bus.publisher(session, "test/pump/two")
+    for i in range(100):
+        (one if i % 2 else two).put(str(i).encode())
+    got, until = [], time.monotonic() + 10
+    while len(got) < 100 and time.monotonic() < until:
+        got += [int(s.payload.to_bytes()) for s in pump.take(timeout=0.1)]
+    assert sorted(got) == list(range(100))
+    assert [g for g in got if g % 2] == list(range(1, 100, 2))  # each subscriber's in order
+
+
 def test_take_waits_for_the_first_sample_and_no_longer(session, pumped):
     pump = pumped(bus.subscriber(session, "test/pump/wait"))
     started = time.monotonic()
@@ -70,7 +82,7 @@ def test_closing_a_pump_ends_its_thread(session):
     pump = bus.Pump(bus.subscriber(session, "test/pump/closing"))
     started = time.monotonic()
     pump.close()
-    assert not pump.thread.is_alive() and pump.closed and time.monotonic() - started < 4.0
+    assert not any(t.is_alive() for t in pump.threads) and pump.closed and time.monotonic() - started < 4.0
     assert pump.take(timeout=0.5) == []
 
 

@@ -85,6 +85,7 @@ def test_keys_separate_roles_and_parse_back():
     assert keys.parse(keys.claim(run, rid, "a1")) == keys.Key(run, keys.CLAIM, rid, 7, "a1")
     assert keys.parse(keys.state(run)) == keys.Key(run, keys.STATE)
     assert keys.parse(keys.agent_stats(run, "a1")) == keys.Key(run, keys.STATS, name="a1")
+    assert keys.parse(keys.agent_commands(run, "a1")) == keys.Key(run, keys.COMMANDS, name="a1")
     assert keys.parse(keys.monitor(run, "m1")) == keys.Key(run, keys.MONITOR, name="m1")
     assert keys.parse(keys.target(run, "m1")) == keys.Key(run, keys.TARGET, name="m1")
     assert keys.parse(keys.adopter(run, "a1")) == keys.Key(run, keys.ADOPTER, name="a1")

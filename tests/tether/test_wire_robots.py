@@ -7,10 +7,19 @@ import msgpack
 import numpy as np
 import pytest
 
+from tether.errors import WireError
 from tether.model import initial, observation, setup
 from tether.readings import Readings
 from tether.scenario import resolve
-from tether.wire import Rejection, decode_commands, decode_readings, encode_command, encode_readings
+from tether.wire import (
+    Rejection,
+    decode_batch,
+    decode_commands,
+    decode_readings,
+    encode_batch,
+    encode_command,
+    encode_readings,
+)
 
 
 def f8(*values) -> bytes:
@@ -141,3 +150,33 @@ def test_readings_refuse_values_the_wire_rejects():
         Readings.one([1.0, math.nan], [[0.0], [1.0]])
     with pytest.raises(ValueError, match="negative"):
         Readings.one([-1.0], [[0.0]])
+
+
+def test_an_agents_commands_round_trip_and_reject_a_bad_row_alone():
+    steps = np.array([[0.1, -0.2], [np.inf, 0.0], [0.0, 0.3]])
+    batch = decode_batch(encode_batch(7, np.array([4, 0, 2]), steps, "a1"), 2)
+    assert (batch.tick, batch.agent, batch.robots.tolist()) == (7, "a1", [4, 0, 2])
+    assert batch.robots.dtype == np.int64 and batch.steps.tolist()[::2] == [[0.1, -0.2], [0.0, 0.3]]
+    assert {m: e.reason for m, e in batch.errors.items()} == {1: Rejection.NON_FINITE}
+    empty = decode_batch(encode_batch(0, np.zeros(0, dtype=np.int64), np.zeros((0, 3)), "a1"), 3)
+    assert empty.steps.shape == (0, 3) and not empty.errors
+
+
+@pytest.mark.parametrize(
+    "change, reason",
+    [
+        ({"v": 2}, Rejection.VERSION),
+        ({"kind": "command"}, Rejection.SCHEMA),
+        ({"dim": 3}, Rejection.SCHEMA),
+        ({"tick": -1}, Rejection.SCHEMA),
+        ({"agent": 5}, Rejection.SCHEMA),
+        ({"robots": b"\x00" * 12}, Rejection.SCHEMA),
+        ({"robots": b"\x00" * 16}, Rejection.SCHEMA),  # two robots, one step
+        ({"steps": "none"}, Rejection.SCHEMA),
+    ],
+)
+def test_an_agents_commands_that_are_no_such_message_are_refused_whole(change, reason):
+    data = msgpack.unpackb(encode_batch(0, np.array([1]), np.zeros((1, 2)), "a1"))
+    with pytest.raises(WireError) as caught:
+        decode_batch(msgpack.packb({**data, **change}, use_bin_type=True), 2)
+    assert caught.value.reason == reason

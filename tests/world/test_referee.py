@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tether.wire import Rejection, encode_command, keys
+from tether.wire import Rejection, encode_batch, encode_command, keys
 from tether.world.referee import Claims, Collector
 
 RUN = "t"
@@ -132,3 +132,57 @@ def test_a_batch_is_judged_as_each_command_alone():
     assert [(e.reason, e.detail, e.key) for e in batch.offer(samples)] == expected
     np.testing.assert_array_equal(batch.steps, alone.steps)
     assert batch.held().tolist() == alone.held().tolist() == [1]
+
+
+def batch(robots, tick=0, agent="a1", steps=None, key_agent=None):
+    """An agent's `commands` message of `tick` steering `robots` (rows of 0.1, 0.2 unless `steps`)."""
+    rows = np.tile([0.1, 0.2], (len(robots), 1)) if steps is None else np.asarray(steps, dtype=float)
+    key = keys.agent_commands(RUN, key_agent or agent)
+    return key, encode_batch(tick, np.asarray(robots, dtype=np.int64), rows, agent)
+
+
+def test_an_agents_commands_are_judged_row_by_row_by_the_same_rules():
+    col = Collector(RUN, 0, 2, claims())
+    assert [e.reason for e in col.offer_batch(*batch([0, 1]))] == []
+    assert not col.complete and col.held().tolist() == [2]
+    errors = col.offer_batch(*batch([2, 0], agent="a1"))  # robot 2 is a2's, robot 0 answered already
+    assert [e.reason for e in errors] == [Rejection.NOT_CLAIMANT, Rejection.WRONG_TICK]
+    assert all(e.key == keys.agent_commands(RUN, "a1") for e in errors)
+    assert [e.reason for e in col.offer_batch(*batch([2], agent="a2"))] == [] and col.complete
+    np.testing.assert_array_equal(col.steps, [[0.1, 0.2]] * 3)
+
+
+def test_an_agents_commands_reject_each_bad_row_alone():
+    col = Collector(RUN, 0, 2, claims())
+    steps = [[np.nan, 0.0], [0.3, 0.4], [0.0, 0.0]]
+    assert [e.reason for e in col.offer_batch(*batch([0, 1, 7], steps=steps))] == [
+        Rejection.NON_FINITE,
+        Rejection.UNKNOWN_ROBOT,
+    ]
+    assert col.held().tolist() == [0, 2]
+    np.testing.assert_array_equal(col.steps[1], [0.3, 0.4])
+    assert [e.reason for e in col.offer_batch(*batch([0], tick=1))] == [Rejection.WRONG_TICK]
+
+
+def test_an_agents_commands_that_are_no_such_message_are_rejected_whole():
+    col = Collector(RUN, 0, 2, claims())
+    key = keys.agent_commands(RUN, "a1")
+    good = batch([0])[1]
+    cases = [
+        (batch([0], key_agent="a2"), Rejection.SCHEMA),  # a1 names itself on a2's key
+        ((key, b"\x00\x01"), Rejection.UNDECODABLE),
+        ((key, encode_batch(0, np.array([0, 1]), np.zeros((1, 2)), "a1")), Rejection.SCHEMA),
+        ((key, encode_batch(0, np.array([0]), np.zeros((1, 3)), "a1")), Rejection.SCHEMA),
+        (("tether/other/agent/a1/commands", good), Rejection.UNKNOWN_KEY),
+    ]
+    for (k, payload), reason in cases:
+        assert [e.reason for e in col.offer_batch(k, payload)] == [reason], (k, reason)
+    assert col.held().tolist() == [0, 1, 2]
+
+
+def test_judge_takes_a_robots_own_commands_and_agents_in_the_order_they_came():
+    col = Collector(RUN, 0, 2, claims())
+    errors = col.judge([sample(0, step=(0.5, 0.5)), batch([0, 1]), sample(2, agent="a2")])
+    assert [e.reason for e in errors] == [Rejection.WRONG_TICK]  # robot 0's own came first
+    assert col.complete
+    np.testing.assert_array_equal(col.steps, [[0.5, 0.5], [0.1, 0.2], [0.1, 0.2]])

@@ -15,10 +15,13 @@ from tether.wire.messages import (
 )
 from tether.wire.rejections import Rejections
 from tether.wire.robots import (
+    Batch,
     CommandsIn,
     ReadingsIn,
+    decode_batch,
     decode_commands,
     decode_readings,
+    encode_batch,
     encode_command,
     encode_commands,
     encode_readings,
@@ -27,6 +30,7 @@ from tether.wire.robots import (
 __all__ = [
     "VERSION",
     "AgentStats",
+    "Batch",
     "CommandsIn",
     "GroupChange",
     "GroupRequest",
@@ -39,8 +43,10 @@ __all__ = [
     "Status",
     "Target",
     "TargetChange",
+    "decode_batch",
     "decode_commands",
     "decode_readings",
+    "encode_batch",
     "encode_command",
     "encode_commands",
     "encode_readings",

@@ -1,7 +1,9 @@
 """Every zenoh key expression of a run, built and parsed here alone.
 
 Keys are grouped by the role that writes them, so router ACL rules can separate roles: the world
-puts `robot/**/reading` and `world/**`, agents put `robot/**/command` and `agent/**` and declare
+puts `robot/**/reading` and `world/**`, agents put `agent/*/commands` (one message a tick with
+every step they answer; `robot/**/command`, one robot's, stays for external controllers) and
+`agent/**` and declare
 the `robot/**/claim/*` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
 live view, puts `monitor/*/target`; it puts the last tick it recorded on `monitor/*/recorded`;
 whoever asks a robot to join or leave puts `request/*/group`.
@@ -25,6 +27,7 @@ READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS = "reading", "command", "cla
 MONITOR, TARGET, RETARGET, ALIVE, ADOPTER = "monitor", "target", "retarget", "alive", "adopt"
 REQUEST, REGROUP = "request", "group"
 RECORDED = "recorded"
+COMMANDS = "commands"  # an agent's commands of one tick, every robot it answers in one message
 ADOPTED = ".adopt"  # the suffix of an adopted claim's agent chunk (an agent id has no '.')
 GROUP = 256
 """Robots per key group (measured in bench/micro.py's `declarations`)."""
@@ -93,6 +96,15 @@ def commands(run: str) -> str:
     return f"{ROOT}/{run}/robot/*/*/command"
 
 
+def agent_commands(run: str, agent: str) -> str:
+    """Agent `agent`'s commands: one message a tick carrying the step of every robot it answers."""
+    return f"{ROOT}/{run}/agent/{agent}/{COMMANDS}"
+
+
+def agents_commands(run: str) -> str:
+    return f"{ROOT}/{run}/agent/*/{COMMANDS}"
+
+
 def group_readings(run: str, name: str) -> str:
     """The readings of every robot of key group `name` (see `group`)."""
     return f"{ROOT}/{run}/robot/{name}/*/reading"
@@ -152,7 +164,7 @@ def everything(run: str) -> str:
 
 
 class Key(NamedTuple):
-    """A concrete key of a run: its `kind` (READING, COMMAND, CLAIM, STATE, STATUS, INFO, STATS,
+    """A concrete key of a run: its `kind` (READING, COMMAND, COMMANDS, CLAIM, STATE, STATUS, INFO, STATS,
     MONITOR, TARGET, RETARGET, ADOPTER, REQUEST, REGROUP, RECORDED, "world" for its liveliness token), the robot id and
     index of a robot key, the agent of a claim, stats or agent key, the monitor's name of a
     monitor key; `adopted` for an adopter's claim."""
@@ -189,6 +201,8 @@ def parse(key: str) -> Key | None:
         return Key(run, "world")
     if group_ == "agent" and len(parts) == 5 and parts[4] == STATS:
         return Key(run, STATS, name=parts[3])
+    if group_ == "agent" and len(parts) == 5 and parts[4] == COMMANDS:
+        return Key(run, COMMANDS, name=parts[3])
     if group_ == "agent" and len(parts) == 5 and parts[4] == ADOPTER:
         return Key(run, ADOPTER, name=parts[3])
     if group_ == "world" and len(parts) == 4 and parts[3] == REGROUP:

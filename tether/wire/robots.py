@@ -237,3 +237,68 @@ def decode_commands(payloads: list[bytes], dim: int) -> CommandsIn:
     taken = (ticks != scan.SLOW) & finite
     index = np.flatnonzero(taken)
     return CommandsIn(index.tolist(), ticks[index].tolist(), steps[index], [agents[i] for i in index.tolist()], errors)
+
+
+COMMANDS = "commands"
+
+
+def encode_batch(tick: int, robots: np.ndarray, steps: np.ndarray, agent: str) -> bytes:
+    """An agent's `commands` of `tick`: robot `robots[m]` (its index in the run) takes the
+    body-frame step `steps[m]`. One message a tick for every robot the agent answers; the world
+    judges each row as it judges a robot's own `command`."""
+    if not 0 <= tick <= INT_MAX:
+        raise ValueError(f"tick {tick} out of [0, 2**63 - 1]")
+    raw = np.ascontiguousarray(steps, dtype="<f8")
+    return msgpack.packb(
+        {
+            "v": VERSION,
+            "kind": COMMANDS,
+            "tick": tick,
+            "dim": int(raw.shape[1]),
+            "agent": agent,
+            "robots": np.ascontiguousarray(robots, dtype="<i8").tobytes(),
+            "steps": raw.tobytes(),
+        },
+        use_bin_type=True,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Batch:
+    """A decoded `commands` message: row m steers robot `robots[m]` with `steps[m]`, unless
+    `errors` maps m to the WireError that rejects that row alone (a NaN or inf step)."""
+
+    tick: int
+    agent: str
+    robots: np.ndarray
+    steps: np.ndarray
+    errors: dict[int, WireError]
+
+
+MAX_ROWS = 1_000_000  # tether.wire.messages.MAX_ROBOTS: no run has more robots
+
+
+def decode_batch(payload: bytes, dim: int) -> Batch:
+    """Decode an agent's `commands` of a `dim`-D run; raises WireError for a message that is no
+    such message (its rows are then not read), and rejects a row whose step is not finite."""
+    data = unpack(payload, COMMANDS)
+    _dim(data, dim)
+    tick = _integer(data, "tick")
+    agent = data.get("agent")
+    if type(agent) is not str:
+        raise WireError(
+            Rejection.SCHEMA,
+            "missing field 'agent'" if agent is None else f"field 'agent' has type {type(agent).__name__}",
+        )
+    robots = data.get("robots")
+    if type(robots) is not bytes or len(robots) % 8:
+        raise WireError(Rejection.SCHEMA, "field 'robots' is not robot indices (int64 bytes)")
+    raw = _floats(data, "steps", dim)
+    if len(raw) // (8 * dim) != len(robots) // 8 or len(robots) // 8 > MAX_ROWS:
+        raise WireError(Rejection.SCHEMA, f"{len(raw) // (8 * dim)} steps for {len(robots) // 8} robots")
+    steps = np.frombuffer(raw, "<f8").reshape(-1, dim).astype(float)
+    finite = np.isfinite(steps).all(axis=1)
+    errors = {
+        int(m): WireError(Rejection.NON_FINITE, "field 'steps' holds NaN or inf") for m in np.flatnonzero(~finite)
+    }
+    return Batch(tick, agent, np.frombuffer(robots, "<i8").astype(np.int64), steps, errors)
