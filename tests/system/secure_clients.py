@@ -7,11 +7,13 @@
     python secure_clients.py forge ROLE RUN ENDPOINT CONFIGS FROM TO
         during a run, forge for every tick in [FROM, TO) under the credential of ROLE:
           agent:   the reading of robot r000 and the world's state, for the current tick;
-          monitor: the command of robot r000 for the current tick, in its claimant's name.
+          monitor: the command of robot r000 for the current tick, in its claimant's name, and an
+                   agent's `commands` of the current tick (on agent `probe`'s key, in its name).
         Each forgery is a well-formed message made from the legitimate one of the same key (or of
-        the tick before, for a command), with other numbers: it would be taken if it arrived.
+        the tick before, for a command: r000's row of its agent's `commands`), with other numbers:
+        it would be judged (taken, or rejected) if it arrived.
         Probes in sessions of their own watch what arrives: `monitor` (the monitor's credential,
-        the whole run), `world` (the world's credential, the commands, as the world subscribes),
+        the whole run), `world` (the world's credential, the commands, as the world subscribes to both keys),
         `agent` (an agent's credential, r000's readings). The forger also puts one message it is
         allowed to on run `ctl` (not the run's), and the monitor probe must see it: a control that
         its session is connected and routed. The probe holds a monitor token, so a world started
@@ -69,6 +71,17 @@ def shifted(raw: bytes, by: float) -> bytes:
     return (np.frombuffer(raw, "<f8") + by).astype("<f8").tobytes()
 
 
+def has_robot(data: dict) -> bool:
+    """Whether an agent's `commands` message steers robot 0 (ROBOT)."""
+    robots = data.get("robots")
+    return isinstance(robots, bytes) and 0 in np.frombuffer(robots, "<i8")
+
+
+def ours(key: str, payload: bytes) -> bool:
+    """Whether a message is a command of ROBOT: its own, or a row of an agent's `commands`."""
+    return key.endswith(f"/{ROBOT}/command") or (key.endswith("/commands") and has_robot(unpacked(payload)))
+
+
 class Probe:
     """A subscriber in a session of its own: every (key, payload) it takes in."""
 
@@ -92,11 +105,14 @@ def forge(role: str, run: str, endpoint: str, configs: str, first: str, last: st
     folder, ticks = Path(configs), range(int(first), int(last))
     reading, state, command = keys.reading(run, ROBOT), keys.state(run), keys.command(run, ROBOT)
     monitor = Probe(folder / "monitor.json5", endpoint, keys.everything("*"))
-    world = Probe(folder / "world.json5", endpoint, keys.commands(run))
+    batch = keys.agent_commands(run, "probe")
+    world = Probe(folder / "world.json5", endpoint, keys.commands(run), keys.agents_commands(run))
     agent = Probe(folder / "agent.json5", endpoint, reading)
     forger = session(folder / f"{role}.json5", endpoint)
     target = keys.target(run, "probe")
-    publishers = {key: bus.publisher(forger, key) for key in ((reading, state) if role == "agent" else (command,))}
+    publishers = {
+        key: bus.publisher(forger, key) for key in ((reading, state) if role == "agent" else (command, batch))
+    }
     publishers[target] = bus.publisher(forger, target)
     control = (keys.command(CTL, ROBOT), b"control") if role == "agent" else (keys.target(CTL, "probe"), b"control")
     time.sleep(0.5)  # the routes of the probes' subscribers reach the forger
@@ -109,7 +125,7 @@ def forge(role: str, run: str, endpoint: str, configs: str, first: str, last: st
         world.take(), agent.take()
         for key, payload in monitor.take():
             data = unpacked(payload)
-            if key == command:
+            if key.endswith("/commands") and has_robot(data):
                 last_command = data
             if key == keys.status(run) and data.get("phase") in ("done", "aborted"):
                 done = True
@@ -123,7 +139,10 @@ def forge(role: str, run: str, endpoint: str, configs: str, first: str, last: st
                 fakes.append((state, packed({**data, "positions": shifted(data["positions"], 1.0)})))
             if role == "monitor" and key == state and last_command is not None:
                 step = np.full(last_command["dim"], 1e-3, "<f8").tobytes()
-                fakes.append((command, packed({**last_command, "tick": data["tick"], "step": step})))
+                own = {k: last_command[k] for k in ("v", "dim", "agent")}
+                fakes.append((command, packed({**own, "kind": "command", "tick": data["tick"], "step": step})))
+                steps = shifted(last_command["steps"], 1e-3)
+                fakes.append((batch, packed({**last_command, "tick": data["tick"], "agent": "probe", "steps": steps})))
             if fakes and data["tick"] == ticks[0]:
                 forger.put(*control)
                 publishers[target].put(Target(np.zeros(3), SOURCE).encode())  # 3 numbers: refused in 2D
@@ -157,8 +176,8 @@ def forge(role: str, run: str, endpoint: str, configs: str, first: str, last: st
         "legit": {
             "monitor_states": sum(key == state for key, _ in monitor.seen),
             "monitor_readings": sum(key == reading for key, _ in monitor.seen),
-            "monitor_commands": sum(key == command for key, _ in monitor.seen),
-            "world_commands": sum(key == command for key, _ in world.seen),
+            "monitor_commands": sum(ours(key, payload) for key, payload in monitor.seen if (key, payload) not in fakes),
+            "world_commands": sum(ours(key, payload) for key, payload in world.seen if (key, payload) not in fakes),
             "agent_readings": sum(key == reading for key, _ in agent.seen),
         },
     }

@@ -276,15 +276,19 @@ def test_readings_and_states_forged_with_an_agent_credential_never_arrive(profil
 
 def test_a_command_forged_with_the_monitors_credential_never_arrives(profile, tmp_path):
     """The monitor's credential may not put commands. A well-formed command of r000 for the
-    current tick in its claimant's name, which the world would judge (take it, or reject it as a
-    second command) if it came, leaves the monitor's host and is dropped at the router: a
-    subscriber with the world's credential, on the commands as the world subscribes, takes in
-    every legitimate command of r000 and none of the forged ones; the world judged nothing but the
-    agents' commands (no rejection, no held step) and the trajectory is the library's."""
+    current tick in its claimant's name, and an agent's `commands` of the current tick, which the
+    world would judge (take, or reject) if they came, leave the monitor's host and are dropped at
+    the router: a subscriber with the world's credential, on the commands as the world subscribes,
+    takes in every legitimate command of r000 (a row of its agent's `commands`) and none of the
+    forged ones; the world judged nothing but the agents' commands (no rejection, no held step)
+    and the trajectory is the library's."""
     report, output = secure_run(profile, tmp_path, "forged-commands", "monitor")
     assert report["done"] and report["sent"] and report["control_seen"], report
-    assert report["forged"] == ["tether/forged-commands/robot/g0/r000/command"], report
-    assert report["forged_count"] == 10, report
+    assert report["forged"] == [
+        "tether/forged-commands/agent/probe/commands",
+        "tether/forged-commands/robot/g0/r000/command",
+    ], report
+    assert report["forged_count"] == 20, report
     assert report["arrived"] == {"monitor": [], "world": [], "agent": []}, report
     assert report["legit"]["world_commands"] == TICKS and report["legit"]["monitor_commands"] == TICKS, report
     # what the monitor's credential may put, a target, reaches the world, which judges it (refused:

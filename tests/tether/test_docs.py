@@ -106,6 +106,7 @@ def test_the_key_table_of_the_protocol_is_the_keys_the_wire_builds():
         keys.info(run),
         keys.world_alive(run),
         keys.agent_stats(run, agent),
+        keys.agent_commands(run, agent),
         keys.adopter(run, agent),
         keys.monitor(run, name),
         keys.target(run, name),
