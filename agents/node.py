@@ -24,10 +24,10 @@ from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, 
 
 log = logging.getLogger("tether.agent")
 FULL_SCAN = 5e-3
-"""The loop sleeps until a reading comes to the key group of its highest robot (a `bus.Pump`
-there): the world publishes a tick's readings in robot order, so by then the others are in too.
-While idle it looks at every group, the claims and the run's status every FULL_SCAN seconds."""
-LAST_WAIT = 2e-3  # seconds the bell waits for the highest robot's own reading once its group rings
+"""The loop sleeps until the reading of its highest robot comes (a `bus.Pump` on that robot's key
+group, told to wake the loop for that key alone): the world publishes a tick's readings in robot
+order, so by then the others are in too. While idle it looks at every group, the claims and the
+run's status every FULL_SCAN seconds."""
 CLAIMS_SETTLE = 1.0  # seconds to gather the claims that exist when an agent joins
 MEMBERSHIP_EVERY = 0.25  # seconds between looks at who steers what
 
@@ -204,18 +204,15 @@ class Agent:
             self.bell = bus.Pump(self.bus.groups[name], capacity=4 * keys.GROUP, name="tether-bell")
 
     def take(self) -> list:
-        """The readings that came: the bell's (waiting up to FULL_SCAN for the first, then up to
-        LAST_WAIT for the highest robot's own), then every other group's."""
+        """The readings that came: the bell's (sleeping until the highest robot's own comes, up
+        to FULL_SCAN), then every other group's."""
         came, self.pending = self.pending, []
         if self.bell is None:
             time.sleep(FULL_SCAN)
             return came
-        came += self.bell.take(timeout=FULL_SCAN)
-        if came:
-            last = keys.reading(self.info.run, self.bus.rids[self.bus.highest()])
-            until = time.monotonic() + LAST_WAIT
-            while all(str(s.key_expr) != last for s in came[-keys.GROUP :]) and time.monotonic() < until:
-                came += self.bell.take(timeout=LAST_WAIT / 4)
+        last = keys.reading(self.info.run, self.bus.rids[self.bus.highest()])
+        if all(str(s.key_expr) != last for s in came[-keys.GROUP :]):
+            came += self.bell.take(timeout=FULL_SCAN, until=last)
         others = [s for name, handler in self.bus.groups.items() if name != self.bell_group for s in bus.drain(handler)]
         return others + came
 

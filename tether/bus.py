@@ -183,6 +183,8 @@ class Pump:
         self.items: deque = deque()
         self.ready = threading.Condition()
         self.closed = False
+        self.awaited: str | None = None  # the key `take(until=...)` waits for
+        self.found = False  # whether a sample on `awaited` came in
         self.running = len(self.subscribers)
         self.threads = [
             threading.Thread(target=self._run, args=(sub.handler,), name=name, daemon=True) for sub in self.subscribers
@@ -205,7 +207,12 @@ class Pump:
                 while len(self.items) >= self.capacity and not self.closed:
                     self.ready.wait(0.1)
                 self.items.extend(burst)
-                self.ready.notify_all()
+                awaited = self.awaited
+                if awaited is None or len(self.items) >= self.capacity:
+                    self.ready.notify_all()
+                elif any(str(sample.key_expr) == awaited for sample in burst):
+                    self.found = True
+                    self.ready.notify_all()
 
     def close(self, timeout: float = 5.0) -> None:
         """Undeclare the subscribers, which ends the channels and so the threads; wait for them."""
@@ -220,9 +227,22 @@ class Pump:
         for thread in self.threads:
             thread.join(timeout)
 
-    def take(self, timeout: float = 0.0, limit: int = 1 << 30) -> list:
+    def take(self, timeout: float = 0.0, limit: int = 1 << 30, until: str | None = None) -> list:
+        """The samples so far (at most `limit`), waiting up to `timeout` s for the first or, with
+        `until`, for a sample on that key (the loop then sleeps through the others' arrival, and
+        is woken once, by the one it waits for, or when the pump is full)."""
         with self.ready:
-            if not self.items and timeout > 0 and not self.closed:
+            if until is not None and timeout > 0 and not self.closed:
+                self.found = any(str(sample.key_expr) == until for sample in self.items)
+                self.awaited = until
+                end = time.monotonic() + timeout
+                while not self.found and not self.closed and len(self.items) < self.capacity:
+                    left = end - time.monotonic()
+                    if left <= 0:
+                        break
+                    self.ready.wait(left)
+                self.awaited, self.found = None, False
+            elif not self.items and timeout > 0 and not self.closed:
                 self.ready.wait(timeout)
             items = self.items
             out = [items.popleft() for _ in range(min(limit, len(items)))]

@@ -65,6 +65,31 @@ def test_take_waits_for_the_first_sample_and_no_longer(session, pumped):
     assert [s.payload.to_bytes() for s in got] == [b"late"] and time.monotonic() - started < 4.0
 
 
+def test_take_until_a_key_sleeps_through_the_others_and_wakes_on_it(session, pumped):
+    pump = pumped(bus.subscriber(session, "test/pump/until/*"))
+    pubs = {name: bus.publisher(session, f"test/pump/until/{name}") for name in ("a", "b", "last")}
+    started = time.monotonic()
+    pubs["a"].put(b"1")
+    assert [s.payload.to_bytes() for s in pump.take(timeout=0.3, until="test/pump/until/last")] == [b"1"]
+    assert time.monotonic() - started > 0.25  # the first sample did not end the wait: it waited it out
+
+    def send():
+        pubs["a"].put(b"2")
+        time.sleep(0.1)
+        pubs["b"].put(b"3")
+        time.sleep(0.1)
+        pubs["last"].put(b"4")
+
+    threading.Thread(target=send, daemon=True).start()
+    got = pump.take(timeout=5.0, until="test/pump/until/last")
+    assert [s.payload.to_bytes() for s in got] == [b"2", b"3", b"4"]
+    pubs["last"].put(b"5")
+    time.sleep(0.2)
+    started = time.monotonic()  # already in: no wait
+    assert [s.payload.to_bytes() for s in pump.take(timeout=5.0, until="test/pump/until/last")] == [b"5"]
+    assert time.monotonic() - started < 1.0
+
+
 def test_a_full_pump_stops_draining_and_loses_nothing(session, pumped):
     pump = pumped(bus.subscriber(session, "test/pump/full", capacity=8), capacity=4)
     pub = bus.publisher(session, "test/pump/full")
