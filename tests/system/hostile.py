@@ -40,7 +40,17 @@ from tether.agents.controller import Controller
 from tether.errors import WireError
 from tether.params import Params
 from tether.readings import Readings
-from tether.wire import AgentStats, Rejection, Rejections, State, Status, decode_commands, encode_command, keys
+from tether.wire import (
+    AgentStats,
+    Rejection,
+    Rejections,
+    State,
+    Status,
+    decode_commands,
+    encode_batch,
+    encode_command,
+    keys,
+)
 from tether.wire.robots import encode_readings
 
 log = logging.getLogger("hostile")
@@ -293,6 +303,29 @@ def flood(config: dict) -> None:
                     monitor = Rejection.WRONG_TICK if tick >= ticks else Rejection.NOT_CLAIMANT
                     payload = encode_command(tick, np.full(dim, 2.0), HOSTILE)
                     command_to(keys.command(run, rid), payload, "command-flood", world, monitor)
+        mine = keys.agent_commands(run, HOSTILE)  # ------ an agent's commands: whole, then row by row
+        one = msgpack.unpackb(encode_batch(gate, np.array([8]), np.zeros((1, dim)), HOSTILE))
+        for payload, reason in (
+            (junk, Rejection.UNDECODABLE),
+            (packed({**one, "v": 2}), Rejection.VERSION),
+            (packed({**one, "agent": "someone-else"}), Rejection.SCHEMA),  # not the key's agent
+            (packed({**one, "robots": one["robots"] * 2}), Rejection.SCHEMA),  # two robots, one step
+        ):
+            put(mine, payload)
+            m.sent("agent-commands", world=reason, monitor=reason)
+        robots = np.array(config["forged"] + [n, -1], dtype=np.int64)
+        steps = np.full((len(robots), dim), 2.0)
+        steps[0] = math.nan
+        put(mine, encode_batch(gate, robots, steps, HOSTILE))
+        for row in range(len(robots)):
+            reason = (
+                Rejection.NON_FINITE
+                if row == 0
+                else Rejection.UNKNOWN_ROBOT
+                if robots[row] in (n, -1)
+                else Rejection.NOT_CLAIMANT
+            )
+            m.sent("agent-commands", world=reason, monitor=reason)
         for rid in ("r999", keys.rid(n, n), "r7", "r0008", "r" + "1" * 5000):  # -- robots the run has not
             command_to(keys.command(run, rid), command(), "unknown-robots", Rejection.UNKNOWN_ROBOT)
             put(keys.reading(run, rid), reading())  # (an agent subscribed to its key group rejects it too)
