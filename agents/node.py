@@ -24,17 +24,17 @@ from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, 
 
 log = logging.getLogger("tether.agent")
 FULL_SCAN = 5e-3
-"""The loop sleeps until the reading of its highest robot comes (a `bus.Pump` on that robot's key
-group, told to wake the loop for that key alone): the world publishes a tick's readings in robot
-order, so by then the others are in too. While idle it looks at every group, the claims and the
-run's status every FULL_SCAN seconds."""
+"""The loop sleeps until the reading of its highest robot comes (its groups' readings come to one
+`bus.Inbox`, told to wake the loop for that key alone): the world publishes a tick's readings in
+robot order, so by then the others are in too. While idle it looks at the claims and the run's
+status every FULL_SCAN seconds."""
 CLAIMS_SETTLE = 1.0  # seconds to gather the claims that exist when an agent joins
 MEMBERSHIP_EVERY = 0.25  # seconds between looks at who steers what
 
 
 class Bus:
-    """This agent's ends of the run: a readings subscriber per key group it steers robots in, its
-    commands publisher, and per robot a claim token."""
+    """This agent's ends of the run: a readings subscriber per key group it steers robots in (all
+    into one `bus.Inbox`), its commands publisher, and per robot a claim token."""
 
     def __init__(
         self, session: zenoh.Session, run: str, robots: int, agent: str, naming: int | None = None, adopt: bool = False
@@ -43,7 +43,8 @@ class Bus:
         `adopt`: its claims are adopted ones (tether.wire.claims)."""
         self.session, self.run, self.robots, self.agent, self.adopt = session, run, robots, agent, adopt
         self.naming = robots if naming is None else naming
-        self.groups: dict[str, object] = {}
+        self.inbox = bus.Inbox(capacity=4 * keys.GROUP)
+        self.groups: set[str] = set()
         self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
         self.steered: set[int] = set()
         self.commands = bus.publisher(session, keys.agent_commands(run, agent))
@@ -77,19 +78,18 @@ class Bus:
         used = {keys.group(self.rids[r]) for r in self.steered}
         for name in [g for g in self.groups if g not in used]:
             self.declared.pop(name, None)
-            try:
-                self.groups.pop(name).undeclare()
-            except zenoh.ZError:  # the bell's, undeclared with it already
-                pass
+            self.groups.discard(name)
+            self.inbox.drop(keys.group_readings(self.run, name))
 
     def resubscribe(self) -> None:
         """A readings subscriber on every key group with a robot steered here, and the group's
         reading keys declared, so that zenoh resolves each one's route once, not per message."""
-        for name in sorted({keys.group(self.rids[r]) for r in self.steered} - set(self.groups)):
+        for name in sorted({keys.group(self.rids[r]) for r in self.steered} - self.groups):
             if name not in self.declared:
                 members = [keys.reading(self.run, rid) for rid in self.rids if keys.group(rid) == name]
                 self.declared[name] = bus.declare_keys(self.session, members)
-            self.groups[name] = bus.subscriber(self.session, keys.group_readings(self.run, name), 4 * keys.GROUP)
+            self.groups.add(name)
+            self.inbox.subscribe(self.session, keys.group_readings(self.run, name))
 
     def highest(self) -> int | None:
         return max(self.steered, default=None)
@@ -126,9 +126,6 @@ class Agent:
         self.bus = Bus(session, info.run, info.known, roster.agent, info.robots, roster.adopt)
         self.yielded: set[int] = set()  # robots held here that another owns: steered, not answered
         self.rejections, self.readings, self.commands, self.stages = Rejections(log), 0, 0, Stages()
-        self.bell: bus.Pump | None = None
-        self.bell_group = ""
-        self.pending: list = []  # samples the bell held when it moved
 
     def membership(self, settled: bool = False) -> None:
         """Take in the liveliness samples; release what another owns, claim what is free or dealt here."""
@@ -158,8 +155,6 @@ class Agent:
             log.info(
                 "agent %s claimed %d robot(s), now steers %d", self.roster.agent, len(gained), len(self.roster.mine)
             )
-        if lost or gained:
-            self.ring()
         self.yielded = {r for r in self.roster.mine if self.roster.owner(r) != self.roster.agent}
 
     def regroup(self, samples) -> None:
@@ -187,34 +182,13 @@ class Agent:
         if changed:
             self.membership()
 
-    def ring(self) -> None:
-        """Put the bell on the key group of the highest robot steered here: a `bus.Pump` on that
-        group's own subscriber (when the bell moves, the group it leaves gets a new subscriber)."""
-        highest = self.bus.highest()
-        name = "" if highest is None else keys.group(self.bus.rids[highest])
-        if name == self.bell_group:
-            return
-        if self.bell is not None:
-            self.pending += self.bell.take()
-            self.bell.close()  # (undeclares the group's subscriber)
-            self.bus.groups.pop(self.bell_group, None)
-            self.bus.resubscribe()
-        self.bell, self.bell_group = None, name
-        if name:
-            self.bell = bus.Pump(self.bus.groups[name], capacity=4 * keys.GROUP, name="tether-bell")
-
     def take(self) -> list:
-        """The readings that came: the bell's (sleeping until the highest robot's own comes, up
-        to FULL_SCAN), then every other group's."""
-        came, self.pending = self.pending, []
-        if self.bell is None:
+        """The readings that came, sleeping until the highest robot's own comes (up to FULL_SCAN)."""
+        highest = self.bus.highest()
+        if highest is None:
             time.sleep(FULL_SCAN)
-            return came
-        last = keys.reading(self.info.run, self.bus.rids[self.bus.highest()])
-        if all(str(s.key_expr) != last for s in came[-keys.GROUP :]):
-            came += self.bell.take(timeout=FULL_SCAN, until=last)
-        others = [s for name, handler in self.bus.groups.items() if name != self.bell_group for s in bus.drain(handler)]
-        return others + came
+            return self.bus.inbox.take()
+        return self.bus.inbox.take(timeout=FULL_SCAN, until=keys.reading(self.info.run, self.bus.rids[highest]))
 
     def steer(self, samples: list) -> None:
         items, where = [], []
@@ -259,8 +233,7 @@ class Agent:
         )
 
     def close(self) -> None:
-        if self.bell is not None:
-            self.bell.close()
+        self.bus.inbox.close()
         if isinstance(self.controller.steer, Contained):
             self.controller.steer.close()
 

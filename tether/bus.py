@@ -165,7 +165,92 @@ def drain(handler, limit: int = 1 << 30) -> list:
     return items
 
 
-class Pump:
+class _Handoff:
+    """Samples on their way from zenoh's threads to the process's loop, at most `capacity` of them:
+    `take(timeout, until)` (see Pump and Inbox)."""
+
+    def __init__(self, capacity: int):
+        self.capacity = capacity
+        self.items: deque = deque()
+        self.ready = threading.Condition()
+        self.closed = False
+        self.awaited: str | None = None  # the key `take(until=...)` waits for
+        self.found = False  # whether a sample on `awaited` came in
+
+    def _arrived(self, burst) -> None:
+        """Called with `ready` held, once `burst` is in `items`: wake the loop if it waits for it."""
+        awaited = self.awaited
+        if awaited is None or len(self.items) >= self.capacity:
+            self.ready.notify_all()
+        elif any(str(sample.key_expr) == awaited for sample in burst):
+            self.found = True
+            self.ready.notify_all()
+
+    def take(self, timeout: float = 0.0, limit: int = 1 << 30, until: str | None = None) -> list:
+        """The samples so far (at most `limit`), waiting up to `timeout` s for the first or, with
+        `until`, for a sample on that key (the loop then sleeps through the others' arrival, and
+        is woken once, by the one it waits for, or when the handoff is full)."""
+        with self.ready:
+            if until is not None and timeout > 0 and not self.closed:
+                self.found = any(str(sample.key_expr) == until for sample in self.items)
+                self.awaited = until
+                end = time.monotonic() + timeout
+                while not self.found and not self.closed and len(self.items) < self.capacity:
+                    left = end - time.monotonic()
+                    if left <= 0:
+                        break
+                    self.ready.wait(left)
+                self.awaited, self.found = None, False
+            elif not self.items and timeout > 0 and not self.closed:
+                self.ready.wait(timeout)
+            items = self.items
+            out = [items.popleft() for _ in range(min(limit, len(items)))]
+            if out:
+                self.ready.notify_all()
+        return out
+
+
+class Inbox(_Handoff):
+    """Subscribers whose samples zenoh hands, in its own threads, to a callback that queues them
+    for the loop: `take(timeout, until)` as a Pump's, with one thread fewer between a sample and
+    the loop (no pump thread to wake first). At most `capacity` samples wait; beyond that the
+    callback waits for the loop, which holds zenoh's receiving thread and so the publishers back
+    (BLOCK congestion control), as a full FIFO channel does. `close()` (or `drop`) a subscriber
+    before its session closes."""
+
+    def __init__(self, capacity: int = FIFO_CAPACITY):
+        super().__init__(capacity)
+        self.subscribers: dict[str, object] = {}
+
+    def _on(self, sample) -> None:
+        with self.ready:
+            while len(self.items) >= self.capacity and not self.closed:
+                self.ready.wait(0.1)
+            self.items.append(sample)
+            self._arrived((sample,))
+
+    def subscribe(self, session: zenoh.Session, key: str) -> None:
+        """Take in the samples of `key` (a key expression) too."""
+        self.subscribers[key] = session.declare_subscriber(key, self._on)
+
+    def drop(self, key: str) -> None:
+        """Take in `key`'s samples no more (those already in stay)."""
+        sub = self.subscribers.pop(key, None)
+        if sub is not None:
+            try:
+                sub.undeclare()
+            except zenoh.ZError:  # its session is gone
+                pass
+
+    def close(self) -> None:
+        with self.ready:
+            self.closed = True
+            self.ready.notify_all()
+        for key in list(self.subscribers):
+            self.drop(key)
+
+
+class Pump(_Handoff):
     """Threads that wait on FIFO subscribers, each blocked in its channel's `recv` (no polling), and move
     what arrives to the process's loop in bursts: `take(timeout)` returns the samples so far (of
     every subscriber, in the order they came), waiting up to `timeout` s for the first, so a loop
@@ -178,13 +263,9 @@ class Pump:
     def __init__(self, subscriber, *others, capacity: int = FIFO_CAPACITY, name: str = "tether-pump"):
         # the pump blocks on the subscriber's channel, not on the subscriber itself, which stays
         # free to be undeclared from the loop (the channel then ends, and so does the pump)
-        self.subscribers, self.capacity = [subscriber, *others], capacity
+        super().__init__(capacity)
+        self.subscribers = [subscriber, *others]
         self.subscriber = subscriber
-        self.items: deque = deque()
-        self.ready = threading.Condition()
-        self.closed = False
-        self.awaited: str | None = None  # the key `take(until=...)` waits for
-        self.found = False  # whether a sample on `awaited` came in
         self.running = len(self.subscribers)
         self.threads = [
             threading.Thread(target=self._run, args=(sub.handler,), name=name, daemon=True) for sub in self.subscribers
@@ -207,12 +288,7 @@ class Pump:
                 while len(self.items) >= self.capacity and not self.closed:
                     self.ready.wait(0.1)
                 self.items.extend(burst)
-                awaited = self.awaited
-                if awaited is None or len(self.items) >= self.capacity:
-                    self.ready.notify_all()
-                elif any(str(sample.key_expr) == awaited for sample in burst):
-                    self.found = True
-                    self.ready.notify_all()
+                self._arrived(burst)
 
     def close(self, timeout: float = 5.0) -> None:
         """Undeclare the subscribers, which ends the channels and so the threads; wait for them."""
@@ -226,29 +302,6 @@ class Pump:
                 pass
         for thread in self.threads:
             thread.join(timeout)
-
-    def take(self, timeout: float = 0.0, limit: int = 1 << 30, until: str | None = None) -> list:
-        """The samples so far (at most `limit`), waiting up to `timeout` s for the first or, with
-        `until`, for a sample on that key (the loop then sleeps through the others' arrival, and
-        is woken once, by the one it waits for, or when the pump is full)."""
-        with self.ready:
-            if until is not None and timeout > 0 and not self.closed:
-                self.found = any(str(sample.key_expr) == until for sample in self.items)
-                self.awaited = until
-                end = time.monotonic() + timeout
-                while not self.found and not self.closed and len(self.items) < self.capacity:
-                    left = end - time.monotonic()
-                    if left <= 0:
-                        break
-                    self.ready.wait(left)
-                self.awaited, self.found = None, False
-            elif not self.items and timeout > 0 and not self.closed:
-                self.ready.wait(timeout)
-            items = self.items
-            out = [items.popleft() for _ in range(min(limit, len(items)))]
-            if out:
-                self.ready.notify_all()
-        return out
 
 
 class Idle:

@@ -109,11 +109,9 @@ class World:
         self.readings = [bus.publisher(session, keys.reading(run, rid)) for rid in self.rids]
         self.state_pub = bus.publisher(session, keys.state(run))
         self.status_pub = bus.publisher(session, keys.status(run))
-        self.commands = bus.Pump(  # the agents' commands of a tick, and any robot's own (an external controller's)
-            bus.subscriber(session, keys.agents_commands(run)),
-            bus.subscriber(session, keys.commands(run)),
-            name="tether-commands",
-        )
+        self.commands = bus.Inbox()  # the agents' commands of a tick, and any robot's own (an external controller's)
+        self.commands.subscribe(session, keys.agents_commands(run))
+        self.commands.subscribe(session, keys.commands(run))
         self.liveliness = session.liveliness().declare_subscriber(
             keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True
         )

@@ -121,6 +121,47 @@ def test_a_pump_closes_with_its_subscriber(session):
     assert pump.closed and pump.take(timeout=1.0) == []
 
 
+def test_an_inbox_hands_over_every_sample_in_order_and_wakes_on_the_awaited_key(session):
+    inbox = bus.Inbox()
+    try:
+        inbox.subscribe(session, "test/inbox/*")
+        pubs = {name: bus.publisher(session, f"test/inbox/{name}") for name in ("a", "last")}
+        time.sleep(0.2)  # the subscriber's route
+        for i in range(300):
+            pubs["a"].put(str(i).encode())
+        got, until = [], time.monotonic() + 10
+        while len(got) < 300 and time.monotonic() < until:
+            got += [int(s.payload.to_bytes()) for s in inbox.take(timeout=0.1)]
+        assert got == list(range(300))
+        threading.Timer(0.2, lambda: (pubs["a"].put(b"x"), pubs["last"].put(b"y"))).start()
+        started = time.monotonic()
+        assert [s.payload.to_bytes() for s in inbox.take(timeout=5.0, until="test/inbox/last")] == [b"x", b"y"]
+        assert 0.15 < time.monotonic() - started < 4.0
+        inbox.drop("test/inbox/*")
+        pubs["a"].put(b"gone")
+        assert inbox.take(timeout=0.3) == []
+    finally:
+        inbox.close()
+    assert inbox.closed and not inbox.subscribers
+
+
+def test_a_full_inbox_holds_zenoh_back_and_loses_nothing(session):
+    inbox = bus.Inbox(capacity=4)
+    try:
+        inbox.subscribe(session, "test/inbox/full")
+        pub = bus.publisher(session, "test/inbox/full")
+        time.sleep(0.2)
+        threading.Thread(target=lambda: [pub.put(str(i).encode()) for i in range(100)], daemon=True).start()
+        time.sleep(0.5)
+        assert len(inbox.items) <= 4
+        got, until = [], time.monotonic() + 10
+        while len(got) < 100 and time.monotonic() < until:
+            got += [int(s.payload.to_bytes()) for s in inbox.take(timeout=0.1, limit=3)]
+        assert got == list(range(100))
+    finally:
+        inbox.close()
+
+
 def test_replies_end_with_their_stream_or_at_the_deadline(session):
     queryable = session.declare_queryable("test/replies/here")
     started = time.monotonic()
