@@ -1,14 +1,16 @@
 """The agent process: claims robots with liveliness tokens (`agents.membership` decides which),
-subscribes to the readings of each key group it steers robots in, and publishes each robot's
-command. Each pass hands every reading that came to the Controller in one batch and publishes what
-it answers. It joins a run at any tick, adopts robots no one steers (`adopt`), and releases its
-robots when it leaves (its tokens vanish with its session)."""
+subscribes to the readings of each key group it steers robots in, and publishes its robots'
+commands, one `commands` message a tick on its own key. Each pass hands every reading that came to
+the Controller in one batch and publishes what it answers. It joins a run at any tick, adopts
+robots no one steers (`adopt`), and releases its robots when it leaves (its tokens vanish with its
+session)."""
 
 from __future__ import annotations
 
 import logging
 import time
 
+import numpy as np
 import zenoh
 
 from tether import bus, laws
@@ -18,22 +20,22 @@ from tether.errors import LawError, RunError, WireError
 from tether.params import Params
 from tether.profile import Stages
 from tether.warm import warm
-from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, claims, keys
+from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, claims, encode_batch, keys
 
 log = logging.getLogger("tether.agent")
 FULL_SCAN = 5e-3
-"""The loop sleeps until a reading comes to the key group of its highest robot (a `bus.Pump`
-there): the world publishes a tick's readings in robot order, so by then the others are in too.
-While idle it looks at every group, the claims and the run's status every FULL_SCAN seconds."""
-LAST_WAIT = 2e-3  # seconds the bell waits for the highest robot's own reading once its group rings
+"""The loop sleeps until the reading of its highest robot comes (its groups' readings come to one
+`bus.Inbox`, told to wake the loop for that key alone): the world publishes a tick's readings in
+robot order, so by then the others are in too. While idle it looks at the claims and the run's
+status every FULL_SCAN seconds."""
 CLAIMS_SETTLE = 1.0  # seconds to gather the claims that exist when an agent joins
 MEMBERSHIP_EVERY = 0.25  # seconds between looks at who steers what
 
 
 class Bus:
-    """This agent's ends of the run: a readings subscriber per key group it steers robots in, per
-    robot a command publisher, and a claim token per run of its robots in a key group
-    (`tether.wire.claims.runs`)."""
+    """This agent's ends of the run: a readings subscriber per key group it steers robots in (all
+    into one `bus.Inbox`), its commands publisher, and a claim token per run of its robots in a key
+    group (`tether.wire.claims.runs`)."""
 
     def __init__(
         self, session: zenoh.Session, run: str, robots: int, agent: str, naming: int | None = None, adopt: bool = False
@@ -42,9 +44,11 @@ class Bus:
         `adopt`: its claims are adopted ones (tether.wire.claims)."""
         self.session, self.run, self.robots, self.agent, self.adopt = session, run, robots, agent, adopt
         self.naming = robots if naming is None else naming
-        self.groups: dict[str, zenoh.Subscriber[zenoh.handlers.Handler[zenoh.Sample]]] = {}
+        self.inbox = bus.Inbox(capacity=4 * keys.GROUP)
+        self.groups: set[str] = set()
         self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
-        self.publishers: dict[int, zenoh.Publisher] = {}
+        self.steered: set[int] = set()
+        self.commands = bus.publisher(session, keys.agent_commands(run, agent))
         self.tokens: dict[tuple[int, int], zenoh.LivelinessToken] = {}  # (first, last) robot -> its claim
         self.rids: list[str] = []
         self.keys: dict[str, int] = {}
@@ -59,35 +63,30 @@ class Bus:
         self.robots = max(self.robots, robots)
 
     def claim(self, robots: list[int]) -> None:
-        """Publishers and subscribers for `robots`; `announce` declares their claims after."""
-        for robot in robots:
-            self.publishers[robot] = bus.publisher(self.session, keys.command(self.run, self.rids[robot]))
+        """Subscribers for `robots`' key groups; `announce` declares their claims after."""
+        self.steered.update(robots)
         self.resubscribe()
 
     def announce(self) -> None:
         """The claim tokens, last: the world may count a robot once its token is seen, and a tick
         with newcomers publishes its readings once they are claimed (world.node's await_claims),
-        so every subscriber, the moved bell's too, must be up before."""
+        so every subscriber must be up before."""
         self.retoken()
 
     def release(self, robots: list[int]) -> None:
         for robot in robots:
-            publisher = self.publishers.pop(robot, None)
-            if publisher is not None:
-                publisher.undeclare()
+            self.steered.discard(robot)
         self.retoken()
-        used = {keys.group(self.rids[r]) for r in self.publishers}
+        used = {keys.group(self.rids[r]) for r in self.steered}
         for name in [g for g in self.groups if g not in used]:
             self.declared.pop(name, None)
-            try:
-                self.groups.pop(name).undeclare()
-            except zenoh.ZError:  # the bell's, undeclared with it already
-                pass
+            self.groups.discard(name)
+            self.inbox.drop(keys.group_readings(self.run, name))
 
     def retoken(self) -> None:
         """One claim token per run of the robots steered here in a key group: the new runs'
         tokens first, then the old ones undeclared, so that a robot kept is never unclaimed."""
-        wanted = claims.runs(self.publishers)
+        wanted = claims.runs(self.steered)
         for first, last in wanted:
             if (first, last) not in self.tokens:
                 key = keys.claim(self.run, self.rids[first], self.agent, self.adopt, self.rids[last])
@@ -98,14 +97,15 @@ class Bus:
     def resubscribe(self) -> None:
         """A readings subscriber on every key group with a robot steered here, and the group's
         reading keys declared, so that zenoh resolves each one's route once, not per message."""
-        for name in sorted({keys.group(self.rids[r]) for r in self.publishers} - set(self.groups)):
+        for name in sorted({keys.group(self.rids[r]) for r in self.steered} - self.groups):
             if name not in self.declared:
                 members = [keys.reading(self.run, rid) for rid in self.rids if keys.group(rid) == name]
                 self.declared[name] = bus.declare_keys(self.session, members)
-            self.groups[name] = bus.subscriber(self.session, keys.group_readings(self.run, name), 4 * keys.GROUP)
+            self.groups.add(name)
+            self.inbox.subscribe(self.session, keys.group_readings(self.run, name))
 
     def highest(self) -> int | None:
-        return max(self.publishers, default=None)
+        return max(self.steered, default=None)
 
 
 def claimed(roster: Roster, watch, seconds: float = CLAIMS_SETTLE) -> None:
@@ -139,9 +139,6 @@ class Agent:
         self.bus = Bus(session, info.run, info.known, roster.agent, info.robots, roster.adopt)
         self.yielded: set[int] = set()  # robots held here that another owns: steered, not answered
         self.rejections, self.readings, self.commands, self.stages = Rejections(log), 0, 0, Stages()
-        self.bell: bus.Pump | None = None
-        self.bell_group = ""
-        self.pending: list = []  # samples the bell held when it moved
 
     def membership(self, settled: bool = False) -> None:
         """Take in the liveliness samples; release what another owns, claim what is free or dealt here."""
@@ -171,8 +168,6 @@ class Agent:
             log.info(
                 "agent %s claimed %d robot(s), now steers %d", self.roster.agent, len(gained), len(self.roster.mine)
             )
-        if lost or gained:
-            self.ring()  # (before the tokens: a bell moved in flight would lose a group's readings)
         if gained:
             self.bus.announce()
         self.yielded = {r for r in self.roster.mine if self.roster.owner(r) != self.roster.agent}
@@ -202,38 +197,13 @@ class Agent:
         if changed:
             self.membership()
 
-    def ring(self) -> None:
-        """Put the bell on the key group of the highest robot steered here: a `bus.Pump` on that
-        group's own subscriber (when the bell moves, the group it leaves gets a new subscriber)."""
-        highest = self.bus.highest()
-        name = "" if highest is None else keys.group(self.bus.rids[highest])
-        if name == self.bell_group:
-            return
-        if self.bell is not None:
-            self.pending += self.bell.take()
-            self.bell.close()  # (undeclares the group's subscriber)
-            self.bus.groups.pop(self.bell_group, None)
-            self.bus.resubscribe()
-        self.bell, self.bell_group = None, name
-        if name:
-            self.bell = bus.Pump(self.bus.groups[name], capacity=4 * keys.GROUP, name="tether-bell")
-
     def take(self) -> list:
-        """The readings that came: the bell's (waiting up to FULL_SCAN for the first, then up to
-        LAST_WAIT for the highest robot's own), then every other group's."""
-        came, self.pending = self.pending, []
-        if self.bell is None:
-            time.sleep(FULL_SCAN)
-            return came
-        came += self.bell.take(timeout=FULL_SCAN)
+        """The readings that came, sleeping until the highest robot's own comes (up to FULL_SCAN)."""
         highest = self.bus.highest()
-        if came and highest is not None:
-            last = keys.reading(self.info.run, self.bus.rids[highest])
-            until = time.monotonic() + LAST_WAIT
-            while all(str(s.key_expr) != last for s in came[-keys.GROUP :]) and time.monotonic() < until:
-                came += self.bell.take(timeout=LAST_WAIT / 4)
-        others = [s for name, handler in self.bus.groups.items() if name != self.bell_group for s in bus.drain(handler)]
-        return others + came
+        if highest is None:
+            time.sleep(FULL_SCAN)
+            return self.bus.inbox.take()
+        return self.bus.inbox.take(timeout=FULL_SCAN, until=keys.reading(self.info.run, self.bus.rids[highest]))
 
     def steer(self, samples: list) -> None:
         items, where = [], []
@@ -242,7 +212,7 @@ class Agent:
             robot = self.bus.keys.get(key)
             if robot is None:
                 self.rejections.add(WireError(Rejection.UNKNOWN_ROBOT, "no robot of this run", key))
-            elif robot in self.bus.publishers:
+            elif robot in self.bus.steered:
                 items.append((self.bus.rids[robot], sample.payload.to_bytes()))
                 where.append((robot, key))
             # (any other robot of a group steered here belongs to another agent)
@@ -252,14 +222,17 @@ class Agent:
             self.stages.begin()  # the run's own cost starts with its first reading
         self.readings += len(items)
         with self.stages.stage("steering"):
-            results = self.controller.handle(items)
+            errors, places, ticks, steps = self.controller.answer(items)
         with self.stages.stage("publishing"):
-            for (robot, key), result in zip(where, results):
-                if isinstance(result, WireError):
-                    self.rejections.add(WireError(result.reason, result.detail, key))
-                elif robot not in self.yielded:
-                    self.bus.publishers[robot].put(result)
-                    self.commands += 1
+            for (_, key), error in zip(where, errors):
+                if error is not None:
+                    self.rejections.add(WireError(error.reason, error.detail, key))
+            answered = [(ticks[j], where[k][0], j) for j, k in enumerate(places) if where[k][0] not in self.yielded]
+            for tick in sorted({tick for tick, _, _ in answered}):  # (one tick, but for an agent that fell behind)
+                rows = [(robot, j) for t, robot, j in answered if t == tick]
+                robots = np.array([robot for robot, _ in rows], dtype=np.int64)
+                self.bus.commands.put(encode_batch(tick, robots, steps[[j for _, j in rows]], self.roster.agent))
+            self.commands += len(answered)
 
     def stats(self) -> AgentStats:
         mine = [self.bus.rids[r] for r in sorted(self.roster.mine)]
@@ -275,8 +248,7 @@ class Agent:
         )
 
     def close(self) -> None:
-        if self.bell is not None:
-            self.bell.close()
+        self.bus.inbox.close()
         if isinstance(self.controller.steer, Contained):
             self.controller.steer.close()
 
@@ -356,7 +328,7 @@ def main(
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         kept.keep(world.sub)
         loop = Agent(session, info, roster, controller, watch)
-        kept.callback(loop.close)  # (its bell: closed after the loop, or by this on the way out of an error)
+        kept.callback(loop.close)  # (its inbox: closed after the loop, or by this on the way out of an error)
         loop.membership(settled=True)
         log.info("agent %s steers %d robots of run %s%s", agent, len(roster.mine), run, " (adopting)" if adopt else "")
         bus.settle()

@@ -41,6 +41,18 @@ def test_a_pump_hands_over_every_sample_in_order(session, pumped):
     assert got == list(range(500))
 
 
+def test_a_pump_of_two_subscribers_hands_over_both(session, pumped):
+    pump = pumped(bus.subscriber(session, "test/pump/one"), bus.subscriber(session, "test/pump/two"))
+    one, two = bus.publisher(session, "test/pump/one"), bus.publisher(session, "test/pump/two")
+    for i in range(100):
+        (one if i % 2 else two).put(str(i).encode())
+    got, until = [], time.monotonic() + 10
+    while len(got) < 100 and time.monotonic() < until:
+        got += [int(s.payload.to_bytes()) for s in pump.take(timeout=0.1)]
+    assert sorted(got) == list(range(100))
+    assert [g for g in got if g % 2] == list(range(1, 100, 2))  # each subscriber's in order
+
+
 def test_take_waits_for_the_first_sample_and_no_longer(session, pumped):
     pump = pumped(bus.subscriber(session, "test/pump/wait"))
     started = time.monotonic()
@@ -51,6 +63,31 @@ def test_take_waits_for_the_first_sample_and_no_longer(session, pumped):
     started = time.monotonic()
     got = pump.take(timeout=5.0)
     assert [s.payload.to_bytes() for s in got] == [b"late"] and time.monotonic() - started < 4.0
+
+
+def test_take_until_a_key_sleeps_through_the_others_and_wakes_on_it(session, pumped):
+    pump = pumped(bus.subscriber(session, "test/pump/until/*"))
+    pubs = {name: bus.publisher(session, f"test/pump/until/{name}") for name in ("a", "b", "last")}
+    started = time.monotonic()
+    pubs["a"].put(b"1")
+    assert [s.payload.to_bytes() for s in pump.take(timeout=0.3, until="test/pump/until/last")] == [b"1"]
+    assert time.monotonic() - started > 0.25  # the first sample did not end the wait: it waited it out
+
+    def send():
+        pubs["a"].put(b"2")
+        time.sleep(0.1)
+        pubs["b"].put(b"3")
+        time.sleep(0.1)
+        pubs["last"].put(b"4")
+
+    threading.Thread(target=send, daemon=True).start()
+    got = pump.take(timeout=5.0, until="test/pump/until/last")
+    assert [s.payload.to_bytes() for s in got] == [b"2", b"3", b"4"]
+    pubs["last"].put(b"5")
+    time.sleep(0.2)
+    started = time.monotonic()  # already in: no wait
+    assert [s.payload.to_bytes() for s in pump.take(timeout=5.0, until="test/pump/until/last")] == [b"5"]
+    assert time.monotonic() - started < 1.0
 
 
 def test_a_full_pump_stops_draining_and_loses_nothing(session, pumped):
@@ -70,7 +107,7 @@ def test_closing_a_pump_ends_its_thread(session):
     pump = bus.Pump(bus.subscriber(session, "test/pump/closing"))
     started = time.monotonic()
     pump.close()
-    assert not pump.thread.is_alive() and pump.closed and time.monotonic() - started < 4.0
+    assert not any(t.is_alive() for t in pump.threads) and pump.closed and time.monotonic() - started < 4.0
     assert pump.take(timeout=0.5) == []
 
 
@@ -82,6 +119,47 @@ def test_a_pump_closes_with_its_subscriber(session):
     while not pump.closed and time.monotonic() < until:
         time.sleep(0.01)
     assert pump.closed and pump.take(timeout=1.0) == []
+
+
+def test_an_inbox_hands_over_every_sample_in_order_and_wakes_on_the_awaited_key(session):
+    inbox = bus.Inbox()
+    try:
+        inbox.subscribe(session, "test/inbox/*")
+        pubs = {name: bus.publisher(session, f"test/inbox/{name}") for name in ("a", "last")}
+        time.sleep(0.2)  # the subscriber's route
+        for i in range(300):
+            pubs["a"].put(str(i).encode())
+        got, until = [], time.monotonic() + 10
+        while len(got) < 300 and time.monotonic() < until:
+            got += [int(s.payload.to_bytes()) for s in inbox.take(timeout=0.1)]
+        assert got == list(range(300))
+        threading.Timer(0.2, lambda: (pubs["a"].put(b"x"), pubs["last"].put(b"y"))).start()
+        started = time.monotonic()
+        assert [s.payload.to_bytes() for s in inbox.take(timeout=5.0, until="test/inbox/last")] == [b"x", b"y"]
+        assert 0.15 < time.monotonic() - started < 4.0
+        inbox.drop("test/inbox/*")
+        pubs["a"].put(b"gone")
+        assert inbox.take(timeout=0.3) == []
+    finally:
+        inbox.close()
+    assert inbox.closed and not inbox.subscribers
+
+
+def test_a_full_inbox_holds_zenoh_back_and_loses_nothing(session):
+    inbox = bus.Inbox(capacity=4)
+    try:
+        inbox.subscribe(session, "test/inbox/full")
+        pub = bus.publisher(session, "test/inbox/full")
+        time.sleep(0.2)
+        threading.Thread(target=lambda: [pub.put(str(i).encode()) for i in range(100)], daemon=True).start()
+        time.sleep(0.5)
+        assert len(inbox.items) <= 4
+        got, until = [], time.monotonic() + 10
+        while len(got) < 100 and time.monotonic() < until:
+            got += [int(s.payload.to_bytes()) for s in inbox.take(timeout=0.1, limit=3)]
+        assert got == list(range(100))
+    finally:
+        inbox.close()
 
 
 def test_replies_end_with_their_stream_or_at_the_deadline(session):

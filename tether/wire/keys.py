@@ -1,7 +1,9 @@
 """Every zenoh key expression of a run, built and parsed here alone.
 
 Keys are grouped by the role that writes them, so router ACL rules can separate roles: the world
-puts `robot/**/reading` and `world/**`, agents put `robot/**/command` and `agent/**` and declare
+puts `robot/**/reading` and `world/**`, agents put `agent/*/commands` (one message a tick with
+every step they answer; `robot/**/command`, one robot's, stays for external controllers) and
+`agent/**` and declare
 the `robot/**/claim/*` liveliness tokens, the monitor declares `monitor/*/alive` and, serving a
 live view, puts `monitor/*/target`; it puts the last tick it recorded on `monitor/*/recorded`;
 whoever asks a robot to join or leave puts `request/*/group`.
@@ -48,6 +50,7 @@ class Leaf(StrEnum):
     STATS = "stats"
     ADOPT = "adopt"
     RECORDED = "recorded"
+    COMMANDS = "commands"  # an agent's commands of one tick, every robot it answers in one message
 
 
 class Kind(StrEnum):
@@ -63,6 +66,7 @@ class Kind(StrEnum):
     RETARGET = "retarget"  # world/target, the world's decision on a new target
     REGROUP = Leaf.GROUP  # world/group, the world's decision on a join or leave
     STATS = Leaf.STATS  # agent/<agent>/stats
+    COMMANDS = Leaf.COMMANDS  # agent/<agent>/commands
     ADOPTER = Leaf.ADOPT  # agent/<agent>/adopt
     MONITOR = Branch.MONITOR  # monitor/<name>/alive
     TARGET = Leaf.TARGET  # monitor/<name>/target
@@ -140,6 +144,15 @@ def robot_of(parsed: Key, robots: int, naming: int | None = None) -> int | None:
 
 def commands(run: str) -> str:
     return f"{ROOT}/{run}/{Branch.ROBOT}/*/*/{Leaf.COMMAND}"
+
+
+def agent_commands(run: str, agent: str) -> str:
+    """Agent `agent`'s commands: one message a tick carrying the step of every robot it answers."""
+    return f"{ROOT}/{run}/{Branch.AGENT}/{agent}/{Leaf.COMMANDS}"
+
+
+def agents_commands(run: str) -> str:
+    return f"{ROOT}/{run}/{Branch.AGENT}/*/{Leaf.COMMANDS}"
 
 
 def group_readings(run: str, name: str) -> str:
@@ -234,6 +247,7 @@ _WORLD = {Leaf.STATE: Kind.STATE, Leaf.STATUS: Kind.STATUS, Leaf.INFO: Kind.INFO
 _WORLD |= {Leaf.TARGET: Kind.RETARGET, Leaf.GROUP: Kind.REGROUP}  # world/<leaf>
 _NAMED = {
     (Branch.AGENT, Leaf.STATS): Kind.STATS,
+    (Branch.AGENT, Leaf.COMMANDS): Kind.COMMANDS,
     (Branch.AGENT, Leaf.ADOPT): Kind.ADOPTER,
     (Branch.MONITOR, Leaf.ALIVE): Kind.MONITOR,
     (Branch.MONITOR, Leaf.RECORDED): Kind.RECORDED,
