@@ -335,10 +335,11 @@ def main(
         looked, returns = time.monotonic(), 0
         try:
             while True:
-                loop.steer(loop.take())
-                changes = bus.drain(regrouped)
-                if changes:
+                samples = loop.take()
+                changes = bus.drain(regrouped)  # before the readings: a newcomer's first reading
+                if changes:  # comes after the decision that it joined (one session, in order)
                     loop.regroup(changes)
+                loop.steer(samples)
                 if time.monotonic() - looked >= MEMBERSHIP_EVERY:
                     loop.membership()
                     looked = time.monotonic()

@@ -292,7 +292,13 @@ class Pump(_Handoff):
     `close()` it before its session closes: a thread still blocked in zenoh when the interpreter
     exits is torn down inside native code, which aborts the process."""
 
-    def __init__(self, subscriber, *others, capacity: int = FIFO_CAPACITY, name: str = "tether-pump"):
+    def __init__(
+        self,
+        subscriber: zenoh.Subscriber,
+        *others: zenoh.Subscriber,
+        capacity: int = FIFO_CAPACITY,
+        name: str = "tether-pump",
+    ):
         # the pump blocks on the subscriber's channel, not on the subscriber itself, which stays
         # free to be undeclared from the loop (the channel then ends, and so does the pump)
         super().__init__(capacity)

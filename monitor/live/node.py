@@ -116,7 +116,11 @@ def main(
         declared = bus.declare_keys(session, monitor.routes)  # noqa: F841 (kept alive)
         depth = backlog(info.robots)
         traffic = kept.enter_context(
-            closing(bus.Pump(bus.subscriber(session, keys.everything(run), capacity=depth), depth, "tether-traffic"))
+            closing(
+                bus.Pump(
+                    bus.subscriber(session, keys.everything(run), capacity=depth), capacity=depth, name="tether-traffic"
+                )
+            )
         )
         fifo: zenoh.handlers.FifoChannel[zenoh.Sample] = zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY)
         claims = kept.keep(session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True))
