@@ -9,6 +9,8 @@ import pytest
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import make_reader
 
+from tether.launch import free_port
+
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples" / "scenarios"
 
@@ -44,6 +46,83 @@ def reap(*procs) -> None:
         if p.poll() is None:
             p.kill()
         p.wait()
+
+
+def endpoint() -> str:
+    """A loopback endpoint on a port free now."""
+    return f"tcp/127.0.0.1:{free_port()}"
+
+
+def at_tick(proc: subprocess.Popen, tick: int) -> int:
+    """Read a world's `--progress` lines (stdout, text) until it is at `tick` or beyond: the tick
+    it reported. Fails if the world ends first."""
+    for line in proc.stdout:
+        parts = line.split()
+        if len(parts) == 4 and parts[0] == "progress" and int(parts[1]) >= tick:
+            return int(parts[1])
+    raise AssertionError(f"the world ended (exit {proc.wait()}) before tick {tick}")
+
+
+class Run:
+    """One run's processes on loopback, started as a user starts them by hand: a world, its
+    monitor and its agents, each with its stderr (its log) in `folder`/<name>.log. Used as a `with`
+    block, which kills what still runs at its end and waits for every process.
+
+        with Run(tmp_path, "kill1") as r:
+            world = r.world("paper", "--ticks", 400, "--monitors", 1, progress=True)
+            r.monitor("--out", out)
+            agents = r.agents("0-15", "16-31")
+    """
+
+    def __init__(self, folder: Path, name: str):
+        self.folder, self.name = Path(folder), name
+        self.world_at, self.monitor_at = endpoint(), None
+        self.procs: list[subprocess.Popen] = []
+        self.started_agents = 0
+
+    def start(self, log: str, *args, **popen) -> subprocess.Popen:
+        """`tether ARGS` logging to `folder`/`log`.log; its stdout nowhere unless `popen` says."""
+        popen.setdefault("stdout", subprocess.DEVNULL)
+        proc = spawn(*args, log=self.folder / f"{log}.log", **popen)
+        self.procs.append(proc)
+        return proc
+
+    def world(self, scenario, *args, progress: bool = False, **popen) -> subprocess.Popen:
+        """The run's world on `world_at`; with `progress`, its progress lines on stdout (text),
+        for `at_tick`."""
+        if progress:
+            args, popen = (*args, "--progress"), {"stdout": subprocess.PIPE, "text": True, **popen}
+        return self.start("world", "world", scenario, "--run", self.name, "--listen", self.world_at, *args, **popen)
+
+    def monitor(self, *args, log: str = "monitor", **popen) -> subprocess.Popen:
+        """A monitor on an endpoint of its own (`monitor_at`, which agents started after connect
+        to), connected to the world."""
+        self.monitor_at = endpoint()
+        common = ("--run", self.name, "--listen", self.monitor_at, "--connect", self.world_at)
+        return self.start(log, "monitor", *common, *args, **popen)
+
+    def agent(self, robots: str | None, *args, log: str | None = None, **popen) -> subprocess.Popen:
+        """An agent of `robots` (None: every robot, or what its options say) connected to the
+        world and to the monitor if one was started."""
+        connect = ["--connect", self.world_at] + (["--connect", self.monitor_at] if self.monitor_at else [])
+        given = ["--robots", robots] if robots is not None else []
+        log, self.started_agents = log or f"agent{self.started_agents}", self.started_agents + 1
+        listen = ("--listen", "tcp/127.0.0.1:0")
+        return self.start(log, "agent", "--run", self.name, *given, *listen, *connect, *args, **popen)
+
+    def agents(self, *robots: str, extra=()) -> list[subprocess.Popen]:
+        return [self.agent(spec, *extra) for spec in robots]
+
+    def log(self, name: str) -> str:
+        """The tail of a process's log, for an assertion's message."""
+        path = self.folder / f"{name}.log"
+        return path.read_text(errors="replace")[-3000:] if path.exists() else ""
+
+    def __enter__(self) -> "Run":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        reap(*self.procs)
 
 
 def decoder(schema):

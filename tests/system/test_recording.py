@@ -8,11 +8,8 @@ import sys
 import time
 
 import pytest
-from conftest import ROOT, decoder, processes_of, reap, tether
-from conftest import spawn as start
+from conftest import ROOT, Run, decoder, processes_of, tether
 from mcap.reader import NonSeekingReader, make_reader
-
-from tether.launch import free_port
 
 pytestmark = pytest.mark.process
 
@@ -60,75 +57,23 @@ def test_a_recorded_run_opens_in_foxglove_and_decodes(tmp_path):
 
 
 def test_the_audit_catches_a_misbehaving_agent_and_names_its_robots(tmp_path):
-    run, world_at, monitor_at = "bad1", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
-    out, summary = tmp_path / "bad.mcap", tmp_path / "bad.json"
-    world = start(
-        "world",
-        "paper",
-        "--bound",
-        "strict",
-        "--ticks",
-        50,
-        "--run",
-        run,
-        "--listen",
-        world_at,
-        "--monitors",
-        1,
-        "--deadline",
-        0.5,
-        stdout=subprocess.DEVNULL,
-    )
-    monitor = start(
-        "monitor",
-        "--run",
-        run,
-        "--listen",
-        monitor_at,
-        "--connect",
-        world_at,
-        "--out",
-        out,
-        "--summary",
-        summary,
-        "--no-mirror",
-        stdout=subprocess.DEVNULL,
-    )
-    good = start(
-        "agent",
-        "--run",
-        run,
-        "--robots",
-        "0-23",
-        "--listen",
-        "tcp/127.0.0.1:0",
-        "--connect",
-        world_at,
-        "--connect",
-        monitor_at,
-        stdout=subprocess.DEVNULL,
-    )
-    bad = subprocess.Popen(
-        [
-            sys.executable,
-            ROOT / "tests" / "system" / "misbehaving_agent.py",
-            run,
-            "24-31",
-            "3",
-            "bad",
-            world_at,
-            monitor_at,
-        ],
-        cwd=ROOT,
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    try:
-        assert world.wait(120) == 0 and monitor.wait(60) == 0
-        assert good.wait(30) == 0 and bad.wait(30) == 0
-    finally:
-        reap(world, monitor, good, bad)
+    run, out, summary = "bad1", tmp_path / "bad.mcap", tmp_path / "bad.json"
+    with Run(tmp_path, run) as r:
+        world = r.world("paper", "--bound", "strict", "--ticks", 50, "--monitors", 1, "--deadline", 0.5)
+        monitor = r.monitor("--out", out, "--summary", summary, "--no-mirror")
+        good = r.agent("0-23")
+        with open(tmp_path / "bad.log", "w") as err:
+            bad = subprocess.Popen(
+                [sys.executable, ROOT / "tests" / "system" / "misbehaving_agent.py", run, "24-31", "3", "bad"]
+                + [r.world_at, r.monitor_at],
+                cwd=ROOT,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=err,
+            )
+        r.procs.append(bad)
+        assert world.wait(120) == 0 and monitor.wait(60) == 0, r.log("world") + r.log("monitor")
+        assert good.wait(30) == 0 and bad.wait(30) == 0, r.log("agent0") + r.log("bad")
     result = json.loads(summary.read_text())
     assert result["phase"] == "done" and result["violations"] > 0
     assert result["violators"] and set(result["violators"]) <= {f"r0{i}" for i in range(24, 32)}
@@ -139,57 +84,20 @@ def test_the_audit_catches_a_misbehaving_agent_and_names_its_robots(tmp_path):
 
 
 def test_a_log_survives_its_monitor_being_killed(tmp_path):
-    run, world_at, monitor_at = "kill9", f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
-    out = tmp_path / "killed.mcap"
-    world = start(
-        "world",
-        "paper",
-        "--ticks",
-        700,
-        "--run",
-        run,
-        "--listen",
-        world_at,
-        "--monitors",
-        1,
-        "--deadline",
-        0.5,
-        "--progress",
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    monitor = start(
-        "monitor", "--run", run, "--listen", monitor_at, "--connect", world_at, "--out", out, stdout=subprocess.DEVNULL
-    )
-    agents = [
-        start(
-            "agent",
-            "--run",
-            run,
-            "--robots",
-            spec,
-            "--listen",
-            "tcp/127.0.0.1:0",
-            "--connect",
-            world_at,
-            "--connect",
-            monitor_at,
-            stdout=subprocess.DEVNULL,
-        )
-        for spec in ("0-15", "16-31")
-    ]
-    try:
+    run, out = "kill9", tmp_path / "killed.mcap"
+    with Run(tmp_path, run) as r:
+        world = r.world("paper", "--ticks", 700, "--monitors", 1, "--deadline", 0.5, progress=True)
+        monitor = r.monitor("--out", out)
+        agents = r.agents("0-15", "16-31")
         killed = None
         for line in world.stdout:
             _, tick, _, rate = line.split()
             if int(tick) >= 250 and killed is None:
                 monitor.send_signal(signal.SIGKILL)
                 killed = time.time_ns(), int(tick), float(rate)
-        assert world.wait(120) == 0
+        assert world.wait(120) == 0, r.log("world")
         assert all(a.wait(30) == 0 for a in agents)
         assert monitor.wait(10) == -signal.SIGKILL
-    finally:
-        reap(world, monitor, *agents)
     kill_ns, world_tick, rate = killed
     assert world_tick < 650, "the run ended before the kill"
     states = []
