@@ -43,8 +43,8 @@ docs: $(STAMP) ## the README's summary and figures from fresh runs of paper-rng 
 proto: $(STAMP) ## regenerate monitor/log/tether_pb2.py from monitor/log/tether.proto
 	$(BIN)/python -m grpc_tools.protoc -I monitor/log --python_out=monitor/log monitor/log/tether.proto
 
-test: lint ## lint (once), then the whole suite but the slow fault tiers, which make reliability runs
-	$(BIN)/python -m pytest -m "not reliability" $(ARGS)
+test: lint ## lint (once), then the suite but the slow tier and the fault tiers, which make reliability runs
+	$(BIN)/python -m pytest -m "not slow and not reliability" $(ARGS)
 
 check: lint ## the edit loop: lint, then the unit tests (no process, no network, nothing slow), to the first failure
 	$(BIN)/python -m pytest -m "not process and not network and not slow and not reliability" -q -x $(ARGS)
@@ -52,7 +52,7 @@ check: lint ## the edit loop: lint, then the unit tests (no process, no network,
 test-fast: $(STAMP) ## unit tests only
 	$(BIN)/python -m pytest -m "not process and not network and not slow and not reliability" $(ARGS)
 
-reliability: $(STAMP) ## the fault and bad-input tests, slow tiers too, then docs/reliability.md from their reports
+reliability: $(STAMP) ## the fault and bad-input tests, then the slow tier; docs/reliability.md from their reports
 	$(BIN)/python tools/reliability.py $(ARGS)
 
 bench: $(STAMP) ## benchmarks; writes bench/results/*.json

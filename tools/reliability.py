@@ -14,7 +14,9 @@ with, optionally, "case" (a variant of the class: a bound mode, a netem setting)
     python tools/reliability.py -k cut -- -x    # only some of them; after --: more pytest options
 
 The tests run are every file under tests/ that names TETHER_RELIABILITY (so tests added later
-that report the same way are picked up), or the paths given. Any class found in the lines gets
+that report the same way are picked up), or the paths given; then (unless paths are given, or
+--no-slow) every other file's tests marked `slow`, the tier `make test` leaves out for time, so
+that CI (`make test`, then `make reliability`) runs every test once. Any class found in the lines gets
 its rows, known or not. The page says when and at which commit it was made, and each test's
 outcome. Exit status: pytest's if it failed, else 1 if anything was lost, else 0."""
 
@@ -63,15 +65,30 @@ def discover() -> list[str]:
     return found
 
 
-def run_tests(paths: list[str], jsonl: Path, junit: Path, extra: list[str]) -> int:
+def run_pytest(args: list[str], junit: Path, jsonl: Path, extra: list[str]) -> int:
+    basetemp = tempfile.mkdtemp(prefix="tether-reliability-")
+    command = [sys.executable, "-m", "pytest", *args, f"--basetemp={basetemp}", "-p", "no:cacheprovider"]
+    command += [f"--junitxml={junit}", "-o", "junit_family=xunit1", *extra]
+    print("$", " ".join(command), flush=True)
+    code = subprocess.run(command, cwd=ROOT, env={**os.environ, ENV: str(jsonl)}).returncode
+    return 0 if code == 5 else code  # 5: nothing selected (a -k that names none of them)
+
+
+def run_tests(paths: list[str], jsonl: Path, junit: Path, extra: list[str], slow: bool) -> int:
+    """The reporting tests (every test of `paths`), then, with `slow`, the slow tier of every
+    other file (`-m slow`: what `make test` leaves out for time), each with its junit report."""
     jsonl.parent.mkdir(parents=True, exist_ok=True)
     jsonl.write_text("")
     subprocess.run([sys.executable, "-m", "tether.warm"], cwd=ROOT, check=True)  # compiled kernels, once
-    basetemp = tempfile.mkdtemp(prefix="tether-reliability-")
-    command = [sys.executable, "-m", "pytest", *paths, f"--basetemp={basetemp}", "-p", "no:cacheprovider"]
-    command += [f"--junitxml={junit}", "-o", "junit_family=xunit1", *extra]
-    print("$", " ".join(command), flush=True)
-    return subprocess.run(command, cwd=ROOT, env={**os.environ, ENV: str(jsonl)}).returncode
+    code = run_pytest(paths, junit, jsonl, extra)
+    if slow:
+        others = [f"--ignore={p}" for p in paths]
+        code = run_pytest(["tests", "-m", "slow", *others], slow_junit(junit), jsonl, extra) or code
+    return code
+
+
+def slow_junit(junit: Path) -> Path:
+    return junit.with_name(junit.name.replace(".junit.xml", "") + ".slow.junit.xml")
 
 
 def read_rows(jsonl: Path) -> list[dict]:
@@ -259,6 +276,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jsonl", type=Path, default=ROOT / "runs" / "reliability.jsonl", help="where the lines go")
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "reliability.md")
     parser.add_argument("-k", dest="keyword", help="pytest -k expression")
+    parser.add_argument("--no-slow", action="store_true", help="the reporting tests only, not the slow tier")
     args = parser.parse_args(argv)
     code = 0
     if args.source is not None:
@@ -269,11 +287,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.keyword:
             extra = ["-k", args.keyword, *extra]
         jsonl, junit = args.jsonl, args.jsonl.with_suffix(".junit.xml")
-        code = run_tests(paths, jsonl, junit, extra)
+        slow_junit(junit).unlink(missing_ok=True)
+        code = run_tests(paths, jsonl, junit, extra, slow=not args.paths and not args.no_slow)
         how = "make reliability" if os.environ.get("MAKELEVEL") else "tools/reliability.py " + " ".join(sys.argv[1:])
         how = how.strip()
     rows = read_rows(jsonl) if jsonl.exists() else []
-    clean = write_page(rows, outcomes(junit), args.out, how)
+    ran = outcomes(junit) + (outcomes(slow_junit(junit)) if junit is not None else [])
+    clean = write_page(rows, ran, args.out, how)
     print(f"wrote {args.out}: {len(rows)} lines; " + ("nothing lost" if clean else "something lost (see the page)"))
     if code:
         return code
