@@ -81,7 +81,7 @@ def agent(run: str, at: str, name: str, *args, log=None):
     return start("agent", "--run", run, "--connect", at, "--id", name, *args, log=log)
 
 
-@pytest.mark.parametrize("n", [2, 3, 4])
+@pytest.mark.parametrize("n", [2, pytest.param(3, marks=pytest.mark.slow), pytest.param(4, marks=pytest.mark.slow)])
 def test_adopters_joining_together_split_within_one_and_again_when_one_leaves(tmp_path, n):
     run, at = f"adopt{n}", f"tcp/127.0.0.1:{free_port()}"
     # ids whose order is not the order they start in

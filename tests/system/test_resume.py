@@ -14,18 +14,15 @@ recorded off the library's, and a stated gap that is not the one missing."""
 import json
 import os
 import signal
-import subprocess
 import time
 from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import logged as start
-from conftest import messages, processes_of, reap, tether
+from conftest import Run, at_tick, messages, processes_of, tether
 
 from tether import bus
-from tether.launch import free_port
 from tether.monitor.analysis.inspect import targets
 from tether.monitor.analysis.logfile import records
 from tether.monitor.live.handler import Monitor
@@ -55,34 +52,6 @@ def states(path) -> tuple[list[int], np.ndarray]:
     return [s.tick for s in found], np.array([np.reshape(s.positions, (-1, s.dim)) for s in found])
 
 
-def agents(logs: Path, run: str, *connect: str, extra=()):
-    endpoints = [arg for at in connect for arg in ("--connect", at)]
-    return [
-        start(
-            logs / f"agent{k}.log",
-            "agent",
-            "--run",
-            run,
-            "--robots",
-            spec,
-            "--listen",
-            "tcp/127.0.0.1:0",
-            *endpoints,
-            *extra,
-        )
-        for k, spec in enumerate(("0-15", "16-31"))
-    ]
-
-
-def at_tick(proc, tick: int) -> int:
-    """Read the world's progress lines until it is at `tick` or beyond; the tick it reported."""
-    for line in proc.stdout:
-        parts = line.split()
-        if len(parts) == 4 and parts[0] == "progress" and int(parts[1]) >= tick:
-            return int(parts[1])
-    raise AssertionError(f"the world ended (exit {proc.wait()}) before tick {tick}")
-
-
 def logged_at(log: Path, text: str) -> float:
     """The time (epoch seconds) of the first line of a process's log that holds `text`."""
     for line in log.read_text().splitlines():
@@ -96,53 +65,21 @@ def crash(folder: Path, target: list | None = None) -> tuple[Path, str, int]:
     the bus as a viewer's monitor forwards one) if `target`: its monitor's log (closed by the
     monitor once the world was gone for a second), the run's name and the tick of the kill."""
     run = f"crash{os.getpid() % 10000}{'t' if target else ''}"
-    world_at, monitor_at = f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     first = folder / "first.mcap"
-    world = start(
-        folder / "world.log",
-        "world",
-        "paper",
-        "--ticks",
-        TICKS,
-        "--run",
-        run,
-        "--listen",
-        world_at,
-        "--monitors",
-        1,
-        "--rate",
-        RATE,
-        "--progress",
-        stdout=subprocess.PIPE,
-    )
-    monitor = start(
-        folder / "monitor.log",
-        "monitor",
-        "--run",
-        run,
-        "--listen",
-        monitor_at,
-        "--connect",
-        world_at,
-        "--out",
-        first,
-        "--orphan-timeout",
-        1,
-    )
-    crew = agents(folder, run, world_at, monitor_at, extra=("--orphan-timeout", 1))
-    try:
+    with Run(folder, run) as r:
+        world = r.world("paper", "--ticks", TICKS, "--monitors", 1, "--rate", RATE, progress=True)
+        monitor = r.monitor("--out", first, "--orphan-timeout", 1)
+        crew = r.agents("0-15", "16-31", extra=("--orphan-timeout", 1))
         if target is not None:
             at_tick(world, KILL_AT // 3)
-            with bus.open_session(bus.config("peer", [], [world_at])) as session:
+            with bus.open_session(bus.config("peer", [], [r.world_at])) as session:
                 bus.publisher(session, keys.target(run, "tester")).put(Target(np.array(target), "test").encode())
                 time.sleep(0.5)
         killed = at_tick(world, KILL_AT)
         world.send_signal(signal.SIGKILL)
         assert world.wait(10) == -signal.SIGKILL
-        assert monitor.wait(30) == 3  # the log holds no final status: incomplete
+        assert monitor.wait(30) == 3, r.log("monitor")  # the log holds no final status: incomplete
         assert all(a.wait(30) == 0 for a in crew)
-    finally:
-        reap(world, monitor, *crew)
     assert killed < TICKS - 50, "the run was nearly over before the kill"
     return first, run, killed
 
@@ -157,7 +94,9 @@ def crashed_live(tmp_path_factory):
     return crash(tmp_path_factory.mktemp("crashlive"), target=[30.0, 40.0])
 
 
-@pytest.mark.parametrize("case", ["crashed", "crashed_live"], ids=["course", "live-target"])
+@pytest.mark.parametrize(
+    "case", ["crashed", pytest.param("crashed_live", marks=pytest.mark.slow)], ids=["course", "live-target"]
+)
 def test_a_killed_world_resumes_from_its_monitor_s_log_and_the_run_is_the_uninterrupted_one(request, tmp_path, case):
     """The reference is the library's run of the paper scenario; after a live target, with that
     target scheduled at the tick the world applied it (what `--replay-targets` does)."""
@@ -168,42 +107,16 @@ def test_a_killed_world_resumes_from_its_monitor_s_log_and_the_run_is_the_uninte
     reference = simulate(scenario, ticks=TICKS, keep_positions=True).positions
     before_ticks, before = states(first)
     resume_tick = before_ticks[-1]
-    world_at, monitor_at = f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}"
     second, world_log = tmp_path / "second.mcap", tmp_path / "world.log"
     launched = time.time()
-    world = start(
-        world_log,
-        "world",
-        "--resume",
-        first,
-        "--listen",
-        world_at,
-        "--monitors",
-        1,
-        "--summary",
-        tmp_path / "world.json",
-    )
-    monitor = start(
-        tmp_path / "monitor.log",
-        "monitor",
-        "--run",
-        run,
-        "--listen",
-        monitor_at,
-        "--connect",
-        world_at,
-        "--out",
-        second,
-        "--summary",
-        tmp_path / "monitor.json",
-    )
-    crew = agents(tmp_path, run, world_at, monitor_at)
-    try:
-        assert world.wait(60) == 0, world_log.read_text()[-3000:]
-        assert monitor.wait(30) == 0, (tmp_path / "monitor.log").read_text()[-3000:]
+    with Run(tmp_path, run) as r:
+        world = r.start("world", "world", "--resume", first, "--listen", r.world_at, "--monitors", 1,
+                        "--summary", tmp_path / "world.json")  # fmt: skip
+        monitor = r.monitor("--out", second, "--summary", tmp_path / "monitor.json")
+        crew = r.agents("0-15", "16-31")
+        assert world.wait(60) == 0, r.log("world")
+        assert monitor.wait(30) == 0, r.log("monitor")
         assert all(a.wait(30) == 0 for a in crew)
-    finally:
-        reap(world, monitor, *crew)
     after_ticks, after = states(second)
     summary = json.loads((tmp_path / "world.json").read_text())
     read = summary["resumed"]["read_seconds"]
@@ -280,57 +193,20 @@ def test_a_log_to_resume_from_that_will_not_do_is_refused_in_one_line(tmp_path, 
 
 def test_a_killed_monitor_started_again_writes_the_next_segment_and_states_the_gap(tmp_path):
     ticks, rate = 600, 50  # 9 s after the kill: the next monitor's start-up, on a loaded machine too
-    run, world_at = f"segment{os.getpid() % 10000}", f"tcp/127.0.0.1:{free_port()}"
-    out = tmp_path / "x.mcap"
-    world = start(
-        tmp_path / "world.log",
-        "world",
-        "paper",
-        "--ticks",
-        ticks,
-        "--rate",
-        rate,
-        "--run",
-        run,
-        "--listen",
-        world_at,
-        "--monitors",
-        1,
-        "--progress",
-        stdout=subprocess.PIPE,
-    )
-
-    def monitor(k: int):
-        return start(
-            tmp_path / f"monitor{k}.log",
-            "monitor",
-            "--run",
-            run,
-            "--listen",
-            f"tcp/127.0.0.1:{free_port()}",
-            "--connect",
-            world_at,
-            "--out",
-            out,
-            "--summary",
-            tmp_path / "x.json",
-        )
-
-    first = monitor(1)
-    crew = agents(tmp_path, run, world_at)
-    try:
+    run, out = f"segment{os.getpid() % 10000}", tmp_path / "x.mcap"
+    with Run(tmp_path, run) as r:
+        world = r.world("paper", "--ticks", ticks, "--rate", rate, "--monitors", 1, progress=True)
+        crew = r.agents("0-15", "16-31")  # (on the world's endpoint only: the monitors come and go)
+        first = r.monitor("--out", out, "--summary", tmp_path / "x.json", log="monitor1")
         at_tick(world, KILL_AT)
         first.send_signal(signal.SIGKILL)
         assert first.wait(10) == -signal.SIGKILL
-        second = monitor(2)
+        second = r.monitor("--out", out, "--summary", tmp_path / "x.json", log="monitor2")
         for _ in world.stdout:  # the pipe must not fill
             pass
-        assert world.wait(60) == 0
-        assert second.wait(30) == 3  # the gap: the log is not the whole run
+        assert world.wait(60) == 0, r.log("world")
+        assert second.wait(30) == 3, r.log("monitor2")  # the gap: the log is not the whole run
         assert all(a.wait(30) == 0 for a in crew)
-    finally:
-        reap(world, first, *crew)
-        reap(second)
     reference = simulate(resolve("paper"), ticks=ticks, keep_positions=True).positions
     segment = tmp_path / "x.1.mcap"
     (a, pa), (b, pb_) = states(out), states(segment)

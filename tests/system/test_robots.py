@@ -9,7 +9,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from conftest import EXAMPLES, messages, processes_of, reap, tether
+from conftest import EXAMPLES, at_tick, messages, processes_of, reap, tether
 from conftest import logged as start
 
 from tether import bus
@@ -32,14 +32,6 @@ def latest_state(world_at: str, run: str) -> State:
             if sample is not None:
                 return State.decode(sample.payload.to_bytes())
     raise AssertionError("no state from the world")
-
-
-def at_tick(proc, tick: int) -> int:
-    for line in proc.stdout:
-        parts = line.split()
-        if len(parts) == 4 and parts[0] == "progress" and int(parts[1]) >= tick:
-            return int(parts[1])
-    raise AssertionError(f"the world ended (exit {proc.wait()}) before tick {tick}")
 
 
 def robots(command, *args, check=True):
