@@ -7,12 +7,13 @@ from tether.cli import app
 runner = CliRunner()
 
 
-def test_bad_scenario_file_names_the_field(tmp_path):
+def test_bad_scenario_file_names_the_field(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # (a short path: an error line is clipped at 240 characters)
     bad = tmp_path / "bad.toml"
     bad.write_text('dim = 2\npositions = [[0.0, 0.0], [5.0, 0.0]]\n[params]\nd0 = "far"\n')
-    result = runner.invoke(app, ["sim", str(bad), "--ticks", "2"])
+    result = runner.invoke(app, ["sim", "bad.toml", "--ticks", "2"])
     assert result.exit_code == 1
-    assert "params.d0" in result.output and str(bad) in result.output
+    assert "params.d0" in result.output and "bad.toml:" in result.output
 
 
 def test_unknown_builtin_is_a_clear_error():
