@@ -27,10 +27,11 @@ def tether(*args, timeout=300, check=True):
 
 def spawn(*args, log: Path | None = None, **popen) -> subprocess.Popen:
     """A `tether` process in a fresh interpreter, stdin closed; its stderr goes to `log` if given,
-    else nowhere. `popen` (stdout, text, ...) goes to Popen."""
+    else where `popen` says (nowhere by default). `popen` (stdout, text, ...) goes to Popen."""
     command = [sys.executable, "-m", "tether", *map(str, args)]
     if log is None:
-        return subprocess.Popen(command, cwd=ROOT, stdin=subprocess.DEVNULL, stderr=subprocess.DEVNULL, **popen)
+        popen.setdefault("stderr", subprocess.DEVNULL)
+        return subprocess.Popen(command, cwd=ROOT, stdin=subprocess.DEVNULL, **popen)
     with open(log, "w") as err:
         return subprocess.Popen(command, cwd=ROOT, stdin=subprocess.DEVNULL, stderr=err, **popen)
 

@@ -6,23 +6,17 @@ import json
 import signal
 import socket
 import subprocess
-import sys
 import threading
 import time
 
 import pytest
-from conftest import ROOT, processes_of, tether
+from conftest import Run, at_tick, processes_of, tether
+from conftest import spawn as start
 
 from tether import bus
 from tether.launch import free_port
 
 pytestmark = pytest.mark.process
-
-
-def start(*args, **kwargs):
-    return subprocess.Popen(
-        [sys.executable, "-m", "tether", *map(str, args)], cwd=ROOT, stdin=subprocess.DEVNULL, **kwargs
-    )
 
 
 def test_a_child_that_fails_is_named_at_once_with_its_own_log(tmp_path):
@@ -53,8 +47,17 @@ def test_a_child_that_fails_is_named_at_once_with_its_own_log(tmp_path):
     assert processes_of("taken") == []
 
 
+SLOW = pytest.mark.slow  # variants make reliability runs: make test keeps one case of each path
+
+
 @pytest.mark.parametrize(
-    "signum, after", [(signal.SIGTERM, 1.5), (signal.SIGTERM, 8.0), (signal.SIGINT, 8.0), (signal.SIGHUP, 8.0)]
+    "signum, after",
+    [
+        pytest.param(signal.SIGTERM, 1.5, marks=SLOW),  # (the early signal has a test of its own, below)
+        (signal.SIGTERM, 8.0),
+        (signal.SIGINT, 8.0),  # (SIGINT gives Python's handler back once there is something to stop)
+        pytest.param(signal.SIGHUP, 8.0, marks=SLOW),
+    ],
 )
 def test_a_signal_ends_the_whole_run_and_its_log_stays_readable(tmp_path, signum, after):
     run = f"sig{int(signum)}x{int(after)}"
@@ -103,7 +106,7 @@ def caught(pid: int) -> int:
     return 0
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
+@pytest.mark.parametrize("signum", [signal.SIGTERM, pytest.param(signal.SIGHUP, marks=SLOW)])
 def test_a_signal_as_soon_as_the_command_can_catch_one_ends_it_with_128_plus_n(tmp_path, signum):
     """The handler is the first thing the command puts in place: a signal that comes while it
     still loads (which took 1.5 s and more on a loaded machine) ends it with 128 + N, no
@@ -152,60 +155,17 @@ def test_a_run_name_belongs_to_one_world(tmp_path):
 
 
 def test_a_late_monitor_says_from_which_tick_it_recorded(tmp_path):
-    run, at, ticks = "late", f"tcp/127.0.0.1:{free_port()}", 4000
-    world = start(
-        "world",
-        "paper",
-        "--bound",
-        "strict",
-        "--run",
-        run,
-        "--ticks",
-        ticks,
-        "--listen",
-        at,
-        "--progress",
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-    )
-    agent = start(
-        "agent",
-        "--run",
-        run,
-        "--listen",
-        "tcp/127.0.0.1:0",
-        "--connect",
-        at,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    try:
-        for line in world.stdout:
-            if int(line.split()[1]) >= 100:
-                break
+    run, ticks = "late", 4000
+    with Run(tmp_path, run) as r:
+        world = r.world("paper", "--bound", "strict", "--ticks", ticks, progress=True)
+        r.agent(None)
+        at_tick(world, 100)
         threading.Thread(target=world.stdout.read, daemon=True).start()  # the pipe must not fill
         monitor = tether(
-            "monitor",
-            "--run",
-            run,
-            "--connect",
-            at,
-            "--listen",
-            "tcp/127.0.0.1:0",
-            "--out",
-            tmp_path / "late.mcap",
-            "--summary",
-            tmp_path / "late.json",
-            check=False,
-            timeout=120,
-        )
-        assert world.wait(60) == 0
-    finally:
-        for p in (world, agent):
-            if p.poll() is None:
-                p.kill()
-            p.wait()
+            "monitor", "--run", run, "--connect", r.world_at, "--listen", "tcp/127.0.0.1:0",
+            "--out", tmp_path / "late.mcap", "--summary", tmp_path / "late.json", check=False, timeout=120,
+        )  # fmt: skip
+        assert world.wait(60) == 0, r.log("world")
     assert monitor.returncode == 3 and "starts at tick" in monitor.stderr, monitor.stderr
     summary = json.loads((tmp_path / "late.json").read_text())
     assert 100 <= summary["first_tick"] < ticks and summary["states_recorded"] == ticks - summary["first_tick"] + 1

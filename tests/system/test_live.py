@@ -5,12 +5,11 @@ applied at the next tick (and a bad one refused), and the run replayed from its 
 import json
 import math
 import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
-from conftest import ROOT, positions, processes_of, tether
+from conftest import ROOT, positions, processes_of, spawn, tether
 from foxglove_ws import Client, Stalled, decoder
 
 from tether.launch import free_port
@@ -21,14 +20,7 @@ SCENARIO = ["paper", "--bound", "corner-all", "--ticks", 2500, "--every", 1000]
 
 
 def start(*args):
-    return subprocess.Popen(
-        [sys.executable, "-m", "tether", *map(str, args)],
-        cwd=ROOT,
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    return spawn(*args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def leader_of(state) -> np.ndarray:
