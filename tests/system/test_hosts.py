@@ -10,7 +10,9 @@ from conftest import positions
 from tether.scenario import resolve
 from tether.sim import simulate
 
-pytestmark = [pytest.mark.network, pytest.mark.process]
+# slow tier (make reliability): tests/system/test_deploy.py's open profile is the same layout (the
+# router on host 0, the world and the monitor on host 1, the agents on host 2) in make test
+pytestmark = [pytest.mark.network, pytest.mark.process, pytest.mark.slow]
 
 
 def test_world_monitor_and_agents_on_other_hosts_through_a_router(hosts, tmp_path):
