@@ -59,7 +59,7 @@ def test_a_recorded_run_opens_in_foxglove_and_decodes(tmp_path):
 def test_the_audit_catches_a_misbehaving_agent_and_names_its_robots(tmp_path):
     run, out, summary = "bad1", tmp_path / "bad.mcap", tmp_path / "bad.json"
     with Run(tmp_path, run) as r:
-        world = r.world("paper", "--bound", "strict", "--ticks", 50, "--monitors", 1, "--deadline", 0.5)
+        world = r.world("paper", "--bound", "strict", "--ticks", 50, "--monitors", 1, "--deadline", "none")
         monitor = r.monitor("--out", out, "--summary", summary, "--no-mirror")
         good = r.agent("0-23")
         with open(tmp_path / "bad.log", "w") as err:
