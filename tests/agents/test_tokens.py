@@ -30,6 +30,7 @@ def test_an_agent_holds_a_token_per_run_and_keeps_its_robots_claimed_through_a_r
         sub = session.liveliness().declare_subscriber(keys.claims(RUN), zenoh.handlers.FifoChannel(1024), history=True)
         agent = Bus(session, RUN, N, "a1")
         agent.claim(list(range(10, 600)))
+        agent.announce()  # (the tokens, once its subscribers are up)
         assert sorted(agent.tokens) == [(10, 255), (256, 511), (512, 599)]
         holders, owners = claims.Holders(RUN, N), []
         seen(sub, holders, owners, time.monotonic() + 1.0)
@@ -40,9 +41,7 @@ def test_an_agent_holds_a_token_per_run_and_keeps_its_robots_claimed_through_a_r
         seen(sub, holders, owners, time.monotonic() + 1.0)
         assert owners[-1] == kept
         assert all(kept <= o for o in owners[after:])  # no robot kept was ever unclaimed
-        for publisher in agent.publishers.values():
-            publisher.undeclare()
+        agent.commands.undeclare()
         for token in agent.tokens.values():
             token.undeclare()
-        for group in agent.groups.values():
-            group.undeclare()
+        agent.inbox.close()

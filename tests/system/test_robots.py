@@ -132,6 +132,25 @@ def crew_of(folder, run: str, world_at: str, out, *world_args, rate=()):
     return world, monitor, agent
 
 
+def resumed(folder, run: str, first, second, reference):
+    """A world resumed from the log `first` runs to its end, recorded in `second`; every state of
+    both logs is the library run's (`reference`: positions per tick; departed robots NaN).
+    Returns both logs' states."""
+    world, monitor, agent = crew_of(folder, run, f"tcp/127.0.0.1:{free_port()}", second, "--resume", first)
+    try:
+        for _ in world.stdout:
+            pass
+        assert world.wait(120) == 0 and monitor.wait(60) == 0 and agent.wait(30) == 0
+    finally:
+        reap(world, monitor, agent)
+    a, b = messages(first, "/world/state"), messages(second, "/world/state")
+    for s in a + b:
+        logged = np.reshape(s.positions, (-1, s.dim)).copy()
+        logged[list(s.departed)] = np.nan
+        np.testing.assert_array_equal(logged, reference[s.tick][: len(logged)])
+    return a, b
+
+
 def test_a_world_killed_between_joins_and_leaves_resumes_as_the_library_run(tmp_path):
     """examples/scenarios/open-group.toml's world killed with SIGKILL after its first joins and
     resumed from its monitor's log (`tether world --resume`): the newcomers' rows, their keys and
@@ -140,13 +159,8 @@ def test_a_world_killed_between_joins_and_leaves_resumes_as_the_library_run(tmp_
     scenario = EXAMPLES / "open-group.toml"
     reference = simulate(resolve(str(scenario)), keep_positions=True).positions
     run, first, second = "resume-open", tmp_path / "first.mcap", tmp_path / "second.mcap"
-
-    def crew(folder: str, world_at: str, out, *world_args, rate=()):
-        return crew_of(tmp_path / folder, run, world_at, out, *world_args, rate=rate)
-
-    world, monitor, agent = crew(
-        "a", f"tcp/127.0.0.1:{free_port()}", first, scenario, "--run", run, rate=("--rate", 10)
-    )
+    world_at = f"tcp/127.0.0.1:{free_port()}"
+    world, monitor, agent = crew_of(tmp_path / "a", run, world_at, first, scenario, "--run", run, rate=("--rate", 10))
     try:
         killed = at_tick(world, 20)
         world.send_signal(signal.SIGKILL)
@@ -154,19 +168,8 @@ def test_a_world_killed_between_joins_and_leaves_resumes_as_the_library_run(tmp_
     finally:
         reap(world, monitor, agent)
     assert killed < 40, "the leave of tick 40 came before the kill"
-    world, monitor, agent = crew("b", f"tcp/127.0.0.1:{free_port()}", second, "--resume", first)
-    try:
-        for _ in world.stdout:
-            pass
-        assert world.wait(120) == 0 and monitor.wait(60) == 0 and agent.wait(30) == 0
-    finally:
-        reap(world, monitor, agent)
-    a, b = messages(first, "/world/state"), messages(second, "/world/state")
+    a, b = resumed(tmp_path / "b", run, first, second, reference)
     assert a[-1].tick >= 10 and b[0].tick == a[-1].tick and b[-1].tick == 120
-    for s in a + b:
-        logged = np.reshape(s.positions, (-1, s.dim)).copy()
-        logged[list(s.departed)] = np.nan
-        np.testing.assert_array_equal(logged, reference[s.tick][: len(logged)])
     changes = [(g.tick, g.request, g.applied) for g in messages(second, "/world/group")]
     assert (40, "leave", True) in changes and (60, "join", True) in changes
     assert len(b[-1].positions) // 2 == 11 and list(b[-1].departed) == [7]
@@ -195,19 +198,8 @@ def test_a_live_join_before_the_kill_is_in_the_resumed_run(tmp_path):
     data = resolve(str(scenario)).to_dict()
     data["join"].append({"tick": joined, "positions": [near.tolist()]})  # (after the scenario's of tick 10)
     reference = simulate(from_dict(data), keep_positions=True).positions
-    world, monitor, agent = crew_of(tmp_path / "b", run, f"tcp/127.0.0.1:{free_port()}", second, "--resume", first)
-    try:
-        for _ in world.stdout:
-            pass
-        assert world.wait(120) == 0 and monitor.wait(60) == 0 and agent.wait(30) == 0
-    finally:
-        reap(world, monitor, agent)
-    a, b = messages(first, "/world/state"), messages(second, "/world/state")
+    a, b = resumed(tmp_path / "b", run, first, second, reference)
     assert a[-1].tick >= joined and b[0].tick == a[-1].tick >= killed - 1 and b[-1].tick == 120
-    for s in a + b:
-        logged = np.reshape(s.positions, (-1, s.dim)).copy()
-        logged[list(s.departed)] = np.nan
-        np.testing.assert_array_equal(logged, reference[s.tick][: len(logged)])
     live = [(g.tick, g.request, g.applied, g.robot) for g in messages(first, "/world/group") if g.source == "cli"]
     assert live == [(joined, "join", True, 10)]
     later = {(g.tick, g.request, g.applied) for g in messages(second, "/world/group")}

@@ -196,7 +196,7 @@ def test_held_releases_every_declaration_on_an_error_s_way_out(session):
         sub = kept.keep(bus.subscriber(session, "test/held/sub"))
         token.undeclare()  # early: its exit passes it over
         raise RuntimeError("boom")
-    assert released == ["last"] and not pump.thread.is_alive()
+    assert released == ["last"] and not any(t.is_alive() for t in pump.threads)
     for entity in (token, sub):
         with pytest.raises(zenoh.ZError):
             entity.undeclare()  # undeclared already
