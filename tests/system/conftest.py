@@ -202,3 +202,21 @@ def ws_protocol() -> Path:
             shutil.rmtree(modules, ignore_errors=True)
             os.replace(Path(tmp) / "node_modules", modules)
     return modules
+
+
+# The rows of a run's summary that its seed fixes (the README's example shows them).
+SEEDED = (
+    "robots",
+    "ticks",
+    "links_initial",
+    "links_final",
+    "link_breaks",
+    "disconnected_ticks",
+    "leader_path",
+    "centroid_path",
+    "max_leader_lag",
+    "held_steps",
+    "rejected_messages",
+    "violations",
+    "unaudited",
+)

@@ -8,23 +8,7 @@ import re
 import subprocess
 
 import pytest
-from conftest import ROOT, messages
-
-SEEDED = (
-    "robots",
-    "ticks",
-    "links_initial",
-    "links_final",
-    "link_breaks",
-    "disconnected_ticks",
-    "leader_path",
-    "centroid_path",
-    "max_leader_lag",
-    "held_steps",
-    "rejected_messages",
-    "violations",
-    "unaudited",
-)
+from conftest import ROOT, SEEDED, messages
 
 
 def rows(text: str) -> dict[str, str]:

@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import ROOT, messages, positions, processes_of, tether
+from conftest import ROOT, SEEDED, messages, positions, processes_of, tether
 
 from tether.scenario import resolve
 from tether.sim import simulate
@@ -19,19 +19,7 @@ def test_three_agents_end_to_end_summary_agrees_with_the_log(tmp_path):
     )
     result = json.loads(summary.read_text())
     assert "links_final" in proc.stdout
-    for key in (
-        "robots",
-        "ticks",
-        "links_initial",
-        "links_final",
-        "link_breaks",
-        "disconnected_ticks",
-        "held_steps",
-        "rejected_messages",
-        "wall_seconds",
-        "ticks_per_second",
-        "mcap",
-    ):
+    for key in (*SEEDED, "wall_seconds", "ticks_per_second", "mcap"):
         assert key in result, key
     assert result["robots"] == 32 and result["ticks"] == 40 and result["states_recorded"] == 41
     # the run counts until the monitor has taken in the final status, too
