@@ -192,7 +192,7 @@ def test_a_log_to_resume_from_that_will_not_do_is_refused_in_one_line(tmp_path, 
 
 
 def test_a_killed_monitor_started_again_writes_the_next_segment_and_states_the_gap(tmp_path):
-    ticks, rate = 600, 50  # 9 s after the kill: the next monitor's start-up, on a loaded machine too
+    ticks, rate = 900, 50  # 15 s after the kill for the next monitor's start-up (seen > 9 s at load 13)
     run, out = f"segment{os.getpid() % 10000}", tmp_path / "x.mcap"
     with Run(tmp_path, run) as r:
         world = r.world("paper", "--ticks", ticks, "--rate", rate, "--monitors", 1, progress=True)

@@ -20,7 +20,8 @@ from tether.sim import simulate
 from tether.wire import State, keys
 
 pytestmark = pytest.mark.process
-TICKS, RATE = 20000, 100  # the run is interrupted once the requests are in
+TICKS, RATE = 20000, 50  # the run is interrupted once the requests are in
+AHEAD = np.array([np.cos(np.radians(200.0)), np.sin(np.radians(200.0))])  # open-group.toml's heading
 
 
 def latest_state(world_at: str, run: str) -> State:
@@ -69,10 +70,13 @@ def test_robots_join_and_leave_live_from_the_command_line_while_an_agent_is_adop
         assert first.wait(10) == -signal.SIGKILL
         state = latest_state(world_at, run)
         members = np.flatnonzero(state.present)
-        near = state.positions[members[-1]] + [1.0, 0.0]  # 1 unit from the last newcomer
+        # Each newcomer is put ahead of a member on the group's way, so that the group comes over
+        # it while a `tether robots` process starts (beside it, a loaded machine saw it left behind).
+        near = state.positions[members[-1]] + 1.0 * AHEAD  # 1 unit from the last newcomer
         shown = robots("join", *via, "--id", "cli1", "--", *near.tolist()).stdout
         assert shown.startswith("robot 11 joined at") and "(11 robots in the group)" in shown, shown
-        shown = robots("join", *via, "--", *(state.positions[0] + [0.0, -2.0]).tolist()).stdout
+        state = latest_state(world_at, run)
+        shown = robots("join", *via, "--", *(state.positions[0] + 2.0 * AHEAD).tolist()).stdout
         assert shown.startswith("robot 12 joined at"), shown
         far = robots("join", *via, "--", 500.0, 500.0, check=False)
         assert far.returncode == 1 and "join refused at tick" in far.stderr and "(out_of_range)" in far.stderr
