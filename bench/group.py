@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 import tether.blas  # noqa: F401 (first: OpenBLAS on one thread, as in every tether process)
+from bench.sizes import DECIMATE_FROM
 
 RESULTS = Path(__file__).resolve().parent / "results"
 REQUEST_SPACING = (0.3, 0.9)  # a newcomer's distance from its anchor, in d_m
@@ -172,7 +173,7 @@ def bus(scenario: Path, shape_: dict, agents: int, folder: Path) -> dict:
         sys.executable, "-m", "tether", "run", str(scenario), "--agents", str(agents), "--out", str(out),
         "--summary", str(summary), "--quiet", "--deadline", "60",
     ]  # fmt: skip
-    if shape_["robots"] >= 5000:  # as bench/__main__.py records the largest sizes
+    if shape_["robots"] >= DECIMATE_FROM:  # as `make bench` records the largest sizes
         cmd += ["--every", "10"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     if proc.returncode != 0:
