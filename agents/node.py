@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import time
+from contextlib import closing
 
 import numpy as np
 import zenoh
@@ -38,18 +39,27 @@ class Bus:
     group (`tether.wire.claims.runs`)."""
 
     def __init__(
-        self, session: zenoh.Session, run: str, robots: int, agent: str, naming: int | None = None, adopt: bool = False
+        self,
+        session: zenoh.Session,
+        run: str,
+        robots: int,
+        agent: str,
+        naming: int | None = None,
+        adopt: bool = False,
+        *,
+        held: bus.Held,
     ):
         """`naming`: the run's first robots, whose count fixes the robot ids' width (None: `robots`);
-        `adopt`: its claims are adopted ones (tether.wire.claims)."""
+        `adopt`: its claims are adopted ones (tether.wire.claims). Every declaration on `session`
+        goes into `held`, the later ones too (subscribers, keys, claims): none outlives it."""
         self.session, self.run, self.robots, self.agent, self.adopt = session, run, robots, agent, adopt
         self.naming = robots if naming is None else naming
-        self.inbox = bus.Inbox(capacity=4 * keys.GROUP)
+        self.inbox = held.enter_context(closing(bus.Inbox(capacity=4 * keys.GROUP)))
         self.groups: set[str] = set()
-        self.declared: dict[str, list] = {}  # per group, its robots' reading keys (kept alive)
+        self.declared: dict[str, list] = held.keep_keys(session, {})  # per group, its robots' reading keys
         self.steered: set[int] = set()
-        self.commands = bus.publisher(session, keys.agent_commands(run, agent))
-        self.tokens: dict[tuple[int, int], zenoh.LivelinessToken] = {}  # (first, last) robot -> its claim
+        self.commands = held.keep(bus.publisher(session, keys.agent_commands(run, agent)))
+        self.tokens: dict[tuple[int, int], zenoh.LivelinessToken] = held.keep_all({})  # (first, last) -> its claim
         self.rids: list[str] = []
         self.keys: dict[str, int] = {}
         self.grow(robots)
@@ -100,7 +110,7 @@ class Bus:
         for name in sorted({keys.group(self.rids[r]) for r in self.steered} - self.groups):
             if name not in self.declared:
                 members = [keys.reading(self.run, rid) for rid in self.rids if keys.group(rid) == name]
-                self.declared[name] = bus.declare_keys(self.session, members)
+                bus.declare_keys(self.session, members, self.declared.setdefault(name, []))
             self.groups.add(name)
             self.inbox.subscribe(self.session, keys.group_readings(self.run, name))
 
@@ -134,9 +144,9 @@ def ended(sample, ticks: int, rejections: Rejections) -> bool:
 class Agent:
     """The loop around the Controller: membership, readings in, commands out."""
 
-    def __init__(self, session: zenoh.Session, info, roster: Roster, controller: Controller, watch):
+    def __init__(self, session: zenoh.Session, info, roster: Roster, controller: Controller, watch, held: bus.Held):
         self.session, self.info, self.roster, self.controller, self.watch = session, info, roster, controller, watch
-        self.bus = Bus(session, info.run, info.known, roster.agent, info.robots, roster.adopt)
+        self.bus = Bus(session, info.run, info.known, roster.agent, info.robots, roster.adopt, held=held)
         self.yielded: set[int] = set()  # robots held here that another owns: steered, not answered
         self.rejections, self.readings, self.commands, self.stages = Rejections(log), 0, 0, Stages()
 
@@ -327,8 +337,7 @@ def main(
         status = kept.keep(bus.subscriber(session, keys.status(run), capacity=1024))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         kept.keep(world.sub)
-        loop = Agent(session, info, roster, controller, watch)
-        kept.callback(loop.close)  # (its inbox: closed after the loop, or by this on the way out of an error)
+        loop = Agent(session, info, roster, controller, watch, kept)  # (its inbox: closed after the loop, or by kept)
         loop.membership(settled=True)
         log.info("agent %s steers %d robots of run %s%s", agent, len(roster.mine), run, " (adopting)" if adopt else "")
         bus.settle()

@@ -1,6 +1,7 @@
 """Zenoh session set-up and the few publishing/receiving conventions every process follows:
 declared publishers with CongestionControl.BLOCK and express=False (never lose a message
-silently), FIFO channel handlers drained by the process's own loop."""
+silently), FIFO channel handlers or an `Inbox` drained by the process's own loop, and every
+declaration held (`Held`) so that none outlives the process's use of its session."""
 
 from __future__ import annotations
 
@@ -85,6 +86,15 @@ class Declaration(Protocol):
 Declared = TypeVar("Declared", bound=Declaration)
 
 
+def undeclare(entity: Declaration) -> None:
+    """Undeclare a zenoh declaration unless it was already (zenoh says so with an error), or its
+    session is closed."""
+    try:
+        entity.undeclare()
+    except zenoh.ZError:
+        pass
+
+
 @contextmanager
 def declared(entity: Declared) -> Iterator[Declared]:
     """A zenoh declaration (subscriber, publisher, liveliness token, queryable) undeclared on the
@@ -93,18 +103,54 @@ def declared(entity: Declared) -> Iterator[Declared]:
     try:
         yield entity
     finally:
-        try:
-            entity.undeclare()
-        except zenoh.ZError:  # undeclared already (zenoh says so with an error), or its session closed
-            pass
+        undeclare(entity)
+
+
+Many = TypeVar("Many", list, dict)
 
 
 class Held(ExitStack):
     """What a process holds on its session, released in reverse on the way out, an error's way
-    too: its declarations (`keep`), pumps (`contextlib.closing`) and any other callback."""
+    too: its declarations (`keep`, `keep_all`, `keep_keys`), pumps (`contextlib.closing`) and any
+    other callback."""
 
     def keep(self, entity: Declared) -> Declared:
         return self.enter_context(declared(entity))
+
+    def keep_all(self, entities: Many) -> Many:
+        """A list of declarations (or a dict of them, its values), each undeclared on the way out,
+        the last first, those added after this call too: hand it over empty, then fill it, and an
+        error half-way through leaves none behind."""
+
+        def release() -> None:
+            for entity in reversed(list(_flat(entities))):
+                undeclare(entity)
+
+        self.callback(release)
+        return entities
+
+    def keep_keys(self, session: zenoh.Session, declared: Many) -> Many:
+        """Declared key expressions (`declare_keys`'s list, or a dict of such lists), undeclared
+        on the way out as `keep_all`'s declarations are."""
+
+        def release() -> None:
+            for key in reversed(list(_flat(declared))):
+                try:
+                    session.undeclare(key)
+                except zenoh.ZError:  # its session is closed
+                    pass
+
+        self.callback(release)
+        return declared
+
+
+def _flat(many: list | dict) -> Iterator:
+    """The items of a list, or of a dict's values, a value that is a list counting as its items."""
+    for item in many.values() if isinstance(many, dict) else many:
+        if isinstance(item, list):
+            yield from item
+        else:
+            yield item
 
 
 def endpoints(conf: zenoh.Config, which: str) -> list[str]:
@@ -173,11 +219,14 @@ def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
     return session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK, express=False)
 
 
-def declare_keys(session: zenoh.Session, names) -> list:
+def declare_keys(session: zenoh.Session, names, into: list | None = None) -> list:
     """Declare concrete key expressions a wildcard subscriber will receive on, so zenoh resolves
-    each route once. Keep the returned list alive for the session's life: a dropped KeyExpr is
-    undeclared, and routes fall back to a per-message resolution whose cost grows with N."""
-    return [session.declare_keyexpr(name) for name in names]
+    each route once; appended to `into` (a list `Held.keep_keys` holds) one by one, and returned.
+    Keep the list alive for the session's life: a dropped KeyExpr is undeclared, and routes fall
+    back to a per-message resolution whose cost grows with N."""
+    into = [] if into is None else into
+    into.extend(session.declare_keyexpr(name) for name in names)
+    return into
 
 
 def subscriber(

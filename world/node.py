@@ -79,8 +79,11 @@ class World:
         ticks: int,
         seed: int,
         timing: Timing,
+        held: bus.Held,
         resumed: dict | None = None,
     ):
+        """Every declaration on `session` goes into `held` as it is made (`grow`'s later ones
+        too): an error half-way through construction leaves none behind."""
         self.session, self.scenario, self.run, self.ticks, self.timing = session, scenario, run, ticks, timing
         self.setup = setup(scenario, seed)
         n = scenario.robots
@@ -106,28 +109,32 @@ class World:
         self.held_steps = 0
         self.stages = Stages()
         self.routes = {keys.command(run, rid): i for i, rid in enumerate(self.rids)}
-        self.declared = bus.declare_keys(session, self.routes)
-        self.readings = [bus.publisher(session, keys.reading(run, rid)) for rid in self.rids]
-        self.state_pub = bus.publisher(session, keys.state(run))
-        self.status_pub = bus.publisher(session, keys.status(run))
-        self.commands = bus.Inbox()  # the agents' commands of a tick, and any robot's own (an external controller's)
+        self.declared = bus.declare_keys(session, self.routes, held.keep_keys(session, []))
+        self.readings = held.keep_all([])
+        self.readings.extend(bus.publisher(session, keys.reading(run, rid)) for rid in self.rids)
+        self.state_pub = held.keep(bus.publisher(session, keys.state(run)))
+        self.status_pub = held.keep(bus.publisher(session, keys.status(run)))
+        # the agents' commands of a tick, and any robot's own (an external controller's); its thread
+        # closed after the run, or on an error's way out
+        self.commands = held.enter_context(closing(bus.Inbox()))
         self.commands.subscribe(session, keys.agents_commands(run))
         self.commands.subscribe(session, keys.commands(run))
-        self.liveliness = session.liveliness().declare_subscriber(
-            keys.claims(run), zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY), history=True
+        fifo = zenoh.handlers.FifoChannel
+        self.liveliness = held.keep(
+            session.liveliness().declare_subscriber(keys.claims(run), fifo(bus.FIFO_CAPACITY), history=True)
         )
-        self.monitor_tokens = session.liveliness().declare_subscriber(
-            keys.monitors(run), zenoh.handlers.FifoChannel(1024), history=True
+        self.monitor_tokens = held.keep(
+            session.liveliness().declare_subscriber(keys.monitors(run), fifo(1024), history=True)
         )
-        self.queries = session.declare_queryable(keys.info(run), zenoh.handlers.FifoChannel(1024))
-        self.targets = bus.subscriber(session, keys.targets(run), capacity=1024)
-        self.recorded_sub = bus.subscriber(session, keys.recordeds(run), capacity=1024)
-        self.target_pub = bus.publisher(session, keys.retargeted(run))
-        self.requests = bus.subscriber(session, keys.requests(run), capacity=1024)
-        self.group_pub = bus.publisher(session, keys.regrouped(run))
+        self.queries = held.keep(session.declare_queryable(keys.info(run), fifo(1024)))
+        self.targets = held.keep(bus.subscriber(session, keys.targets(run), capacity=1024))
+        self.recorded_sub = held.keep(bus.subscriber(session, keys.recordeds(run), capacity=1024))
+        self.target_pub = held.keep(bus.publisher(session, keys.retargeted(run)))
+        self.requests = held.keep(bus.subscriber(session, keys.requests(run), capacity=1024))
+        self.group_pub = held.keep(bus.publisher(session, keys.regrouped(run)))
         self.decisions: list[Decision] = []
         self.scheduled_done = -1  # the tick whose scheduled joins and leaves are applied already
-        self.token = session.liveliness().declare_token(keys.world_alive(run))
+        self.token = held.keep(session.liveliness().declare_token(keys.world_alive(run)))
 
     def check_owner(self, timeout: float = OWNER_WAIT) -> None:
         """Raise RunError if another world serves this run. Asked once this world answers the info
@@ -428,9 +435,7 @@ def main(
             raise RunError(f"run {run!r} is already served by world {min(others)}: choose another --run name")
         resumed = {} if resume is None else {"tick": resume.state.tick, "log": resume.log}
         seed = seed if seed is not None else scenario.seed
-        world = World(session, scenario, run, ticks, seed, timing, resumed)
-        kept.enter_context(closing(world.commands))  # (its thread: closed after the run, or on an error's way out)
-        kept.keep(world.token)
+        world = World(session, scenario, run, ticks, seed, timing, kept, resumed)
         world.check_owner()
         if resume is None:
             state, held = initial(scenario, world.setup), np.zeros(0, dtype=np.int64)

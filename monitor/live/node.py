@@ -113,15 +113,10 @@ def main(
         recorder = kept.enter_context(closing(Recorder(out, scene, FLUSH_EVERY, view)))  # (closed once: Recorder.close)
         for record, data in metadata(info, asdict(recording), segment).items():
             recorder.metadata(record, data)
-        declared = bus.declare_keys(session, monitor.routes)  # noqa: F841 (kept alive)
+        bus.declare_keys(session, monitor.routes, kept.keep_keys(session, []))  # (kept alive, and undeclared, by kept)
         depth = backlog(info.robots)
-        traffic = kept.enter_context(
-            closing(
-                bus.Pump(
-                    bus.subscriber(session, keys.everything(run), capacity=depth), capacity=depth, name="tether-traffic"
-                )
-            )
-        )
+        everything = kept.keep(bus.subscriber(session, keys.everything(run), capacity=depth))
+        traffic = kept.enter_context(closing(bus.Pump(everything, capacity=depth, name="tether-traffic")))
         fifo: zenoh.handlers.FifoChannel[zenoh.Sample] = zenoh.handlers.FifoChannel(bus.FIFO_CAPACITY)
         claims = kept.keep(session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True))
         forward = kept.keep(bus.publisher(session, keys.target(run, me))) if view is not None else None

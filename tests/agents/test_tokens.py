@@ -26,9 +26,9 @@ def seen(sub, holders: claims.Holders, owners: list[set[int]], until: float) -> 
 
 
 def test_an_agent_holds_a_token_per_run_and_keeps_its_robots_claimed_through_a_release():
-    with bus.open_session(bus.config("peer", ["tcp/127.0.0.1:0"])) as session:
+    with bus.open_session(bus.config("peer", ["tcp/127.0.0.1:0"])) as session, bus.Held() as held:
         sub = session.liveliness().declare_subscriber(keys.claims(RUN), zenoh.handlers.FifoChannel(1024), history=True)
-        agent = Bus(session, RUN, N, "a1")
+        agent = Bus(session, RUN, N, "a1", held=held)
         agent.claim(list(range(10, 600)))
         agent.announce()  # (the tokens, once its subscribers are up)
         assert sorted(agent.tokens) == [(10, 255), (256, 511), (512, 599)]
@@ -41,7 +41,3 @@ def test_an_agent_holds_a_token_per_run_and_keeps_its_robots_claimed_through_a_r
         seen(sub, holders, owners, time.monotonic() + 1.0)
         assert owners[-1] == kept
         assert all(kept <= o for o in owners[after:])  # no robot kept was ever unclaimed
-        agent.commands.undeclare()
-        for token in agent.tokens.values():
-            token.undeclare()
-        agent.inbox.close()
