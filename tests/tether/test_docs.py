@@ -2,6 +2,7 @@
 of every command is documented somewhere, and the key layout the docs state is the one
 tether.wire.keys builds."""
 
+import inspect
 import math
 import re
 import shlex
@@ -131,6 +132,65 @@ def test_the_architecture_states_the_key_layout_of_the_wire():
 
     assert f"{LAG} ticks later at the latest, `audit.LAG`" in text
     assert "tether.router" in text and "four kinds of process" in text
+
+
+def test_the_architecture_s_layers_are_the_import_contract_s():
+    """The diagram's rows, top to bottom, name every module of pyproject.toml's layers contract,
+    each row a run of the contract's layers in their order (a row may draw two layers as one)."""
+    import tomllib
+
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    (contract,) = [c for c in config["tool"]["importlinter"]["contracts"] if c["type"] == "layers"]
+    layer = {m: k for k, names in enumerate(contract["layers"]) for m in re.split(r"\s*[:|]\s*", names)}
+    diagram = (ROOT / "docs" / "architecture.md").read_text().split("```", 2)[1]
+    rows: list[list[str]] = []
+    for line in diagram.splitlines():
+        if re.match(r"  [a-z]", line):  # a row's first line starts with its name
+            rows.append([])
+        if rows:
+            rows[-1] += re.findall(r"\btether\.[a-z_]+(?![\w.'])", line)  # (not `tether.sim's tick`)
+    drawn = [m for row in rows for m in row]
+    assert sorted(drawn) == sorted(layer), "the diagram's modules are not the contract's"
+    spans = [(min(layer[m] for m in row), max(layer[m] for m in row)) for row in rows]
+    assert all(hi < lo for (_, hi), (lo, _) in zip(spans, spans[1:])), spans
+
+
+def test_the_defaults_the_docs_state_are_the_code_s():
+    from typer.main import get_command as command_of
+
+    from tether.agents.node import FULL_SCAN
+    from tether.monitor.live.audit import LAG as AUDIT_LAG
+    from tether.wire import Rejections
+    from tether.world.node import LAG, Timing
+
+    protocol = " ".join((ROOT / "docs" / "protocol.md").read_text().split())
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    options = {
+        (name, opt): param.default
+        for name, cmd in command_of(app).commands.items()
+        for param in cmd.params
+        for opt in param.opts
+    }
+    assert options[("world", "--monitor-lag")] == LAG and f"(`--monitor-lag`, {LAG} ticks by default)" in protocol
+    assert f"keeps within `--monitor-lag` ticks ({LAG})" in readme
+    assert options[("world", "--start-timeout")] == Timing().start_timeout
+    assert f"more than {AUDIT_LAG} ticks ahead" in protocol
+    first = inspect.signature(Rejections).parameters["first"].default
+    assert f"(the first {first} of each reason, then every 1000th)" in protocol
+    assert f"at most {FULL_SCAN * 1e3:g} ms, then it steers what came" in protocol
+    assert f"`Timing.join_wait` ({Timing().join_wait:g} s)" in protocol
+    (info_timeout,) = {options[(name, "--info-timeout")] for name in ("agent", "monitor")}
+    assert f"(`agent`, `monitor`) is how long a part waits for the world to answer ({info_timeout:g} s)" in readme
+    assert options[("world", "--deadline")] == "1" and options[("run", "--deadline")] == "none"
+    assert "With `--deadline none` (`tether run`'s default; `tether world`'s is 1 s)" in protocol
+
+
+def test_the_readme_names_every_variant_of_the_bench():
+    from bench.sizes import VARIANTS
+
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    words = {6: "six", 7: "seven", 8: "eight", 9: "nine"}
+    assert f"(32, 256, 1,024 and 10,000 robots) {words[len(VARIANTS)]} ways" in readme
 
 
 def test_the_travel_figures_the_docs_quote_are_the_sweep_s():
