@@ -311,16 +311,14 @@ def _place(summary: dict) -> list[str]:
             f"{summary['resumed']['log']}"
         )
     if "segment" in summary:
-        seg, gap = summary["segment"], summary["segment"]["gap"]
-        missing = f"ticks {gap[0]}..{gap[1]} were not recorded" if gap else "no tick missing"
+        seg = summary["segment"]
         rows.append(
             f"  SEGMENT {seg['index']}: continues {seg['previous']} (which ends at tick "
-            f"{seg['previous_last_tick']}) from tick {summary['first_tick']}: {missing}"
+            f"{seg['previous_last_tick']}) from tick {summary['first_tick']}: {segments.missing(seg['gap'])}"
         )
     if "continued_by" in summary:
-        after, gap = summary["continued_by"], summary["continued_by"]["gap"]
-        missing = f"ticks {gap[0]}..{gap[1]} were not recorded" if gap else "no tick missing"
-        rows.append(f"  CONTINUED by {after['file']} from tick {after['first_tick']}: {missing}")
+        after = summary["continued_by"]
+        rows.append(f"  CONTINUED by {after['file']} from tick {after['first_tick']}: {segments.missing(after['gap'])}")
     return rows
 
 

@@ -109,6 +109,11 @@ def gap(segment: dict, first_tick: int | None) -> list[int]:
     return [last + 1, first_tick - 1] if first_tick > last + 1 else []
 
 
+def missing(gap: list[int]) -> str:
+    """A `gap` in words: the ticks not recorded, or none."""
+    return f"ticks {gap[0]}..{gap[1]} were not recorded" if gap else "no tick missing"
+
+
 def successor(path: Path, head: Head) -> Head | None:
     """The next segment of the chain `path` belongs to, if one continues it."""
     base = path if not head.segment else path.with_name(str(head.segment.get("first") or path.name))
@@ -130,10 +135,9 @@ def unseen(first_tick: int | None, resumed: dict, segment: dict) -> str | None:
         return None
     if not segment:
         return "the ticks before were not seen"
-    missing = gap(segment, first_tick)
-    if not missing:
+    unrecorded = gap(segment, first_tick)
+    if not unrecorded:
         return None
-    return (
-        f"it continues {segment['previous']}, which ends at tick {segment['previous_last_tick']}: "
-        f"ticks {missing[0]}..{missing[1]} were not recorded"
+    return f"it continues {segment['previous']}, which ends at tick {segment['previous_last_tick']}: " + missing(
+        unrecorded
     )

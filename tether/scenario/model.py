@@ -95,13 +95,7 @@ class Scenario:
             turn_of(t, f"leader.turns[{i}]", self.dim)
             for i, t in enumerate(checks.sequence(self.turns, "leader.turns"))
         )
-        for i in range(1, len(turns)):
-            if turns[i][0] <= turns[i - 1][0]:
-                raise ScenarioError(
-                    f"leader.turns[{i}]",
-                    f"tick {turns[i][0]} must be greater than the previous turn's tick {turns[i - 1][0]}",
-                )
-        put("turns", turns)
+        put("turns", increasing(turns, "leader.turns", "turn"))
         if self.leader is None:
             given = {
                 "turns": bool(turns),
@@ -128,13 +122,7 @@ class Scenario:
             timed_target(t, f"leader.targets[{i}]", self.dim, self.arena)
             for i, t in enumerate(checks.sequence(self.targets, "leader.targets"))
         )
-        for i in range(1, len(targets)):
-            if targets[i][0] <= targets[i - 1][0]:
-                raise ScenarioError(
-                    f"leader.targets[{i}]",
-                    f"tick {targets[i][0]} must be greater than the previous target's tick {targets[i - 1][0]}",
-                )
-        put("targets", targets)
+        put("targets", increasing(targets, "leader.targets", "target"))
 
     @property
     def robots(self) -> int:
@@ -180,6 +168,16 @@ class Scenario:
     def request_ticks(self) -> frozenset:
         """The ticks with a join or leave scheduled."""
         return frozenset(t for t, _ in self.joins) | frozenset(t for t, _, _ in self.leaves)
+
+
+def increasing(timed: tuple, field: str, what: str) -> tuple:
+    """`timed` ((tick, ...) entries), checked to come in strictly increasing ticks."""
+    for i in range(1, len(timed)):
+        if timed[i][0] <= timed[i - 1][0]:
+            raise ScenarioError(
+                f"{field}[{i}]", f"tick {timed[i][0]} must be greater than the previous {what}'s tick {timed[i - 1][0]}"
+            )
+    return timed
 
 
 def turn_of(value, field: str, dim: int) -> tuple[int, np.ndarray]:
