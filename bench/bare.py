@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 
 from bench import scenario_args
-from tether.launch import blocks, free_port
+from tether.launch import agent_commands, free_port, start_timeout
 
 
 def run(robots: int, agents: int, ticks: int) -> dict:
@@ -37,7 +37,7 @@ def run(robots: int, agents: int, ticks: int) -> dict:
                 "--deadline",
                 "60",
                 "--start-timeout",
-                str(60 + 0.05 * robots),
+                str(start_timeout(robots)),
                 "--summary",
                 str(summary),
             ],
@@ -48,23 +48,8 @@ def run(robots: int, agents: int, ticks: int) -> dict:
         logs = [Path(tmp) / f"agent{k}.log" for k in range(agents)]
         sinks = [log.open("w") for log in logs]
         others = [
-            subprocess.Popen(
-                [
-                    *tether,
-                    "agent",
-                    "--run",
-                    name,
-                    "--robots",
-                    spec,
-                    "--listen",
-                    "tcp/127.0.0.1:0",
-                    "--connect",
-                    world_at,
-                ],
-                stdout=subprocess.DEVNULL,
-                stderr=sink,
-            )
-            for spec, sink in zip(blocks(robots, agents), sinks)
+            subprocess.Popen([*tether, *args], stdout=subprocess.DEVNULL, stderr=sink)
+            for args, sink in zip(agent_commands(name, robots, agents, [world_at]), sinks)
         ]
         lingered = []
         try:

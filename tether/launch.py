@@ -82,6 +82,23 @@ def blocks(robots: int, parts: int) -> list[str]:
     return [f"{a}-{b - 1}" for a, b in zip(edges, edges[1:]) if b > a]
 
 
+def start_timeout(robots: int) -> float:
+    """Seconds a world waits for every robot's controller: zenoh declarations cost more with N."""
+    return 60.0 + 0.05 * robots
+
+
+def agent_commands(run: str, robots: int, agents: int, connect: list[str]) -> list[list[str]]:
+    """`tether agent` arguments of a run's K agents as `tether run` starts them: a block of the
+    robots each, the last one taking newcomers too (§VII), listening on loopback, connecting to
+    `connect`."""
+    specs = blocks(robots, agents)
+    return [
+        ["agent", "--run", run, *(["--newcomers"] if k == len(specs) - 1 else []), "--robots", spec]
+        + ["--listen", "tcp/127.0.0.1:0", *[arg for endpoint in connect for arg in ("--connect", endpoint)]]
+        for k, spec in enumerate(specs)
+    ]
+
+
 def run_name(scenario: str) -> str:
     stem = re.sub(r"[^A-Za-z0-9_-]", "-", Path(scenario).stem)[:40] or "run"
     return f"{stem}-{os.getpid()}"
@@ -224,7 +241,7 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
     summary = plan.summary or plan.out.with_suffix(".json")
     logs = logs_of(plan.out)
     procs = Processes(logs)
-    start_timeout = plan.start_timeout if plan.start_timeout is not None else 60.0 + 0.05 * robots
+    waits = plan.start_timeout if plan.start_timeout is not None else start_timeout(robots)
     common = ["--run", name]
     with signals_raise():
         try:
@@ -238,7 +255,7 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
                     "--deadline",
                     "none" if math.isinf(plan.deadline) else str(plan.deadline),
                     "--start-timeout",
-                    str(start_timeout),
+                    str(waits),
                     "--listen",
                     world_at,
                     "--monitors",
@@ -265,24 +282,8 @@ def run(plan: Plan, robots: int, on_progress: Callable[[int, int, float], None] 
                     *plan.monitor_args,
                 ],
             )
-            specs = blocks(robots, plan.agents)
-            for k, spec in enumerate(specs):
-                procs.start(
-                    f"agent{k}",
-                    [
-                        "agent",
-                        *common,
-                        *(["--newcomers"] if k == len(specs) - 1 else []),  # robots that join (§VII)
-                        "--robots",
-                        spec,
-                        "--listen",
-                        "tcp/127.0.0.1:0",
-                        "--connect",
-                        world_at,
-                        "--connect",
-                        monitor_at,
-                    ],
-                )
+            for k, args in enumerate(agent_commands(name, robots, plan.agents, [world_at, monitor_at])):
+                procs.start(f"agent{k}", args)
             while world.poll() is None:
                 procs.check()
                 time.sleep(POLL)

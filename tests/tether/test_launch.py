@@ -7,7 +7,7 @@ import pytest
 
 from tether import bus
 from tether.errors import ConfigError
-from tether.launch import blocks, follow, run_name
+from tether.launch import agent_commands, blocks, follow, run_name
 from tether.options import indices
 
 
@@ -16,6 +16,20 @@ def test_blocks_cover_every_robot_once():
         for parts in (1, 2, 3, 7):
             covered = [r for spec in blocks(robots, parts) for r in indices(spec)]
             assert covered == list(range(robots))
+
+
+def test_the_agents_share_the_robots_and_the_last_takes_newcomers():
+    """As `tether run` (and bench/bare.py) start them."""
+    made = agent_commands("x", 32, 3, ["tcp/127.0.0.1:1", "tcp/127.0.0.1:2"])
+    assert [args[args.index("--robots") + 1] for args in made] == blocks(32, 3)
+    assert ["--newcomers" in args for args in made] == [False, False, True]
+    for args in made:
+        assert args[:3] == ["agent", "--run", "x"] and args[-4:] == [
+            "--connect",
+            "tcp/127.0.0.1:1",
+            "--connect",
+            "tcp/127.0.0.1:2",
+        ]
 
 
 def test_run_names_are_key_chunks():
