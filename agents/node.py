@@ -311,7 +311,7 @@ def main(
     released."""
     keys.check_name(run)
     warm()  # the kernels, before the first tick's deadline
-    with bus.open_session(conf) as session, bus.Held() as kept:  # (kept: released before the session closes)
+    with bus.Held() as kept, bus.open_session(conf) as session:  # (closed first: see bus.Held)
         agent = agent or f"a{session.zid()}"
         keys.check_name(agent, "agent id")
         info = bus.fetch_info(session, run, info_timeout)

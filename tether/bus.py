@@ -112,7 +112,10 @@ Many = TypeVar("Many", list, dict)
 class Held(ExitStack):
     """What a process holds on its session, released in reverse on the way out, an error's way
     too: its declarations (`keep`, `keep_all`, `keep_keys`), pumps (`contextlib.closing`) and any
-    other callback."""
+    other callback. A process's main enters it before its session, so the session closes first:
+    closing releases every declaration at once, where undeclaring one by one costs zenoh time
+    quadratic in their number (1.5 s for 10,000 publishers), and the releases after it are no-ops.
+    A session that outlives the stack (a library's, a test's) gets each one undeclared."""
 
     def keep(self, entity: Declared) -> Declared:
         return self.enter_context(declared(entity))

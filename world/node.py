@@ -429,7 +429,7 @@ def main(
     keys.check_name(run)
     warm()  # the kernels, before the first tick's deadline
     ticks = scenario.ticks if ticks is None else ticks
-    with bus.open_session(conf) as session, bus.Held() as kept:  # (kept: released before the session closes)
+    with bus.Held() as kept, bus.open_session(conf) as session:  # (closed first: see bus.Held)
         others = served_by(session, run)
         if others:
             raise RunError(f"run {run!r} is already served by world {min(others)}: choose another --run name")

@@ -101,7 +101,7 @@ def main(
     With `live` (host, port), serve it to Foxglove viewers too, and forward their new targets."""
     keys.check_name(run)
     warm()  # the kernels, before the first tick's traffic
-    with bus.open_session(conf) as session, bus.Held() as kept:  # (kept: released before the session closes)
+    with bus.Held() as kept, bus.open_session(conf) as session:  # (closed first: see bus.Held)
         info = bus.fetch_info(session, run, info_timeout)
         monitor = Monitor(info, recording)
         me = name or f"m{session.zid()}"
