@@ -114,6 +114,12 @@ class Contained:
         self.worker.close()
 
 
+def in_turn(last: int, tick: int) -> bool:
+    """Whether a robot that last answered tick `last` (-1: none yet) takes a reading of `tick`:
+    the next tick's alone (the world publishes every tick's reading, in order)."""
+    return last < 0 or tick == last + 1
+
+
 class Controller:
     """The controllers of one agent process, by robot id; `steer` is the law (replaceable in tests)."""
 
@@ -167,19 +173,26 @@ class Controller:
         decoded = decode_readings(payloads, self.dim)
         for j, exc in decoded.errors.items():
             results[places[j]] = exc
-        keep = np.ones(len(decoded.index), dtype=bool)
         counts = decoded.readings.counts
         over = too_many_rows(counts, self.robots) if self.robots is not None else np.zeros(len(counts), dtype=bool)
+        rids, last = [items[places[j]][0] for j in decoded.index], self.last
+        if not over.any() and len(set(rids)) == len(rids) and all(map(in_turn, map(last.get, rids), decoded.ticks)):
+            last.update(zip(rids, decoded.ticks))  # (every reading taken, each robot's one: the common case)
+            if not rids:
+                return results, [], [], np.zeros((0, self.dim))
+            steps = self.steer(self.params, decoded.readings)
+            return results, [places[j] for j in decoded.index], decoded.ticks, steps
+        keep = np.ones(len(decoded.index), dtype=bool)
         for b, (j, tick) in enumerate(zip(decoded.index, decoded.ticks)):
             rid = items[places[j]][0]
             if over[b]:
                 results[places[j]] = too_many(int(counts[b]))
                 keep[b] = False
-            elif self.last[rid] >= 0 and tick != self.last[rid] + 1:
-                results[places[j]] = WireError(Rejection.WRONG_TICK, f"tick {tick} after tick {self.last[rid]}")
+            elif not in_turn(last[rid], tick):
+                results[places[j]] = WireError(Rejection.WRONG_TICK, f"tick {tick} after tick {last[rid]}")
                 keep[b] = False
             else:
-                self.last[rid] = tick
+                last[rid] = tick
         if not keep.any():
             return results, [], [], np.zeros((0, self.dim))
         readings = decoded.readings if keep.all() else decoded.readings.select(keep)

@@ -52,6 +52,7 @@ class Bus:
         self.tokens: dict[tuple[int, int], zenoh.LivelinessToken] = {}  # (first, last) robot -> its claim
         self.rids: list[str] = []
         self.keys: dict[str, int] = {}
+        self.reading_keys: list[str] = []  # each robot's reading key
         self.grow(robots)
 
     def grow(self, robots: int) -> None:
@@ -59,7 +60,8 @@ class Bus:
         for i in range(len(self.rids), robots):
             rid = keys.rid(i, self.naming)
             self.rids.append(rid)
-            self.keys[keys.reading(self.run, rid)] = i
+            self.reading_keys.append(keys.reading(self.run, rid))
+            self.keys[self.reading_keys[-1]] = i
         self.robots = max(self.robots, robots)
 
     def claim(self, robots: list[int]) -> None:
@@ -198,12 +200,18 @@ class Agent:
             self.membership()
 
     def take(self) -> list:
-        """The readings that came, sleeping until the highest robot's own comes (up to FULL_SCAN)."""
+        """The readings that came, sleeping until the highest robot's own comes (up to FULL_SCAN;
+        once more if a tick's first readings came but not that one: the world was held up while
+        it published them, and the tick is answered in one message rather than two)."""
         highest = self.bus.highest()
         if highest is None:
             time.sleep(FULL_SCAN)
             return self.bus.inbox.take()
-        return self.bus.inbox.take(timeout=FULL_SCAN, until=keys.reading(self.info.run, self.bus.rids[highest]))
+        last = self.bus.reading_keys[highest]
+        samples = self.bus.inbox.take(timeout=FULL_SCAN, until=last)
+        if samples and not any(str(sample.key_expr) == last for sample in reversed(samples)):
+            samples += self.bus.inbox.take(timeout=FULL_SCAN, until=last)
+        return samples
 
     def steer(self, samples: list) -> None:
         items, where = [], []
@@ -228,10 +236,14 @@ class Agent:
                 if error is not None:
                     self.rejections.add(WireError(error.reason, error.detail, key))
             answered = [(ticks[j], where[k][0], j) for j, k in enumerate(places) if where[k][0] not in self.yielded]
-            for tick in sorted({tick for tick, _, _ in answered}):  # (one tick, but for an agent that fell behind)
-                rows = [(robot, j) for t, robot, j in answered if t == tick]
-                robots = np.array([robot for robot, _ in rows], dtype=np.int64)
-                self.bus.commands.put(encode_batch(tick, robots, steps[[j for _, j in rows]], self.roster.agent))
+            if len(answered) == len(places) and ticks and ticks.count(ticks[0]) == len(ticks):  # (the common case)
+                robots = np.array([robot for _, robot, _ in answered], dtype=np.int64)
+                self.bus.commands.put(encode_batch(ticks[0], robots, steps, self.roster.agent))
+            else:
+                for tick in sorted({tick for tick, _, _ in answered}):  # (one tick, but for an agent that fell behind)
+                    rows = [(robot, j) for t, robot, j in answered if t == tick]
+                    robots = np.array([robot for robot, _ in rows], dtype=np.int64)
+                    self.bus.commands.put(encode_batch(tick, robots, steps[[j for _, j in rows]], self.roster.agent))
             self.commands += len(answered)
 
     def stats(self) -> AgentStats:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import resource
 import time
 from collections import defaultdict
-from contextlib import contextmanager
 
 
 def peak_rss_mb() -> float:
@@ -24,13 +23,9 @@ class Stages:
     def begin(self) -> None:
         self.cpu_from = time.process_time()
 
-    @contextmanager
-    def stage(self, name: str):
-        started = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.seconds[name] += time.perf_counter() - started
+    def stage(self, name: str) -> _Stage:
+        """`with stages.stage(name):` adds the block's seconds to `name`'s."""
+        return _Stage(self.seconds, name)
 
     def report(self) -> dict:
         cpu = {} if self.cpu_from is None else {"cpu_seconds": round(time.process_time() - self.cpu_from, 6)}
@@ -39,3 +34,19 @@ class Stages:
             **cpu,
             "peak_rss_mb": round(peak_rss_mb(), 1),
         }
+
+
+class _Stage:
+    """The timer of one block (a plain class: a generator-based context manager costs several
+    times more, and a process times a dozen blocks a tick)."""
+
+    __slots__ = ("name", "seconds", "started")
+
+    def __init__(self, seconds: dict[str, float], name: str):
+        self.seconds, self.name = seconds, name
+
+    def __enter__(self) -> None:
+        self.started = time.perf_counter()
+
+    def __exit__(self, *_) -> None:
+        self.seconds[self.name] += time.perf_counter() - self.started

@@ -6,6 +6,8 @@ still, which a zero step always allows (eq. 3)."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from tether.errors import WireError
@@ -52,6 +54,7 @@ class Claims:
 
 
 BATCH = f"/{keys.Leaf.COMMANDS}"
+_parse = functools.lru_cache(maxsize=1024)(keys.parse)  # (an agent's commands key, parsed once)
 
 
 class Collector:
@@ -109,25 +112,20 @@ class Collector:
         for j, error in decoded.errors.items():
             k = routed[j][0]
             verdicts[k] = WireError(error.reason, error.detail, samples[k][0])
-        robots, taken = [], []
-        for b, (j, tick, agent) in enumerate(zip(decoded.index, decoded.ticks, decoded.agents)):
-            k, robot = routed[j]
-            try:
-                self._judge(robot, samples[k][0], tick, agent)
-            except WireError as exc:
-                verdicts[k] = exc
-                continue
-            robots.append(robot)
-            taken.append(b)
+        robots = [routed[j][1] for j in decoded.index]
+        taken, rejected = self._judge(robots, decoded.ticks, decoded.agents)
+        for b, (reason, detail) in rejected.items():
+            k = routed[decoded.index[b]][0]
+            verdicts[k] = WireError(reason, detail, samples[k][0])
         if taken:  # a robot's step is taken once a tick at most, so the order of these writes is moot
-            self.steps[robots] = decoded.steps[taken]
+            self.steps[[robots[b] for b in taken]] = decoded.steps[taken]
         return [v for v in verdicts if v is not None]
 
     def offer_batch(self, key: str, payload: bytes) -> list[WireError]:
         """Judge an agent's `commands` message (one a tick, every robot it answers): each row as
         `offer` judges a robot's own command, by the same rules; the rejections, one per row
         rejected (or one for a message that is none, or whose agent is not its key's)."""
-        parsed = keys.parse(key)
+        parsed = _parse(key)
         if parsed is None or parsed.kind != keys.Kind.COMMANDS or parsed.run != self.run:
             return [WireError(Rejection.UNKNOWN_KEY, "not an agent's commands key", key)]
         try:
@@ -136,22 +134,27 @@ class Collector:
             return [WireError(exc.reason, exc.detail, key)]
         if batch.agent != parsed.name:
             return [WireError(Rejection.SCHEMA, f"agent {batch.agent[:64]!r} on agent {parsed.name!r}'s key", key)]
-        out, robots, taken = [], [], []
-        for m, robot in enumerate(batch.robots.tolist()):
-            try:
-                if m in batch.errors:
-                    raise batch.errors[m]
-                if not 0 <= robot < self.claims.robots:
-                    raise WireError(Rejection.UNKNOWN_ROBOT, "no robot of this run")
-                self._judge(robot, key, batch.tick, batch.agent)
-            except WireError as exc:
-                out.append(WireError(exc.reason, f"robot {robot}: {exc.detail}", key))
-                continue
-            robots.append(robot)
-            taken.append(m)
-        if taken:
-            self.steps[robots] = batch.steps[taken]
-        return out
+        robots = batch.robots
+        rejected: dict[int, tuple[Rejection, str]] = {m: (e.reason, e.detail) for m, e in batch.errors.items()}
+        outside = (robots < 0) | (robots >= self.claims.robots)
+        if outside.any():
+            for m in np.flatnonzero(outside).tolist():
+                rejected.setdefault(m, (Rejection.UNKNOWN_ROBOT, "no robot of this run"))
+        if rejected:
+            rows = [m for m in range(len(robots)) if m not in rejected]
+            taken, more = self._judge(robots[rows].tolist(), batch.tick, batch.agent)
+            rejected.update({rows[b]: verdict for b, verdict in more.items()})
+            taken = [rows[b] for b in taken]
+        else:
+            taken, rejected = self._judge(robots.tolist(), batch.tick, batch.agent)
+        if len(taken) == len(robots):
+            self.steps[robots] = batch.steps
+        elif taken:
+            self.steps[robots[taken]] = batch.steps[taken]
+        return [
+            WireError(reason, f"robot {int(robots[m])}: {detail}", key)
+            for m, (reason, detail) in sorted(rejected.items())
+        ]
 
     def _robot(self, key: str) -> int:
         robot = self.routes.get(key)
@@ -164,20 +167,49 @@ class Collector:
                 raise WireError(Rejection.UNKNOWN_ROBOT, f"no robot {parsed.rid[:32]!r} in this run", key)
         return robot
 
-    def _judge(self, robot: int, key: str, tick: int, agent: str) -> None:
-        """Raise the WireError that rejects a command of `tick` from `agent`, or take it: the
-        robot has answered this tick."""
-        if self.present is not None and not self.present[robot]:
-            raise WireError(Rejection.UNKNOWN_ROBOT, f"robot {robot} has left the group", key)
-        if tick != self.tick:
-            raise WireError(Rejection.WRONG_TICK, f"answers tick {tick}, current is {self.tick}", key)
-        owner = self.claims.owner(robot)
-        if agent != owner:
-            raise WireError(Rejection.NOT_CLAIMANT, f"agent {agent!r} does not own it ({owner!r} does)", key)
-        if self.answered[robot]:
-            raise WireError(Rejection.WRONG_TICK, "second command for this tick", key)
-        self.answered[robot] = True
-        self.expected.discard(robot)
+    def _judge(
+        self, robots: list[int], ticks: list[int] | int, agents: list[str] | str
+    ) -> tuple[list[int], dict[int, tuple[Rejection, str]]]:
+        """Judge commands in order, as if one at a time: row b steers robot `robots[b]` (of this
+        run), answers tick `ticks[b]` and comes from `agents[b]` (a tick or agent alone: every
+        row's). A row is taken if its robot is in the group, it answers the current tick, its
+        agent owns the robot (the claims as they are now) and the robot has not answered this
+        tick yet; its robot has then answered. The rows taken, and the (reason, detail) that
+        rejects each other row, by row."""
+        n, tick = len(robots), self.tick
+        owner = self.claims.owner
+        owners = [owner(robot) for robot in robots]
+        if isinstance(agents, str):
+            foreign = [o != agents for o in owners]
+        else:
+            foreign = [o != a for o, a in zip(owners, agents)]
+        late = [t != tick for t in ticks] if not isinstance(ticks, int) else [ticks != tick] * n
+        gone = [False] * n if self.present is None else (~self.present[robots]).tolist()
+        answered = self.answered
+        if not (any(foreign) or any(late) or any(gone) or answered[robots].any() or len(set(robots)) < n):
+            answered[robots] = True  # (every row taken: the common case, judged at once)
+            self.expected.difference_update(robots)
+            return list(range(n)), {}
+        taken: list[int] = []
+        rejected: dict[int, tuple[Rejection, str]] = {}
+        for b, robot in enumerate(robots):
+            if gone[b]:
+                rejected[b] = (Rejection.UNKNOWN_ROBOT, f"robot {robot} has left the group")
+            elif late[b]:
+                rejected[b] = (
+                    Rejection.WRONG_TICK,
+                    f"answers tick {ticks if isinstance(ticks, int) else ticks[b]}, current is {tick}",
+                )
+            elif foreign[b]:
+                agent = agents if isinstance(agents, str) else agents[b]
+                rejected[b] = (Rejection.NOT_CLAIMANT, f"agent {agent!r} does not own it ({owners[b]!r} does)")
+            elif answered[robot]:
+                rejected[b] = (Rejection.WRONG_TICK, "second command for this tick")
+            else:
+                answered[robot] = True
+                self.expected.discard(robot)
+                taken.append(b)
+        return taken, rejected
 
     def claimed(self, robot: int) -> None:
         """A robot's claims changed mid-tick: wait for its command only while the owner it had as

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass
+from itertools import accumulate
 
 import msgpack
 import numpy as np
@@ -50,8 +51,7 @@ def encode_readings(tick: int, readings: Readings) -> list[bytes]:
 
 def _joined(payloads: list[bytes]) -> tuple[bytes, np.ndarray, np.ndarray]:
     """The payloads end to end, as bytes and as uint8, with their boundaries (P + 1,)."""
-    ends = np.zeros(len(payloads) + 1, dtype=np.int64)
-    np.cumsum(np.fromiter(map(len, payloads), dtype=np.int64, count=len(payloads)), out=ends[1:])
+    ends = np.fromiter(accumulate(map(len, payloads), initial=0), dtype=np.int64, count=len(payloads) + 1)
     whole = b"".join(payloads)
     return whole, np.frombuffer(whole, dtype=np.uint8), ends
 
@@ -120,7 +120,8 @@ def decode_readings(payloads: list[bytes], dim: int) -> ReadingsIn:
     _, buffer, ends = _joined(payloads)
     ticks, where = scan.scan_readings(buffer, ends, dim)
     errors: dict[int, WireError] = {}
-    slow = np.flatnonzero(ticks == scan.SLOW).tolist()
+    taken = ticks != scan.SLOW
+    slow = [] if taken.all() else np.flatnonzero(~taken).tolist()
     if slow:
         extra, at = [], len(buffer)
         for i in slow:
@@ -136,23 +137,24 @@ def decode_readings(payloads: list[bytes], dim: int) -> ReadingsIn:
                     extra.append(part)
                     at += len(part)
         buffer = np.concatenate([buffer, np.frombuffer(b"".join(extra), dtype=np.uint8)])
-    taken = ticks != scan.SLOW
-    index, rows = np.flatnonzero(taken), where[taken]
+        taken = ticks != scan.SLOW
+    index, rows = (np.arange(len(ticks)), where) if not slow else (np.flatnonzero(taken), where[taken])
     counts = rows[:, 1] // 8
     offsets = np.zeros(len(counts) + 1, dtype=np.int64)
     np.cumsum(counts, out=offsets[1:])
-    ranges = scan.gather(buffer, rows[:, 0], rows[:, 1]).view("<f8").astype(float)
-    bearings = scan.gather(buffer, rows[:, 2], rows[:, 3]).view("<f8").astype(float).reshape(len(ranges), dim - 1)
+    ranges = scan.gather(buffer, rows[:, 0], rows[:, 1]).view("<f8").astype(float, copy=False)  # (fresh arrays)
+    bearings = scan.gather(buffer, rows[:, 2], rows[:, 3]).view("<f8").astype(float, copy=False)
+    bearings = bearings.reshape(len(ranges), dim - 1)
     leaders = rows[:, 4] >= 0
     goal_rows = np.zeros((len(rows), dim))
     if leaders.any():
         goal_rows[leaders] = scan.gather(buffer, rows[leaders, 4], rows[leaders, 5]).view("<f8").reshape(-1, dim)
     found = values.problems(offsets, ranges, bearings, goal_rows)
-    keep = np.array([problem is None for problem in found], dtype=bool)
-    for row, problem in enumerate(found):
-        if problem is not None:
-            errors[int(index[row])] = WireError(_REASON[problem], f"reading {problem}")
-    if not keep.all():
+    if any(problem is not None for problem in found):
+        keep = np.array([problem is None for problem in found], dtype=bool)
+        for row, problem in enumerate(found):
+            if problem is not None:
+                errors[int(index[row])] = WireError(_REASON[problem], f"reading {problem}")
         kept_rows = np.repeat(keep, counts)
         index, counts = index[keep], counts[keep]
         offsets = np.concatenate([[0], np.cumsum(counts)])
@@ -297,8 +299,10 @@ def decode_batch(payload: bytes, dim: int) -> Batch:
     if len(raw) // (8 * dim) != len(robots) // 8 or len(robots) // 8 > MAX_ROWS:
         raise WireError(Rejection.SCHEMA, f"{len(raw) // (8 * dim)} steps for {len(robots) // 8} robots")
     steps = np.frombuffer(raw, "<f8").reshape(-1, dim).astype(float)
-    finite = np.isfinite(steps).all(axis=1)
-    errors = {
-        int(m): WireError(Rejection.NON_FINITE, "field 'steps' holds NaN or inf") for m in np.flatnonzero(~finite)
-    }
+    errors = {}
+    if not np.isfinite(steps).all():
+        finite = np.isfinite(steps).all(axis=1)
+        errors = {
+            int(m): WireError(Rejection.NON_FINITE, "field 'steps' holds NaN or inf") for m in np.flatnonzero(~finite)
+        }
     return Batch(tick, agent, np.frombuffer(robots, "<i8").astype(np.int64), steps, errors)
