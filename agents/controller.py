@@ -176,7 +176,11 @@ class Controller:
         counts = decoded.readings.counts
         over = too_many_rows(counts, self.robots) if self.robots is not None else np.zeros(len(counts), dtype=bool)
         rids, last = [items[places[j]][0] for j in decoded.index], self.last
-        if not over.any() and len(set(rids)) == len(rids) and all(map(in_turn, map(last.get, rids), decoded.ticks)):
+        if (
+            not over.any()
+            and len(set(rids)) == len(rids)
+            and all(map(in_turn, [last[rid] for rid in rids], decoded.ticks))
+        ):
             last.update(zip(rids, decoded.ticks))  # (every reading taken, each robot's one: the common case)
             if not rids:
                 return results, [], [], np.zeros((0, self.dim))

@@ -135,7 +135,7 @@ class Collector:
         if batch.agent != parsed.name:
             return [WireError(Rejection.SCHEMA, f"agent {batch.agent[:64]!r} on agent {parsed.name!r}'s key", key)]
         robots = batch.robots
-        rejected: dict[int, tuple[Rejection, str]] = {m: (e.reason, e.detail) for m, e in batch.errors.items()}
+        rejected: dict[int, tuple[str, str]] = {m: (e.reason, e.detail) for m, e in batch.errors.items()}
         outside = (robots < 0) | (robots >= self.claims.robots)
         if outside.any():
             for m in np.flatnonzero(outside).tolist():
@@ -169,7 +169,7 @@ class Collector:
 
     def _judge(
         self, robots: list[int], ticks: list[int] | int, agents: list[str] | str
-    ) -> tuple[list[int], dict[int, tuple[Rejection, str]]]:
+    ) -> tuple[list[int], dict[int, tuple[str, str]]]:
         """Judge commands in order, as if one at a time: row b steers robot `robots[b]` (of this
         run), answers tick `ticks[b]` and comes from `agents[b]` (a tick or agent alone: every
         row's). A row is taken if its robot is in the group, it answers the current tick, its
@@ -191,7 +191,7 @@ class Collector:
             self.expected.difference_update(robots)
             return list(range(n)), {}
         taken: list[int] = []
-        rejected: dict[int, tuple[Rejection, str]] = {}
+        rejected: dict[int, tuple[str, str]] = {}
         for b, robot in enumerate(robots):
             if gone[b]:
                 rejected[b] = (Rejection.UNKNOWN_ROBOT, f"robot {robot} has left the group")
