@@ -169,8 +169,14 @@ def dictionary(conf: zenoh.Config) -> None:
             raise ConfigError(f"credentials dictionary {path}, line {n}: not user:password ({problem}; line not shown)")
 
 
-def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
-    return session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK, express=False)
+def publisher(session: zenoh.Session, key: str, local: bool = True) -> zenoh.Publisher:
+    """A publisher that blocks rather than drops; without `local`, its puts reach other sessions only."""
+    return session.declare_publisher(
+        key,
+        congestion_control=zenoh.CongestionControl.BLOCK,
+        express=False,
+        allowed_destination=None if local else zenoh.Locality.REMOTE,
+    )
 
 
 def declare_keys(session: zenoh.Session, names) -> list:

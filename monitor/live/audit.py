@@ -137,8 +137,10 @@ class Audit:
                 continue
             mine = robots[rows]
             new = ~getattr(book, seen)[mine]
-            rows, mine = rows[new], mine[new]
-            if len(np.unique(mine)) < len(mine):  # repeats within the batch: the first of each
+            if not new.all():
+                rows, mine = rows[new], mine[new]
+            if len(mine) > 1 and not (mine[1:] > mine[:-1]).all() and len(np.unique(mine)) < len(mine):
+                # repeats within the batch (robots in increasing order have none): the first of each
                 _, first = np.unique(mine, return_index=True)
                 first.sort()
                 rows, mine = rows[first], mine[first]
@@ -199,23 +201,27 @@ class Audit:
         return self.settle(every=True)
 
     def _audit(self, tick: int, book: _Open) -> Settled:
-        if book.parts:
+        if len(book.parts) == 1:  # (the tick's readings in one batch, as they mostly come)
+            robots, readings = book.parts[0]
+        elif book.parts:
             robots = np.concatenate([r for r, _ in book.parts])
             readings = Readings.concat([p for _, p in book.parts], self.dim)
-            if (np.diff(robots) < 0).any():
-                order = np.argsort(robots, kind="stable")
-                robots, readings = robots[order], readings.take(order)
         else:
             robots, readings = np.zeros(0, dtype=np.int64), Readings.concat([], self.dim)
+        if len(robots) > 1 and not (robots[1:] >= robots[:-1]).all():
+            order = np.argsort(robots, kind="stable")
+            robots, readings = robots[order], readings.take(order)
         paired = book.answered[robots]
         both = robots[paired]
-        unaudited = int(len(robots) - paired.sum()) + int(book.answered.sum() - paired.sum())
+        count = int(paired.sum())
+        unaudited = len(robots) - count + int(book.answered.sum()) - count
+        mine = readings if count == len(robots) else readings.select(paired)  # the readings with a command
         violations, over = [], 0
         if len(both) and not self.own:
-            over = int((~law.admissible(self.eq3, readings.select(paired), book.steps[both])).sum())
+            over = int((~law.admissible(self.eq3, mine, book.steps[both])).sum())
             self.over_eq3 += over
         elif len(both):
-            ok = law.admissible(self.params, readings.select(paired), book.steps[both])
+            ok = law.admissible(self.params, mine, book.steps[both])
             for robot in both[~ok].tolist():
                 violations.append(
                     Violation(tick, robot, book.agents[robot], self.params.bound, book.steps[robot].copy())

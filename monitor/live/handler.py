@@ -84,10 +84,31 @@ class Steering:
     claimants: set[str] = field(default_factory=set)
     steered: set[int] = field(default_factory=set)
 
+    coded: tuple[dict[str, int], np.ndarray] | None = None  # the owners as codes, until the claims change
+
     @property
     def owners(self) -> dict[int, str]:
         """Robot -> its owner (tether.wire.claims.owner)."""
         return self.holders.owners
+
+    def changed(self) -> None:
+        """The claims changed: the owners' codes are out of date."""
+        self.coded = None
+
+    def others(self, robots: list[int], agents: list[str]) -> np.ndarray:
+        """Whether robot robots[b] has an owner other than agents[b] (a robot that no one holds takes any)."""
+        if self.coded is None:
+            names = {name: k for k, name in enumerate(sorted(set(self.owners.values())))}
+            codes = np.full(max(self.owners, default=-1) + 2, -1, dtype=np.int64)  # (the last: any robot beyond)
+            for robot, name in self.owners.items():
+                codes[robot] = names[name]
+            self.coded = names, codes
+        names, codes = self.coded
+        at = np.minimum(np.asarray(robots, dtype=np.int64), len(codes) - 1)
+        first = agents[0] if agents else ""
+        mine = names.get(first, -2) if agents.count(first) == len(agents) else [names.get(a, -2) for a in agents]
+        owner = codes[at]
+        return (owner >= 0) & (owner != mine)
 
 
 @dataclass
@@ -198,19 +219,22 @@ class Monitor:
         if batch.agent != agent:
             raise WireError(Rejection.SCHEMA, f"agent {batch.agent[:64]!r} on agent {agent!r}'s key")
         out: list[r.Entry] = []
-        rows = []
-        for m, robot in enumerate(batch.robots.tolist()):
-            if m in batch.errors:
-                out += self.reject(WireError(batch.errors[m].reason, f"robot {robot}: {batch.errors[m].detail}", key))
-            elif not 0 <= robot < len(self.rids):
-                out += self.reject(WireError(Rejection.UNKNOWN_ROBOT, f"robot {robot}: no robot of this run", key))
-            else:
-                rows.append(m)
-        if rows:
-            decoded = CommandsIn(
-                list(range(len(rows))), [batch.tick] * len(rows), batch.steps[rows], [batch.agent] * len(rows), {}
-            )
-            out += self._judged(Kind.COMMAND, batch.robots[rows].tolist(), decoded, [key] * len(rows))
+        robots, steps = batch.robots, batch.steps
+        known = (robots >= 0) & (robots < len(self.rids))
+        if batch.errors or not known.all():  # (rows judged in their order, as one robot's command each)
+            for m in np.flatnonzero(~known | np.isin(np.arange(len(robots)), list(batch.errors))).tolist():
+                robot = int(robots[m])
+                if m in batch.errors:
+                    error = batch.errors[m]
+                    out += self.reject(WireError(error.reason, f"robot {robot}: {error.detail}", key))
+                else:
+                    out += self.reject(WireError(Rejection.UNKNOWN_ROBOT, f"robot {robot}: no robot of this run", key))
+            known[list(batch.errors)] = False
+            robots, steps = robots[known], steps[known]
+        if len(robots):
+            rows = len(robots)
+            decoded = CommandsIn(list(range(rows)), [batch.tick] * rows, steps, [batch.agent] * rows, {})
+            out += self._judged(Kind.COMMAND, robots.tolist(), decoded, [key] * rows)
         return out
 
     def _verdicts(self, kind: str, robots: list[int], decoded: ReadingsIn | CommandsIn) -> dict[int, WireError]:
@@ -231,12 +255,11 @@ class Monitor:
         for b in np.flatnonzero(wrong).tolist():
             out.setdefault(b, WireError(Rejection.WRONG_TICK, f"tick {ticks[b]}, the world's is {last}"))
         if isinstance(decoded, CommandsIn):
-            owners = [self.steering.owners.get(robot) for robot in robots]
-            for b, (owner, agent) in enumerate(zip(owners, decoded.agents)):
-                if owner is not None and agent != owner:
-                    out.setdefault(
-                        b, WireError(Rejection.NOT_CLAIMANT, f"agent {agent!r} does not own it ({owner!r} does)")
-                    )
+            for b in np.flatnonzero(self.steering.others(robots, decoded.agents)).tolist():
+                agent, owner = decoded.agents[b], self.steering.owners[robots[b]]
+                out.setdefault(
+                    b, WireError(Rejection.NOT_CLAIMANT, f"agent {agent!r} does not own it ({owner!r} does)")
+                )
         return out
 
     @staticmethod
@@ -299,6 +322,7 @@ class Monitor:
                     adopted.setdefault(claim.agent, []).append(robot)  # its agent had left: an adoption
                 self.steering.steered.add(robot)
             self.steering.holders.apply(claim, alive, key)
+            self.steering.changed()
             claimed, released = changes.setdefault(claim.agent, ([], []))
             for robot, held in zip(claim.robots, before):  # (a token may cover robots another covers too)
                 if held != (claim.agent in self.steering.holders.holding(robot)):

@@ -32,7 +32,9 @@ from tether.wire.messages import JOIN, LEAVE
 
 log = logging.getLogger("tether.monitor")
 BACKLOG_TICKS = 1024
-WAKE = 2e-3  # seconds the loop sleeps at most with nothing arriving
+WAKE = 2e-3  # seconds the loop sleeps at most with nothing arriving, once the run is done
+TICK_WAIT = 0.02  # seconds the loop sleeps at most for the next state while the run goes on
+WAIT_BELOW = 256  # samples waiting: with as many, the loop takes them at once, without waiting for a state
 FLUSH_EVERY = 0.5  # seconds between chunks written to disk: what a SIGKILL can lose
 THROTTLE = "TETHER_MONITOR_THROTTLE"  # (tests) seconds this monitor sleeps per tick it records: a slow monitor
 
@@ -127,7 +129,10 @@ def main(
         forward = kept.keep(bus.publisher(session, keys.target(run, me))) if view is not None else None
         regroup = kept.keep(bus.publisher(session, keys.request(run, me))) if view is not None else None
         token = kept.keep(session.liveliness().declare_token(keys.monitor(run, me)))
-        said = kept.keep(bus.publisher(session, keys.recorded(run, me)))  # the last tick recorded, for the world's lag
+        said = kept.keep(  # the last tick recorded, for the world's lag (its own subscriber need not hear it)
+            bus.publisher(session, keys.recorded(run, me), local=False)
+        )
+        state_key = keys.state(run)
         throttle, told, backlog_max = float(os.environ.get(THROTTLE) or 0.0), -1, 0
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         kept.keep(world.sub)
@@ -135,7 +140,12 @@ def main(
         until, cpu_from, cpu_to, opened = None, None, None, False
         try:
             while until is None or time.monotonic() < until:
-                samples = traffic.take(timeout=WAKE, limit=4096)
+                # once a tick: the loop sleeps until the world's next state (the tick's readings and
+                # commands came before it), so a tick is decoded, audited and written in one pass
+                ticking = monitor.outcome.final is None and len(traffic.items) < WAIT_BELOW
+                samples = traffic.take(
+                    timeout=TICK_WAIT if ticking else WAKE, limit=4096, until=state_key if ticking else None
+                )
                 if cpu_from is None and monitor.latest.positions is not None:
                     cpu_from = time.process_time()  # the run's own cost starts with its first state
                 changes = [(str(s.key_expr), s.kind == zenoh.SampleKind.PUT) for s in bus.drain(claims)]

@@ -93,6 +93,8 @@ class Channels:
             return [(robots.VIOLATIONS, robots.violation(m).SerializeToString())] + (
                 [] if ring is None else [(SCENE, ring)]
             )
+        if isinstance(m, r.TickReadings):  # (the largest record comes encoded)
+            return [(robots.READINGS, robots.readings(m))]
         topic, message = self._proto(m)
         return [(topic, message.SerializeToString())]
 
@@ -102,14 +104,12 @@ class Channels:
             return world.STATE, world.state(m)
         if isinstance(m, r.Link):
             return world.CONNECTIVITY, world.connectivity(m)
-        if isinstance(m, r.TickReadings):
-            return robots.READINGS, robots.readings(m)
-        if isinstance(m, r.TickCommands):
-            return robots.COMMANDS, robots.commands(m)
         if isinstance(m, Status):
             return world.STATUS, world.status(m)
         if isinstance(m, TargetChange):
             return world.TARGET, world.target(m)
+        if isinstance(m, r.TickCommands):
+            return robots.COMMANDS, robots.commands(m)
         if isinstance(m, GroupChange):
             return world.GROUP, world.group(m)
         if isinstance(m, AgentStats):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tether.monitor.log import proto
 from tether.monitor.log import records as r
 from tether.monitor.log import tether_pb2 as pb
 from tether.readings import Readings
@@ -14,19 +15,20 @@ from tether.wire import AgentStats
 READINGS, COMMANDS, VIOLATIONS, STATS = "/robots/readings", "/robots/commands", "/monitor/violations", "/agents/stats"
 
 
-def readings(t: r.TickReadings) -> pb.Readings:
+def readings(t: r.TickReadings) -> bytes:
+    """A tick's readings as a tether.Readings message, encoded."""
     rows = t.readings
     leaders = np.flatnonzero(rows.leaders)
     leader = int(t.robots[leaders[0]]) if len(leaders) else -1
-    return pb.Readings(
-        tick=t.tick,
-        dim=rows.dim,
-        robots=t.robots.tolist(),
-        offsets=rows.offsets.tolist(),
-        ranges=rows.ranges.tolist(),
-        bearings=rows.bearings.ravel().tolist(),
-        leader=leader,
-        goal=rows.goals[leaders[0]].tolist() if len(leaders) else [],
+    numbers = pb.Readings(tick=t.tick, dim=rows.dim, robots=t.robots.tolist(), offsets=rows.offsets.tolist())
+    return b"".join(
+        (
+            numbers.SerializeToString(),  # fields 1-4; the doubles' fields from their arrays
+            proto.doubles(5, rows.ranges),
+            proto.doubles(6, rows.bearings),
+            proto.uint(7, leader),
+            proto.doubles(8, rows.goals[leaders[0]]) if len(leaders) else b"",
+        )
     )
 
 

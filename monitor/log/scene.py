@@ -12,20 +12,17 @@ import numpy as np
 from foxglove.messages import (
     Color,
     CylinderPrimitive,
-    Duration,
-    KeyValuePair,
     LinePrimitive,
     LinePrimitiveLineType,
     Point3,
     Pose,
     Quaternion,
-    SceneEntity,
     SpherePrimitive,
     TextPrimitive,
-    Timestamp,
     Vector3,
 )
 
+from tether.monitor.log import proto
 from tether.monitor.log import records as r
 
 SCENE = "/scene"
@@ -42,7 +39,8 @@ LINK, BROKEN, RANGE = (
 )
 TEXT = Color(r=0.1, g=0.1, b=0.1, a=1.0)
 IDENTITY = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
-ENTITIES, SPHERES, CYLINDERS, LINES, POINTS, INDICES = 2, 9, 10, 11, 5, 8  # field numbers
+ENTITIES, SPHERES, CYLINDERS, LINES, POINTS, INDICES, TEXTS = 2, 9, 10, 11, 5, 8, 13  # field numbers
+_PRIMITIVES = (("spheres", SPHERES), ("cylinders", CYLINDERS), ("lines", LINES), ("texts", TEXTS))  # in number order
 MARK = (1.0625, 2.0625, 3.0625)  # a template's position, found again by its bytes
 
 
@@ -95,10 +93,6 @@ def _xyz(positions: np.ndarray) -> np.ndarray:
     return p
 
 
-def _stamp(ns: int) -> Timestamp:
-    return Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
-
-
 def _pose(x: float, y: float, z: float) -> Pose:
     return Pose(position=Vector3(x=x, y=y, z=z), orientation=IDENTITY)
 
@@ -129,13 +123,25 @@ def _text(point, text: str, size: float) -> TextPrimitive:
 
 
 def _entity(ns: int, id_: str, lifetime: float = 0.0, metadata: dict | None = None, tiled=(), **primitives) -> list:
-    """One SceneUpdate.entities field: the typed entity, then `tiled` (encoded fields of SceneEntity) appended."""
-    life = Duration(sec=int(lifetime), nsec=round((lifetime % 1) * 1e9))
-    meta = [KeyValuePair(key=k, value=str(v)) for k, v in (metadata or {}).items()]
-    typed = SceneEntity(
-        timestamp=_stamp(ns), frame_id=FRAME, id=id_, lifetime=life, frame_locked=False, metadata=meta, **primitives
-    )
-    return _field(ENTITIES, typed.encode(), *tiled)
+    """One SceneUpdate.entities field: the entity's own fields (timestamp, frame, id, lifetime,
+    metadata; frame_locked false), its typed `primitives`, then `tiled` (encoded fields) appended."""
+    sec, nsec = divmod(ns, 1_000_000_000)
+    life = proto.uint(1, int(lifetime)) + proto.uint(2, round((lifetime % 1) * 1e9))
+    head = [
+        proto.message(1, proto.uint(1, sec) + proto.uint(2, nsec)),
+        _FRAME_ID,
+        proto.length(3, id_.encode()),
+        proto.message(4, life),
+        *(
+            proto.message(6, proto.length(1, k.encode()) + proto.length(2, str(v).encode()))
+            for k, v in (metadata or {}).items()
+        ),
+    ]
+    typed = [_field(number, p.encode()) for name, number in _PRIMITIVES for p in primitives.get(name, ())]
+    return _field(ENTITIES, *head, *typed, *tiled)
+
+
+_FRAME_ID = proto.length(2, FRAME.encode())
 
 
 class Scene:
@@ -155,11 +161,13 @@ class Scene:
     def frame(self, ns: int, f: r.Frame) -> bytes:
         xyz = _xyz(f.positions)
         d = 2 * self.radius
-        followers = xyz if f.leader < 0 else np.delete(xyz, f.leader, axis=0)
         indices = np.ascontiguousarray(f.pairs, dtype="<u4").tobytes()
         line = _field(LINES, self._links, self._point(xyz), _field(INDICES, indices) if indices else [])
         meta = {"tick": f.tick, "robots": len(xyz), "links": len(f.pairs)}
-        entities = [_entity(ns, "robots", metadata=meta, tiled=[self._robot(followers), line])]
+        spheres = self._robot(xyz)
+        if f.leader >= 0:  # the leader's sphere is its own entity's
+            del spheres[f.leader * len(self._robot) : (f.leader + 1) * len(self._robot)]
+        entities = [_entity(ns, "robots", metadata=meta, tiled=[spheres, line])]
         if f.leader >= 0:
             x, y, z = xyz[f.leader].tolist()
             rid = f.rid or self.rids[f.leader]

@@ -116,3 +116,45 @@ def test_the_proto_file_and_its_generated_module_agree(tmp_path):
     exec(compile((tmp_path / "tether_pb2.py").read_text(), "fresh", "exec"), namespace)
     fresh.MergeFromString(namespace["DESCRIPTOR"].serialized_pb)
     assert fresh == committed
+
+
+def _typed_readings(t: r.TickReadings) -> bytes:
+    rows = t.readings
+    leaders = np.flatnonzero(rows.leaders)
+    return tether_pb2.Readings(
+        tick=t.tick,
+        dim=rows.dim,
+        robots=t.robots.tolist(),
+        offsets=rows.offsets.tolist(),
+        ranges=rows.ranges.tolist(),
+        bearings=rows.bearings.ravel().tolist(),
+        leader=int(t.robots[leaders[0]]) if len(leaders) else -1,
+        goal=rows.goals[leaders[0]].tolist() if len(leaders) else [],
+    ).SerializeToString()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("robots", [0, 1, 5, 300])
+def test_the_readings_record_is_the_bytes_protobuf_writes(dim, robots):
+    """/robots/readings is written from the arrays (tether.monitor.log.proto): byte for byte what
+    the generated module writes for the same message."""
+    from tether.monitor.log import robots as log
+    from tether.readings import Readings
+
+    rng = np.random.default_rng(dim * 1000 + robots)
+    for tick, leader in ((0, None), (7, 0), (2**63 - 1, robots - 1)):
+        counts = rng.integers(0, 9, size=robots)
+        counts[: min(robots, 2)] = [0, 40][: min(robots, 2)]  # an empty reading; offsets past 127
+        rows = int(counts.sum())
+        goals, leaders = np.zeros((robots, dim)), np.zeros(robots, dtype=bool)
+        if leader is not None and robots:
+            leaders[leader], goals[leader] = True, rng.normal(size=dim)
+        ranges = rng.uniform(0.0, 20.0, size=rows)
+        ranges[:1] = 0.0
+        bearings = rng.uniform(-3.0, 3.0, size=(rows, dim - 1))
+        bearings[:1] = -0.0
+        offsets = np.concatenate([[0], np.cumsum(counts)])
+        readings = Readings(dim, offsets, ranges, bearings, goals, leaders)
+        ids = np.sort(rng.choice(max(robots, 1) * 3, size=robots, replace=False)).astype(np.int64)
+        t = r.TickReadings(tick, ids, readings)
+        assert log.readings(t) == _typed_readings(t)
