@@ -1,7 +1,8 @@
 """tether.law against the plain-loop reference of tests/law/law_reference.py on random readings:
 2D and 3D, every mode and cost, leaders and followers, empty readings, neighbours exactly at
 d0 / d_m / d_max, corner-heavy batches and 3D batches large enough for the corner screen. Steps,
-desired steps and bounds agree to 1e-9; corner flags agree except where the apex is within 1e-9 of
+desired steps and bounds agree to 1e-9 (mode 'rng''s near-tangent lengths to their root's own
+conditioning, `root_tolerance`); corner flags agree except where the apex is within 1e-9 of
 180° − Δθ (the law's own SLACK of 1e-12 lives there) and within the 3D program's resolution of a
 hemisphere (tether.law.corner.RESOLUTION: the law calls such sets no corner, the safe side), and
 `law.admissible` agrees with the reference's audit except on steps within 1e-10 of an edge of it.
@@ -34,6 +35,20 @@ HEMISPHERE_GAP = law_corner.RESOLUTION
 """The 3D program's resolution next to π (test_law_corner.py pins it): with angle_error_deg ≈ 0
 (threshold π − 1e-12) a 3D reading whose apex lies that close to π is a corner for the reference and
 not for the law. Only that one-sided case, in 3D, within this band of π, is skipped."""
+EPS = float(np.finfo(float).eps)
+
+
+def root_tolerance(params: Params, bound: float) -> float:
+    """STEP_TOLERANCE, widened where mode 'rng''s allowed length is the root of q_r(s) = R² near
+    tangency: its discriminant 4R² − r²·sin²β is then a difference of nearly equal terms, of
+    absolute error ~ 4R²·ε, so the length (about √disc there) is good to ~ 4R²·ε / (4·length);
+    four times that is allowed (at a length of 1.9e-6, 2e-8; at a length of 1, 4e-14 more)."""
+    if params.bound != "rng" or math.isinf(bound):
+        return STEP_TOLERANCE
+    four_r2 = (params.d_max - 2.0 * params.margin) ** 2
+    return STEP_TOLERANCE + four_r2 * EPS / max(bound, math.sqrt(four_r2 * EPS))
+
+
 PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -61,11 +76,12 @@ def assert_matches(params: Params, readings: Readings) -> None:
         if ambiguous and params.bound in ("corner", "corner-all"):
             continue  # the bound itself hangs on the ambiguous flag
         np.testing.assert_allclose(flagged.desired[b], want.desired, rtol=1e-12, atol=STEP_TOLERANCE, err_msg=where)
-        np.testing.assert_allclose(flagged.steps[b], want.step, rtol=0, atol=STEP_TOLERANCE, err_msg=where)
+        tolerance = root_tolerance(params, want.bound)
+        np.testing.assert_allclose(flagged.steps[b], want.step, rtol=0, atol=tolerance, err_msg=where)
         if math.isinf(want.bound):
             assert flagged.bounds[b] == math.inf, where
         else:
-            assert abs(flagged.bounds[b] - want.bound) <= STEP_TOLERANCE, (flagged.bounds[b], want.bound, where)
+            assert abs(flagged.bounds[b] - want.bound) <= tolerance, (flagged.bounds[b], want.bound, where)
 
 
 # ---------------------------------------------------------------- the reference on its own closed forms
@@ -122,6 +138,26 @@ def test_steer_matches_the_reference(dim, data):
 def test_steer_matches_the_reference_for_the_exact_costs(dim, cost, data):
     p = data.draw(params(costs=(cost,)))
     assert_matches(p, data.draw(batches(dim, most=5, size=5)))
+
+
+def test_a_near_tangent_cap_root_agrees_to_its_conditioning():
+    """A leader whose one neighbour, at d_max, lies 1.5e-7 rad off square to its goal: the cap's
+    root has a discriminant of ~1e-12 (from 169 − 169·sin²β), the law and the reference compute it
+    with different rounding and differ by 3.7e-9, which the root's conditioning allows."""
+    p = Params(13.0, 8.5, range_error=0.13, angle_error_deg=0.0, gain=0.07, bound="rng", cost="farthest", margin=0.0)
+    p = dataclasses.replace(p, leader_speed=0.3, certificate="joint", follower_certificate="none", step_rule="cap")
+    readings = Readings(
+        dim=3,
+        offsets=np.array([0, 1]),
+        ranges=np.array([13.0]),
+        bearings=np.array([[1.7559501027828356e-07, 1.0]]),
+        goals=np.array([[0.0, 2.5, 0.0]]),
+        leaders=np.array([True]),
+    )
+    (want,) = ref.steer(p, readings)
+    got = law.steer(p, readings).bounds[0]
+    assert 1e-9 < abs(got - want.bound) <= root_tolerance(p, want.bound) < 1e-7
+    assert_matches(p, readings)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
