@@ -2,6 +2,7 @@
 wire and recorder (no zenoh): live targets applied at chosen ticks, the leader's heading in every
 state (or not: a log from before it was recorded), and only the ticks a monitor saw."""
 
+import shutil
 from dataclasses import replace
 from pathlib import Path
 
@@ -116,6 +117,22 @@ def write(path, info: RunInfo, messages, segment: dict | None = None, closed: bo
         recorder.close()
         Path(path).write_bytes(cut)
     return monitor
+
+
+class Written:
+    """Logs that several tests of a module read and none changes, each written once (by `write`)
+    into `folder`; a test gets its own copy at the path it names."""
+
+    def __init__(self, folder: Path):
+        self.folder, self.made = Path(folder), {}
+
+    def copy(self, path, name: str, info: RunInfo, messages, closed: bool = True) -> Path:
+        """`path`, a copy of the log `name` (written the first time from `info` and `messages`)."""
+        if name not in self.made:
+            self.made[name] = self.folder / f"{len(self.made)}.mcap"
+            write(self.made[name], info, messages, closed=closed)
+        shutil.copyfile(self.made[name], path)
+        return Path(path)
 
 
 def before(messages, tick: int):

@@ -5,7 +5,7 @@ refused with one line that names the problem."""
 
 import numpy as np
 import pytest
-from runlog import before, info_of, run, without_headings, write
+from runlog import Written, before, info_of, run, without_headings, write
 
 from tether import law
 from tether.model import observation, setup, transition
@@ -31,6 +31,14 @@ def scenario():
 @pytest.fixture(scope="module")
 def whole(scenario):
     return run(scenario, TICKS, LIVE)
+
+
+@pytest.fixture(scope="module")
+def to_100(scenario, whole, tmp_path_factory):
+    """A copy at the path given of the log, written once, of a monitor that recorded the run up
+    to the state of tick 100 and closed its log (the world was gone)."""
+    written = Written(tmp_path_factory.mktemp("logs"))
+    return lambda path: written.copy(path, "to 100", info_of(scenario, TICKS), before(whole[0], 100))
 
 
 def continued(scenario, start, seed):
@@ -97,11 +105,9 @@ def test_a_resumed_run_s_own_log_resumes_again(tmp_path, scenario, whole):
     assert continued(resumed_scenario(ck2), ck2.state(), ck2.seed)[-1].tobytes() == states[TICKS].positions.tobytes()
 
 
-def test_bad_logs_are_refused_with_one_line_naming_the_problem(tmp_path, scenario, whole):
+def test_bad_logs_are_refused_with_one_line_naming_the_problem(tmp_path, scenario, whole, to_100):
     messages, _ = whole
-    good = tmp_path / "good.mcap"
-    write(good, info_of(scenario, TICKS), before(messages, 100))
-    data = good.read_bytes()
+    data = to_100(tmp_path / "good.mcap").read_bytes()
     cases = {
         "corrupt": (data[: len(data) // 2] + bytes(3000) + data[len(data) // 2 + 3000 :], "is corrupt"),
         "head": (data[:40], "has no run metadata"),
@@ -125,11 +131,8 @@ def test_bad_logs_are_refused_with_one_line_naming_the_problem(tmp_path, scenari
         assert "\n" not in str(caught.value)
 
 
-def test_a_scenario_given_again_must_be_the_log_s(tmp_path, scenario, whole):
-    messages, _ = whole
-    path = tmp_path / "run.mcap"
-    write(path, info_of(scenario, TICKS), before(messages, 100))
-    ck = checkpoint(path)
+def test_a_scenario_given_again_must_be_the_log_s(tmp_path, to_100):
+    ck = checkpoint(to_100(tmp_path / "run.mcap"))
     logged = resumed_scenario(ck)
     assert disagreement(overridden(ck), logged, ticks=False) is None
     assert disagreement(overridden(ck, ticks=TICKS), logged, ticks=True) is None

@@ -3,7 +3,7 @@ which earlier log it continues, the gap it states, and `tether inspect` on eithe
 chain, below the bus."""
 
 import pytest
-from runlog import info_of, run, ticks, write
+from runlog import Written, info_of, run, ticks, write
 
 from tether.monitor.analysis import inspect, segments, whole
 from tether.monitor.analysis.logfile import LogError
@@ -20,6 +20,18 @@ def traffic():
     return scenario, messages
 
 
+@pytest.fixture(scope="module")
+def logs(traffic, tmp_path_factory):
+    """The logs several tests read: the whole run ("whole"), and a monitor killed after tick 40
+    ("0..40 cut"); each test copies them to its own folder."""
+    scenario, messages = traffic
+    written, info = Written(tmp_path_factory.mktemp("logs")), info_of(scenario, TICKS, "w1")
+    return {
+        "whole": lambda path: written.copy(path, "whole", info, messages),
+        "0..40 cut": lambda path: written.copy(path, "0..40 cut", info, ticks(messages, 0, 40), closed=False),
+    }
+
+
 def test_the_chain_is_x_then_x_1_then_x_2(tmp_path):
     out = tmp_path / "x.mcap"
     assert segments.path_of(out, 0) == out and segments.path_of(out, 2) == tmp_path / "x.2.mcap"
@@ -31,13 +43,13 @@ def test_the_chain_is_x_then_x_1_then_x_2(tmp_path):
     assert segments.latest(out) == 10
 
 
-def test_a_restarted_monitor_continues_only_an_unfinished_log_of_its_own_run(tmp_path, traffic):
+def test_a_restarted_monitor_continues_only_an_unfinished_log_of_its_own_run(tmp_path, traffic, logs):
     scenario, messages = traffic
     out, info = tmp_path / "x.mcap", info_of(scenario, TICKS, "w1")
     assert segment_of(out, info) == (out, {})  # nothing there: the log itself
     out.write_bytes(b"")
     assert segment_of(out, info) == (out, {})  # a monitor killed before it wrote anything
-    write(out, info, ticks(messages, 0, 40), closed=False)
+    logs["0..40 cut"](out)
     path, segment = segment_of(out, info)
     assert path == tmp_path / "x.1.mcap"
     assert segment == {"index": 1, "previous": "x.mcap", "previous_last_tick": 40, "first": "x.mcap"}
@@ -47,8 +59,7 @@ def test_a_restarted_monitor_continues_only_an_unfinished_log_of_its_own_run(tmp
     write(tmp_path / "x.1.mcap", info, ticks(messages, 55, 80), segment, closed=False)
     path, segment = segment_of(out, info)
     assert path == tmp_path / "x.2.mcap" and segment["previous"] == "x.1.mcap" and segment["previous_last_tick"] == 80
-    finished = tmp_path / "done.mcap"
-    write(finished, info, messages)
+    finished = logs["whole"](tmp_path / "done.mcap")
     assert segment_of(finished, info) == (finished, {})  # the run ended in it: replaced, as before
     broken = tmp_path / "broken.mcap"
     broken.write_bytes(b"this is no log, and it is not overwritten")
@@ -56,10 +67,9 @@ def test_a_restarted_monitor_continues_only_an_unfinished_log_of_its_own_run(tmp
         segment_of(broken, info)
 
 
-def test_the_gap_is_stated_by_the_new_log_and_by_inspect_on_either_log_and_on_both(tmp_path, traffic):
+def test_the_gap_is_stated_by_the_new_log_and_by_inspect_on_either_log_and_on_both(tmp_path, traffic, logs):
     scenario, messages = traffic
-    out, info = tmp_path / "x.mcap", info_of(scenario, TICKS, "w1")
-    write(out, info, ticks(messages, 0, 40), closed=False)
+    out, info = logs["0..40 cut"](tmp_path / "x.mcap"), info_of(scenario, TICKS, "w1")
     path, segment = segment_of(out, info)
     monitor = write(path, info, ticks(messages, 61, TICKS + 1), segment)
     events = [e.message for e in opening(monitor, info, segment)]
@@ -105,7 +115,7 @@ def test_logs_that_overlap_hold_the_run_whole_and_logs_of_two_runs_are_refused(t
     assert alone["gaps"] == [[0, 63]] and not alone["whole"]
 
 
-def test_inspect_exits_3_in_words_for_a_log_that_does_not_hold_its_run_whole(tmp_path, traffic):
+def test_inspect_exits_3_in_words_for_a_log_that_does_not_hold_its_run_whole(tmp_path, traffic, logs):
     """A monitor that started late (no resume, no segment) and a restarted monitor's segment read
     alone, even with no tick missing, do not hold the run from its first tick: exit 3, said in
     words; a whole log and a resumed world's log from its resume tick on exit 0."""
@@ -120,9 +130,7 @@ def test_inspect_exits_3_in_words_for_a_log_that_does_not_hold_its_run_whole(tmp
         result = CliRunner().invoke(app, ["inspect", str(path)])
         return result.exit_code, result.output
 
-    full = tmp_path / "full.mcap"
-    write(full, info, messages)
-    code, shown = inspected(full)
+    code, shown = inspected(logs["whole"](tmp_path / "full.mcap"))
     assert code == 0 and "NOT WHOLE" not in shown, shown
     late = tmp_path / "late.mcap"
     write(late, info, ticks(messages, 30, TICKS + 1))
@@ -130,8 +138,7 @@ def test_inspect_exits_3_in_words_for_a_log_that_does_not_hold_its_run_whole(tmp
     assert code == 3, shown
     said = "its monitor started late: it holds the run from tick 30 on, ticks 0..29 are in no log"
     assert f"NOT WHOLE: {said}" in shown and f"does not hold its run whole: {said}" in shown
-    out = tmp_path / "x.mcap"
-    write(out, info, ticks(messages, 0, 40), closed=False)
+    out = logs["0..40 cut"](tmp_path / "x.mcap")
     path, segment = segment_of(out, info)
     write(path, info, ticks(messages, 41, TICKS + 1), segment)
     code, shown = inspected(path)
@@ -146,7 +153,7 @@ def test_inspect_exits_3_in_words_for_a_log_that_does_not_hold_its_run_whole(tmp
     assert CliRunner().invoke(app, ["inspect", str(out), str(path)]).exit_code == 0
 
 
-def test_held_steps_are_said_in_words_by_the_log_inspect_and_the_summary(tmp_path, traffic):
+def test_held_steps_are_said_in_words_by_the_log_inspect_and_the_summary(tmp_path, traffic, logs):
     """A step held for lateness (or a robot with no controller) makes the trajectory another than
     the seed's: the done event, `tether inspect` and the run's summary say so; with none, nothing."""
     from dataclasses import replace
@@ -172,8 +179,7 @@ def test_held_steps_are_said_in_words_by_the_log_inspect_and_the_summary(tmp_pat
     )
     (done,) = Events([]).status(Status("done", TICKS, TICKS, 32, 3, {}, "", 1.0))
     assert done.level == WARNING and "the trajectory is not the seed's" in done.message
-    write(tmp_path / "clean.mcap", info_of(scenario, TICKS), messages)
-    clean, _ = inspect.read(tmp_path / "clean.mcap")
+    clean, _ = inspect.read(logs["whole"](tmp_path / "clean.mcap"))
     assert clean["not_reproducible"] is None and "NOT REPRODUCIBLE" not in inspect.text(clean)
     (done,) = Events([]).status(Status("done", TICKS, TICKS, 32, 0, {}, "", 1.0))
     assert done.level != WARNING and "no held step" in done.message
