@@ -166,6 +166,28 @@ def exact():
     return EXAMPLES / "exact.toml"
 
 
+class PaperRun:
+    """One finished `tether run` whose outputs several tests only read: `proc` (its stdout), the
+    log `out` (with its processes' logs in `out`.logs/), the summary `summary`, and the options
+    it ran with."""
+
+    RUN, TICKS, AGENTS = "e2e3", 40, 3
+
+    def __init__(self, folder: Path):
+        self.out, self.summary = folder / "paper.mcap", folder / "paper.json"
+        self.proc = tether(
+            "run", "paper", "--agents", self.AGENTS, "--ticks", self.TICKS, "--run", self.RUN,
+            "--out", self.out, "--summary", self.summary, "--quiet", "--ranges",
+        )  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def paper_run(tmp_path_factory) -> PaperRun:
+    """The paper scenario over the bus, 3 agents, 40 ticks, recorded with the sensing ranges on
+    /scene: run once for the tests that read its summary, log and processes' logs."""
+    return PaperRun(tmp_path_factory.mktemp("paper-run"))
+
+
 @pytest.fixture
 def hosts():
     """Three hosts (network namespaces on a bridge), taken down after the test."""
@@ -176,6 +198,30 @@ def hosts():
     made = Hosts(3)
     yield made
     made.close()
+
+
+@pytest.fixture(scope="session")
+def secure_lab(tmp_path_factory):
+    """Three hosts with two routers of the secure profile on host 0 (test_secure.Profile), for
+    every test that needs one and does not change it: the profile as shipped (TLS, user and
+    password) on port 7447 and the same with mutual TLS on 7448. Each test writes the configs it
+    varies under names of its own and runs under a run name of its own."""
+    from hosts import Hosts
+    from test_secure import Profile
+
+    if os.geteuid() != 0 or shutil.which("ip") is None:
+        pytest.fail("network namespaces need root and iproute2")
+    made = Hosts(3)
+    try:
+        plain = Profile(made, tmp_path_factory.mktemp("tls"))
+        plain.router()
+        mutual = Profile(made, tmp_path_factory.mktemp("mtls"))
+        mutual.mutual()
+        mutual.endpoint = f"tls/{made.address(0)}:7448"
+        mutual.router()
+        yield plain, mutual
+    finally:
+        made.close()
 
 
 WS_PROTOCOL = "@foxglove/ws-protocol@0.8.0"  # the Foxglove WebSocket client library (foxglove.websocket.v1)

@@ -50,17 +50,30 @@ def test_a_child_that_fails_is_named_at_once_with_its_own_log(tmp_path):
 SLOW = pytest.mark.slow  # variants make reliability runs: make test keeps one case of each path
 
 
+def recorded(path) -> bool:
+    """Whether the log a monitor is writing holds a world state yet (in a chunk it has flushed)."""
+    from tether.monitor.analysis.logfile import LogError, records
+
+    try:
+        return next(records(path, {"/world/state"}), None) is not None
+    except (LogError, OSError, ValueError):
+        return False  # (not begun, or its first chunk is still being written)
+
+
 @pytest.mark.parametrize(
     "signum, after",
     [
         pytest.param(signal.SIGTERM, 1.5, marks=SLOW),  # (the early signal has a test of its own, below)
-        (signal.SIGTERM, 8.0),
-        (signal.SIGINT, 8.0),  # (SIGINT gives Python's handler back once there is something to stop)
-        pytest.param(signal.SIGHUP, 8.0, marks=SLOW),
+        (signal.SIGTERM, None),
+        (signal.SIGINT, None),  # (SIGINT gives Python's handler back once there is something to stop)
+        pytest.param(signal.SIGHUP, None, marks=SLOW),
     ],
+    ids=["SIGTERM-at-1.5s", "SIGTERM-recording", "SIGINT-recording", "SIGHUP-recording"],
 )
 def test_a_signal_ends_the_whole_run_and_its_log_stays_readable(tmp_path, signum, after):
-    run = f"sig{int(signum)}x{int(after)}"
+    """`after`: the signal 1.5 s after the start (in the start-up, on a loaded machine), or (None)
+    once the monitor's log holds a state: mid-run, the log whole up to where the run was stopped."""
+    run = f"sig{int(signum)}x{int(after or 0)}"
     out = tmp_path / "x.mcap"
     launcher = start(
         "run",
@@ -76,11 +89,11 @@ def test_a_signal_ends_the_whole_run_and_its_log_stays_readable(tmp_path, signum
         stderr=subprocess.PIPE,
         text=True,
     )
-    if after > 5:  # once the monitor has begun its log (start-up takes longer on a loaded machine)
+    if after is None:  # once the monitor has recorded a state (start-up takes longer on a loaded machine)
         until = time.monotonic() + 60
-        while not (out.exists() and out.stat().st_size > 0) and time.monotonic() < until:
-            time.sleep(0.1)
-        time.sleep(after - 5)
+        while not recorded(out) and time.monotonic() < until and launcher.poll() is None:
+            time.sleep(0.05)
+        assert launcher.poll() is None and recorded(out), "the run ended, or recorded nothing, before the signal"
     else:
         time.sleep(after)
     launcher.send_signal(signum)
@@ -91,7 +104,7 @@ def test_a_signal_ends_the_whole_run_and_its_log_stays_readable(tmp_path, signum
     while processes_of(run) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert processes_of(run) == []
-    if after > 5:  # the monitor had begun its log: it is whole up to where the run was stopped
+    if after is None:  # the monitor had begun its log: it is whole up to where the run was stopped
         shown = tether("inspect", out, "--json", check=False)
         assert shown.returncode == 3, shown.stderr
         summary = json.loads(shown.stdout)
@@ -172,9 +185,8 @@ def test_a_late_monitor_says_from_which_tick_it_recorded(tmp_path):
     assert "first_tick" in monitor.stdout
 
 
-def test_inspect_refuses_a_corrupt_log_and_flags_a_cut_one(tmp_path):
-    out = tmp_path / "x.mcap"
-    tether("run", "paper", "--ticks", 200, "--out", out, "--run", "damage", "--quiet")
+def test_inspect_refuses_a_corrupt_log_and_flags_a_cut_one(tmp_path, paper_run):
+    out = paper_run.out  # a whole log (conftest), damaged in copies
     assert tether("inspect", out).returncode == 0
     data = bytearray(out.read_bytes())
     corrupt = tmp_path / "corrupt.mcap"

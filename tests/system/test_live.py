@@ -16,7 +16,8 @@ from tether.launch import free_port
 
 pytestmark = pytest.mark.process
 LIVE = {"/scene", "/monitor/connectivity", "/monitor/events", "/monitor/violations", "/world/state"}
-SCENARIO = ["paper", "--bound", "corner-all", "--ticks", 2500, "--every", 1000]
+TICKS, AFTER = 1000, 150  # the run, and the ticks the leader is watched for after its new target
+SCENARIO = ["paper", "--bound", "corner-all", "--ticks", TICKS, "--every", 100 * TICKS]  # /scene: tick 0's alone
 
 
 def start(*args):
@@ -44,7 +45,7 @@ def test_a_viewer_watches_a_run_live_and_sets_the_leader_s_target(tmp_path):
         assert not {c["topic"] for c in viewer.channels.values()} & {"/robots/readings", "/robots/commands"}
         decode = {topic: decoder(channel).FromString for topic, channel in channels.items()}
 
-        # a late viewer: /scene has a full frame only every 1000 ticks, and it gets one at once
+        # a late viewer: /scene has a full frame at tick 0 only (--every), and it gets one at once
         viewer.subscribe(["/scene"])
         started = time.monotonic()
         [(_topic, _, payload)] = viewer.messages(lambda got: len(got) >= 1, timeout=5)
@@ -77,11 +78,13 @@ def test_a_viewer_watches_a_run_live_and_sets_the_leader_s_target(tmp_path):
             "target [1000.0, 0.0] is outside the arena [[-60.0, 180.0], [-60.0, 120.0]]",
         ]
         assert list(applied.target) == goal and applied.source.endswith("viewer " + applied.source.split()[-1])
+        print(f"target applied at tick {applied.tick} of {TICKS}")
+        assert applied.tick + AFTER < TICKS, f"the target came at tick {applied.tick}: too late to watch the leader"
         states = [
             decode["/world/state"](p)
             for t, _, p in viewer.messages(
                 lambda got: (
-                    sum(t == "/world/state" and decode[t](got[-1][2]).tick > applied.tick + 150 for t, *_ in got[-1:])
+                    sum(t == "/world/state" and decode[t](got[-1][2]).tick > applied.tick + AFTER for t, *_ in got[-1:])
                     > 0
                 ),
                 timeout=30,
@@ -109,7 +112,7 @@ def test_a_viewer_watches_a_run_live_and_sets_the_leader_s_target(tmp_path):
     tether("run", *SCENARIO, "--replay-targets", out, "--out", again, "--run", "replay1", "--quiet")
     live_positions, live_ticks = positions(out)
     replay_positions, replay_ticks = positions(again)
-    assert live_ticks == replay_ticks == list(range(2501))
+    assert live_ticks == replay_ticks == list(range(TICKS + 1))
     np.testing.assert_array_equal(live_positions, replay_positions)
     assert processes_of("live1") == processes_of("replay1") == []
 
@@ -133,10 +136,8 @@ def test_a_viewer_that_reads_nothing_does_not_stall_the_run(tmp_path):
     assert summary["phase"] == "done" and summary["states_recorded"] == 1501 and summary["held_steps"] == 0
 
 
-def test_nothing_listens_unless_asked(tmp_path):
-    out = tmp_path / "quiet.mcap"
-    tether("run", "paper", "--ticks", 20, "--out", out, "--run", "nolive", "--quiet")
-    monitor_log = (tmp_path / "quiet.logs" / "monitor.log").read_text()
+def test_nothing_listens_unless_asked(paper_run):
+    monitor_log = paper_run.out.with_suffix(".logs").joinpath("monitor.log").read_text()  # a run without --live
     assert "live view" not in monitor_log
     shown = tether("run", "paper", "--ticks", 5, "--live", "nowhere:x", check=False)
     assert shown.returncode == 1 and "option --live" in shown.stderr

@@ -14,12 +14,9 @@ from mcap.reader import NonSeekingReader, make_reader
 pytestmark = pytest.mark.process
 
 
-def test_a_recorded_run_opens_in_foxglove_and_decodes(tmp_path):
-    out, summary = tmp_path / "run.mcap", tmp_path / "run.json"
-    proc = tether(
-        "run", "paper", "--ticks", 40, "--run", "rec1", "--out", out, "--summary", summary, "--quiet", "--ranges"
-    )
-    result = json.loads(summary.read_text())
+def test_a_recorded_run_opens_in_foxglove_and_decodes(paper_run):
+    out, proc = paper_run.out, paper_run.proc  # paper, --ticks 40, --ranges (conftest)
+    result = json.loads(paper_run.summary.read_text())
     assert "violations" in proc.stdout and "unaudited" in proc.stdout
     assert result["violations"] == 0 and result["unaudited"] == 0 and result["audited"] == 32 * 40
     with open(out, "rb") as f:

@@ -1,9 +1,10 @@
 """A refused connection in tether's words, and no credential in any output, across network
 namespaces under the secure profile (docker/secure, docs/deploy.md "When a client is refused").
 
-Two routers on host 0: the profile as shipped (TLS, user and password) on port 7447 and the same
-with mutual TLS on 7448. Each refusal cause gives one line, `error: cannot connect to ENDPOINT:
-CAUSE`, with no Rust source path in it (tether.probe reads the cause from zenoh's log). Needs root."""
+Two routers on host 0 (conftest's `secure_lab`): the profile as shipped (TLS, user and password)
+on port 7447 and the same with mutual TLS on 7448. Each refusal cause gives one line, `error:
+cannot connect to ENDPOINT: CAUSE`, with no Rust source path in it (tether.probe reads the cause
+from zenoh's log). Needs root."""
 
 import re
 
@@ -11,29 +12,6 @@ import pytest
 from test_secure import ROLES, Profile
 
 pytestmark = [pytest.mark.network, pytest.mark.process]
-
-
-@pytest.fixture(scope="module")
-def lab(tmp_path_factory):
-    """Three hosts, the shipped profile's router and the mutual TLS one, for the whole module."""
-    import os
-    import shutil
-
-    from hosts import Hosts
-
-    if os.geteuid() != 0 or shutil.which("ip") is None:
-        pytest.fail("network namespaces need root and iproute2")
-    hosts = Hosts(3)
-    try:
-        plain = Profile(hosts, tmp_path_factory.mktemp("tls"))
-        plain.router()
-        mutual = Profile(hosts, tmp_path_factory.mktemp("mtls"))
-        mutual.mutual()
-        mutual.endpoint = f"tls/{hosts.address(0)}:7448"
-        mutual.router()
-        yield plain, mutual
-    finally:
-        hosts.close()
 
 
 def refused(profile: Profile, *args) -> str:
@@ -51,15 +29,15 @@ def agent(profile: Profile, config, endpoint: str | None = None) -> list[str]:
     return ["--mode", "client", "--zenoh-config", str(config), "--connect", endpoint or profile.endpoint]
 
 
-def test_a_wrong_password(lab):
-    plain, _ = lab
+def test_a_wrong_password(secure_lab):
+    plain, _ = secure_lab
     wrong = plain.variant("agent", "agent-wrong", '{ user: "agent", password: "not-the-password" }')
     line = refused(plain, *agent(plain, wrong))
     assert line == f"error: cannot connect to {plain.endpoint}: authentication refused: wrong user or password"
 
 
-def test_no_credentials(lab):
-    plain, _ = lab
+def test_no_credentials(secure_lab):
+    plain, _ = secure_lab
     anonymous = plain.variant("agent", "agent-anonymous", None)
     line = refused(plain, *agent(plain, anonymous))
     assert line == (
@@ -68,8 +46,8 @@ def test_no_credentials(lab):
     )
 
 
-def test_a_missing_client_certificate(lab):
-    _, mutual = lab
+def test_a_missing_client_certificate(secure_lab):
+    _, mutual = secure_lab
     no_certificate = mutual.config("agent-no-certificate", (mutual.conf / "agent.json5").read_text())
     text = no_certificate.read_text()
     no_certificate.write_text(re.sub(r"\n *(enable_mtls|connect_certificate|connect_private_key): [^\n]*", "", text))
@@ -80,8 +58,8 @@ def test_a_missing_client_certificate(lab):
     )
 
 
-def test_plain_tcp_against_the_tls_listener(lab):
-    plain, _ = lab
+def test_plain_tcp_against_the_tls_listener(secure_lab):
+    plain, _ = secure_lab
     endpoint = plain.endpoint.replace("tls/", "tcp/")
     line = refused(plain, "--mode", "client", "--connect", endpoint)
     assert line == (
@@ -90,19 +68,19 @@ def test_plain_tcp_against_the_tls_listener(lab):
     )
 
 
-def test_nothing_listening(lab):
-    plain, _ = lab
+def test_nothing_listening(secure_lab):
+    plain, _ = secure_lab
     endpoint = plain.endpoint.replace(":7447", ":7449")
     line = refused(plain, *agent(plain, plain.conf / "agent.json5", endpoint))
     assert line == f"error: cannot connect to {endpoint}: nothing listening (connection refused)"
 
 
-def test_no_output_of_any_process_holds_a_password_at_any_zenoh_log_level(lab, tmp_path):
+def test_no_output_of_any_process_holds_a_password_at_any_zenoh_log_level(secure_lab, tmp_path):
     """With RUST_LOG=trace (which prints every level the guide allows, debug among them: zenoh's
     session prints its configuration at debug) a whole run under the profile, router, world,
     monitor and agent, and a client refused for a wrong password, print no password of the
     profile, nor the wrong one, nor a line of the dictionary."""
-    plain, _ = lab
+    plain, _ = secure_lab
     profile = Profile(plain.hosts, tmp_path)
     profile.endpoint = f"tls/{plain.hosts.address(0)}:7450"
     loud = {"RUST_LOG": "trace"}

@@ -12,12 +12,9 @@ from tether.sim import simulate
 pytestmark = pytest.mark.process
 
 
-def test_three_agents_end_to_end_summary_agrees_with_the_log(tmp_path):
-    out, summary = tmp_path / "paper.mcap", tmp_path / "paper.json"
-    proc = tether(
-        "run", "paper", "--agents", 3, "--ticks", 40, "--run", "e2e3", "--out", out, "--summary", summary, "--quiet"
-    )
-    result = json.loads(summary.read_text())
+def test_three_agents_end_to_end_summary_agrees_with_the_log(paper_run):
+    out, proc = paper_run.out, paper_run.proc  # paper, --agents 3, --ticks 40 (conftest)
+    result = json.loads(paper_run.summary.read_text())
     assert "links_final" in proc.stdout
     for key in (*SEEDED, "wall_seconds", "ticks_per_second", "mcap"):
         assert key in result, key
@@ -48,17 +45,22 @@ def test_a_run_that_held_steps_for_lateness_says_it_is_not_the_seed_s(tmp_path):
     assert any("the trajectory is not the seed's" in m.message for m in messages(out, "/monitor/events"))
 
 
-def test_same_positions_with_one_agent_process_and_with_four(tmp_path):
-    runs = {}
-    for k in (1, 4):
-        out = tmp_path / f"k{k}.mcap"
-        tether(
-            "run", "paper", "--agents", k, "--ticks", 30, "--seed", 11, "--run", f"split{k}", "--out", out, "--quiet"
-        )
-        runs[k], ticks = positions(out)
-        assert ticks == list(range(31))
-    np.testing.assert_array_equal(runs[1], runs[4])
-    assert np.abs(runs[1][-1] - runs[1][0]).max() > 0.1  # the robots did move
+@pytest.fixture(scope="module")
+def four_agents(tmp_path_factory):
+    """The paper scenario with --seed 5 over four agent processes, 30 ticks: its logged positions
+    and ticks (read by the test of the split and by the test of the seeds)."""
+    out = tmp_path_factory.mktemp("four") / "k4.mcap"
+    tether("run", "paper", "--agents", 4, "--ticks", 30, "--seed", 5, "--run", "split4", "--out", out, "--quiet")
+    return positions(out)
+
+
+def test_same_positions_with_one_agent_process_and_with_four(tmp_path, four_agents):
+    out = tmp_path / "k1.mcap"
+    tether("run", "paper", "--agents", 1, "--ticks", 30, "--seed", 5, "--run", "split1", "--out", out, "--quiet")
+    (one, ticks), (four, four_ticks) = positions(out), four_agents
+    assert ticks == four_ticks == list(range(31))
+    np.testing.assert_array_equal(one, four)
+    assert np.abs(one[-1] - one[0]).max() > 0.1  # the robots did move
 
 
 def test_distributed_run_equals_the_in_process_library_run(tmp_path, exact):
@@ -69,19 +71,16 @@ def test_distributed_run_equals_the_in_process_library_run(tmp_path, exact):
     np.testing.assert_allclose(logged, reference, rtol=0, atol=1e-9)
 
 
-def test_noisy_distributed_runs_reproduce_the_library_run_exactly(tmp_path):
+def test_noisy_distributed_runs_reproduce_the_library_run_exactly(tmp_path, four_agents):
     """--seed is the scenario's seed (the scatter, frames and noise); --noise-seed reseeds the frames
-    and noise alone: both reproduce the library bit for bit."""
-    for flag, reference in (
-        ("--seed", simulate(resolve("paper", seed=5), ticks=30, keep_positions=True)),
-        ("--noise-seed", simulate(resolve("paper"), ticks=30, seed=5, keep_positions=True)),
-    ):
-        out = tmp_path / f"{flag[2:]}.mcap"
-        tether(
-            "run", "paper", "--agents", 2, "--ticks", 30, flag, 5, "--run", f"noisy{flag[2]}", "--out", out, "--quiet"
-        )
-        logged, _ = positions(out)
-        np.testing.assert_array_equal(logged, reference.positions)
+    and noise alone: both reproduce the library bit for bit (--seed: the four agents' run)."""
+    np.testing.assert_array_equal(
+        four_agents[0], simulate(resolve("paper", seed=5), ticks=30, keep_positions=True).positions
+    )
+    out = tmp_path / "noise-seed.mcap"
+    tether("run", "paper", "--agents", 2, "--ticks", 30, "--noise-seed", 5, "--run", "noisyn", "--out", out, "--quiet")
+    logged, _ = positions(out)
+    np.testing.assert_array_equal(logged, simulate(resolve("paper"), ticks=30, seed=5, keep_positions=True).positions)
     scatter = resolve("paper").positions
     assert not np.array_equal(resolve("paper", seed=5).positions, scatter)
 

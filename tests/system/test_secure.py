@@ -1,8 +1,10 @@
 """The secure profile (docker/secure, docs/deploy.md) across network namespaces: a `tether router`
 on host 0 listening on tls/<addr>:7447 only, with user/password authentication and the profile's
 access control; the world and the monitor on host 1 and the agents on host 2, each a client with
-its role's credential. Certificates come from docker/secure/make-certs.sh, into the test's own
-folder. Needs root."""
+its role's credential. Certificates come from docker/secure/make-certs.sh. The hosts and the
+routers (the profile as shipped, and with mutual TLS) are conftest's `secure_lab`, shared by the
+tests, each of which runs under a run name and writes its variant configs under names of its
+own. Needs root."""
 
 import functools
 import json
@@ -120,10 +122,9 @@ class Profile:
 
 
 @pytest.fixture
-def profile(hosts, tmp_path):
-    made = Profile(hosts, tmp_path)
-    made.router()
-    return made
+def profile(secure_lab):
+    """The profile as shipped, its router listening (shared: conftest's `secure_lab`)."""
+    return secure_lab[0]
 
 
 def test_a_client_without_credentials_cannot_open_a_session(profile):
@@ -157,19 +158,18 @@ def test_a_wrong_password_is_refused(profile):
     assert done.returncode == 1 and "cannot connect to" in done.stderr, done.stderr[-2000:]
 
 
-def test_mutual_tls_asks_each_client_for_a_certificate_of_the_ca(hosts, tmp_path):
+def test_mutual_tls_asks_each_client_for_a_certificate_of_the_ca(secure_lab, tmp_path):
     """The optional mutual TLS of docs/deploy.md: with its lines uncommented the router takes a
     client that shows its role's certificate and password, and refuses one with the password
     alone (no certificate) or with a certificate of another CA."""
-    profile = Profile(hosts, tmp_path)
-    profile.mutual()
-    profile.router()
+    profile = secure_lab[1]  # (Profile.mutual, its router on port 7448)
     other = tmp_path / "other"
     subprocess.run(["sh", SECURE / "make-certs.sh", other], check=True, capture_output=True)
     plain = profile.config("world-no-certificate", (SECURE / "world.json5").read_text())
     mine = (profile.conf / "world.json5").read_text()
-    assert mine.count(str(tmp_path / "certs" / "world")) == 2, mine
-    stranger = profile.config("world-other-ca", mine.replace(str(tmp_path / "certs" / "world"), str(other / "world")))
+    own = str(profile.folder / "certs" / "world")
+    assert mine.count(own) == 2, mine
+    stranger = profile.config("world-other-ca", mine.replace(own, str(other / "world")))
     configs = [profile.conf / f"{role}.json5" for role in ROLES] + [plain, stranger]
     opened = profile.connect(1, *configs)
     assert [opened[c.name]["opened"] for c in configs] == [True, True, True, False, False], opened
