@@ -44,15 +44,6 @@ _PRIMITIVES = (("spheres", SPHERES), ("cylinders", CYLINDERS), ("lines", LINES),
 MARK = (1.0625, 2.0625, 3.0625)  # a template's position, found again by its bytes
 
 
-def _varint(v: int) -> bytes:
-    out = bytearray()
-    while v > 0x7F:
-        out.append(v & 0x7F | 0x80)
-        v >>= 7
-    out.append(v)
-    return bytes(out)
-
-
 def _flat(parts) -> list:
     return [q for p in parts for q in (p if isinstance(p, list) else [p])]
 
@@ -60,7 +51,7 @@ def _flat(parts) -> list:
 def _field(number: int, *parts) -> list:
     """A length-delimited field whose body is `parts` (bytes-like, or lists of them): its pieces, to join once."""
     flat = _flat(parts)
-    return [_varint(number << 3 | 2) + _varint(sum(len(q) for q in flat)), *flat]
+    return [proto.varint(number << 3 | 2) + proto.varint(sum(len(q) for q in flat)), *flat]
 
 
 class _Tiles:
