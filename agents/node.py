@@ -246,14 +246,11 @@ class Agent:
                 if error is not None:
                     self.rejections.add(WireError(error.reason, error.detail, key))
             answered = [(ticks[j], where[k][0], j) for j, k in enumerate(places) if where[k][0] not in self.yielded]
-            if len(answered) == len(places) and ticks and ticks.count(ticks[0]) == len(ticks):  # (the common case)
-                robots = np.array([robot for _, robot, _ in answered], dtype=np.int64)
-                self.bus.commands.put(encode_batch(ticks[0], robots, steps, self.roster.agent))
-            else:
-                for tick in sorted({tick for tick, _, _ in answered}):  # (one tick, but for an agent that fell behind)
-                    rows = [(robot, j) for t, robot, j in answered if t == tick]
-                    robots = np.array([robot for robot, _ in rows], dtype=np.int64)
-                    self.bus.commands.put(encode_batch(tick, robots, steps[[j for _, j in rows]], self.roster.agent))
+            for tick in sorted({tick for tick, _, _ in answered}):  # (one tick, but for an agent that fell behind)
+                rows = [(robot, j) for t, robot, j in answered if t == tick]
+                robots = np.array([robot for robot, _ in rows], dtype=np.int64)
+                mine = steps if len(rows) == len(steps) else steps[[j for _, j in rows]]  # (mostly every row)
+                self.bus.commands.put(encode_batch(tick, robots, mine, self.roster.agent))
             self.commands += len(answered)
 
     def stats(self) -> AgentStats:
