@@ -74,6 +74,74 @@ def _words(value: int) -> list[int]:
     return words
 
 
+def entropy(seed: int, key: tuple[int, ...]) -> np.ndarray:
+    """SeedSequence(seed, spawn_key=key)'s 32-bit words as it mixes them (int64), for
+    `_pcg64_seed`: the seed's words padded to the pool, then the key's (non-negative integers)."""
+    if seed <= WORD and max(key) <= WORD:  # one word each: the usual case, without the loops
+        words = [seed, 0, 0, 0, *key]
+    else:
+        run = _words(seed)
+        words = run + [0] * (POOL - len(run)) + [w for k in key for w in _words(k)]
+    return np.array(words, dtype=np.int64)
+
+
+_U64 = np.uint64
+_LOW32 = _U64(0xFFFFFFFF)
+_MULTIPLIER = (_U64(2549297995355413924), _U64(4865540595714422341))  # PCG's 128-bit LCG multiplier
+_DOUBLE = 1.0 / 9007199254740992.0  # 2**-53
+
+
+@compiled
+def _mulhi(a, b):
+    """The high 64 bits of the 128-bit product of the uint64 a and b."""
+    a0, a1, b0, b1 = a & _LOW32, a >> _U64(32), b & _LOW32, b >> _U64(32)
+    low, cross0, cross1 = a0 * b0, a0 * b1, a1 * b0
+    middle = (low >> _U64(32)) + (cross0 & _LOW32) + (cross1 & _LOW32)
+    return a1 * b1 + (cross0 >> _U64(32)) + (cross1 >> _U64(32)) + (middle >> _U64(32))
+
+
+@compiled
+def _step(pcg):
+    """PCG64's 128-bit LCG step on pcg = [state high, state low, increment high, increment low]:
+    state · multiplier + increment, mod 2¹²⁸."""
+    high, low = pcg[0], pcg[1]
+    product = low * _MULTIPLIER[1]
+    new_low = product + pcg[3]
+    carry = _U64(1) if new_low < product else _U64(0)
+    pcg[0] = high * _MULTIPLIER[1] + low * _MULTIPLIER[0] + _mulhi(low, _MULTIPLIER[1]) + pcg[2] + carry
+    pcg[1] = new_low
+
+
+@compiled
+def pcg64(entropy):
+    """numpy's PCG64 seeded by SeedSequence's words `entropy` (`entropy()`), as its state array
+    [state high, state low, increment high, increment low] (uint64): pcg64_set_seed's srandom."""
+    words = _pcg64_seed(entropy).view(np.uint64)
+    pcg = np.zeros(4, dtype=np.uint64)
+    pcg[2] = (words[2] << _U64(1)) | (words[3] >> _U64(63))
+    pcg[3] = (words[3] << _U64(1)) | _U64(1)
+    _step(pcg)
+    low = pcg[1] + words[1]
+    pcg[0] += words[0] + (_U64(1) if low < pcg[1] else _U64(0))
+    pcg[1] = low
+    _step(pcg)
+    return pcg
+
+
+@compiled
+def doubles(pcg, out, low, span):
+    """Fill `out` with numpy's Generator draws from the state `pcg`, advanced: `low + span · u`,
+    u its next_double ((next64 >> 11) · 2⁻⁵³, next64 XSL-RR of the stepped state): random() is
+    (0, 1), uniform(a, b) is (a, b − a)."""
+    flat = out.reshape(-1)
+    for i in range(flat.shape[0]):
+        _step(pcg)
+        value = pcg[0] ^ pcg[1]
+        turn = pcg[0] >> _U64(58)
+        value = (value >> turn) | (value << ((_U64(64) - turn) & _U64(63)))
+        flat[i] = low + span * (float(value >> _U64(11)) * _DOUBLE)
+
+
 class _Seed(ISpawnableSeedSequence):
     """`SeedSequence(seed, spawn_key=key)` for PCG64: the state it is asked for computed by
     `_pcg64_seed`, anything else (spawning, other words) by numpy's SeedSequence itself."""
@@ -90,13 +158,7 @@ class _Seed(ISpawnableSeedSequence):
     def generate_state(self, n_words, dtype=np.uint32):
         if n_words != 4 or not (dtype is np.uint64 or np.dtype(dtype) == np.uint64):
             return self.real().generate_state(n_words, dtype)
-        seed, key = self.entropy, self.spawn_key
-        if seed <= WORD and max(key) <= WORD:  # one word each: the usual case, without the loops
-            entropy = [seed, 0, 0, 0, *key]
-        else:  # the seed's words padded to the pool, then the key's
-            run = _words(seed)
-            entropy = run + [0] * (POOL - len(run)) + [w for k in key for w in _words(k)]
-        return _pcg64_seed(np.array(entropy, dtype=np.int64)).view(np.uint64)
+        return _pcg64_seed(entropy(self.entropy, self.spawn_key)).view(np.uint64)
 
     def spawn(self, n_children):
         return self.real().spawn(n_children)

@@ -175,3 +175,23 @@ def test_streams_are_numpy_s_bit_for_bit():
     assert [c.bit_generator.state for c in children] == [e.bit_generator.state for e in expected]
     with pytest.raises(ValueError):
         rng.stream(-1, 0)
+
+
+def test_the_compiled_pcg64_draws_numpy_s_doubles_bit_for_bit():
+    """rng.pcg64 and rng.doubles (the fused tick's draws) against numpy's PCG64 Generator: its
+    state after seeding, then uniform(a, b) and random() draws in turn, for one-word and many-word
+    seeds and keys, and bounds of zero."""
+    generator = np.random.default_rng(1)
+    cases = [(0, (0, 0)), (5, (0, 7)), (2**32 - 1, (0, 2**32 - 1)), (2**70 + 3, (0, 12)), (1, (2, 3, 4))]
+    cases += [(int(generator.integers(0, 2**63)), (0, int(t))) for t in range(200)]
+    for seed, key in cases:
+        expected = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
+        pcg = rng.pcg64(rng.entropy(seed, key))
+        state = expected.bit_generator.state["state"]
+        assert (int(pcg[0]) << 64 | int(pcg[1]), int(pcg[2]) << 64 | int(pcg[3])) == (state["state"], state["inc"])
+        for bound, shape in ((0.3, 37), (0.05, (37, 1)), (0.0, 5), (None, 41)):
+            want = expected.random(shape) if bound is None else expected.uniform(-bound, bound, shape)
+            got = np.empty(shape)
+            low, high = (0.0, 1.0) if bound is None else (-bound, bound)
+            rng.doubles(pcg, got, low, high - low)
+            assert got.tobytes() == want.tobytes(), (seed, key, bound)
