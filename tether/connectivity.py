@@ -56,12 +56,10 @@ def check(
     if present is not None and not present.all():
         return _check_present(tick, positions, d_max, previous, with_lambda2, present)
     robots = len(positions)
-    pairs = geometry.links(positions, d_max)
-    broken = geometry.broken(robots, previous, pairs) if previous is not None else np.zeros((0, 2), np.int64)
+    pairs, broken, count = geometry.graph(positions, d_max, previous)
     if with_lambda2 and 1 < robots <= SMALL:
         count, value = _spectrum(robots, pairs)
     else:
-        count = geometry.component_count(robots, pairs)
         value = (0.0 if count > 1 else geometry.lambda2(robots, pairs)) if with_lambda2 else float("nan")
     return Connectivity(tick, len(pairs), count, broken, value, pairs)
 

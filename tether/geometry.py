@@ -314,3 +314,27 @@ def broken(robots: int, before: np.ndarray, after: np.ndarray) -> np.ndarray:
 
 def is_connected(positions: np.ndarray, d_max: float) -> bool:
     return component_count(len(positions), links(positions, d_max)) <= 1
+
+
+@compiled
+def _few_graph(positions, d_max, previous):
+    pairs = _brute_links(positions, d_max)
+    robots = positions.shape[0]
+    return pairs, _broken(robots, previous, pairs), _component_count(robots, pairs)
+
+
+NO_PAIRS = np.zeros((0, 2), dtype=np.int64)
+
+
+def graph(positions: np.ndarray, d_max: float, previous: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, int]:
+    """`links(positions, d_max)`, the links of `previous` (None: none) it lost (`broken`) and its
+    `component_count`, in one compiled call for the few points whose links are every pair's test."""
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    robots, d_max = len(positions), float(d_max)
+    before = NO_PAIRS if previous is None else np.ascontiguousarray(previous, dtype=np.int64).reshape(-1, 2)
+    if 2 <= robots <= BRUTE_FORCE_MAX and positions.shape[1] in (2, 3) and d_max >= 0:
+        pairs, lost, count = _few_graph(positions, d_max, before)
+        return pairs, lost, int(count)
+    pairs = links(positions, d_max)
+    return pairs, broken(robots, before, pairs), component_count(robots, pairs)
+
