@@ -32,20 +32,25 @@ def eligible(params: Params, dim: int) -> bool:
 @compiled
 def _sensed(positions, frames, pairs, entropy, range_error, angle_error, perfect):
     """`model.observe`'s draws and `_sense` (2D) in one call: the tick's stream (`rng.pcg64`) draws
-    a range error U[−Δr, Δr] per row, an angle error U[−Δθ, Δθ] per row and a uniform [0, 1) per
-    row, as `errors` and `rng.random` draw them (`perfect`: the errors drawn, then zero)."""
+    a range error U[−Δr, Δr] per row and an angle error U[−Δθ, Δθ] per row, as `errors` draws them
+    (`perfect`: drawn, then zero). The shuffle's draws (the stream's last) are not drawn, nor the
+    rows shuffled: the law takes each reading's rows in its canonical order (`law.rows`), which
+    the shuffle does not change (rows of equal range and bearings are equal rows) while every
+    value is finite; a position that is not finite keeps the shuffle."""
     pcg = streams.pcg64(entropy)
     count = 2 * pairs.shape[0]
-    range_errors, angle_errors, draws = np.empty(count), np.empty((count, 1)), np.empty(count)
+    range_errors, angle_errors = np.empty(count), np.empty((count, 1))
     low = -range_error
     streams.doubles(pcg, range_errors, low, range_error - low)
     low = -angle_error
     streams.doubles(pcg, angle_errors, low, angle_error - low)
-    streams.doubles(pcg, draws, 0.0, 1.0)
     if perfect:
         range_errors[:] = 0.0
         angle_errors[:] = 0.0
-    return _sense(positions, frames, pairs, range_errors, angle_errors, draws)
+    shuffle = not np.isfinite(positions).all()
+    draws = np.empty(count if shuffle else 0)
+    streams.doubles(pcg, draws, 0.0, 1.0)
+    return _sense(positions, frames, pairs, range_errors, angle_errors, draws, shuffle)
 
 
 @compiled

@@ -79,7 +79,7 @@ def _increasing(values, lo, hi):
 
 
 @compiled
-def _sense(positions, frames, pairs, range_errors, angle_errors, draws):
+def _sense(positions, frames, pairs, range_errors, angle_errors, draws, shuffle=True):
     """All of observe's arithmetic but the angles' arccos and atan2, which stay numpy's (its SIMD
     results and libm's, numba's, differ in the last bit). Row r of the links' directed pairs
     (src, dst) sorted by (src, dst) takes range_errors[r], angle_errors[r] and draws[r]; each
@@ -88,7 +88,7 @@ def _sense(positions, frames, pairs, range_errors, angle_errors, draws):
     (dim + 1, rows) values: the range max(0, ‖v‖ + e_r) of v = R_srcᵀ(x_dst − x_src), v₀, v₁ and in
     3D the zenith's cosine clip(v₂ / max(‖v‖, 1e-300), −1, 1) (to_body's, law.rows.norms's and
     numpy's float64 operations, in their order); and the angle errors. None if a pair names a
-    robot out of range."""
+    robot out of range. Without `shuffle`, each robot's rows stay in dst order (`draws` unread)."""
     robots, dim = positions.shape
     links, rows = pairs.shape[0], 2 * pairs.shape[0]
     offsets = np.zeros(robots + 1, dtype=np.int64)
@@ -112,6 +112,8 @@ def _sense(positions, frames, pairs, range_errors, angle_errors, draws):
         lo, hi = offsets[i], offsets[i + 1]
         if not _increasing(dst, lo, hi):  # sorted already when the pairs are, as links() gives them
             dst[lo:hi] = np.sort(dst[lo:hi])
+        if not shuffle:
+            continue
         for row in range(lo, hi):
             keys[row] = float(i) + draws[row]
         if hi - lo > 32:
