@@ -48,13 +48,46 @@ def _before(ranges, bearings, a, b):
     return False
 
 
+RANKED_MAX = 64
+"""Segments up to this many rows are sorted by counting each row's place (branch-free,
+vectorised) when their ranges are distinct numbers; others, and longer ones, by insertion."""
+
+
+@compiled
+def _ranked(offsets, ranges, s, order, r, places, taken):
+    """Segment s sorted by range into `order`, each row's place the count of smaller ranges, when
+    its ranges are distinct and not NaN (the one order there is, the insertion sort's too); False,
+    `order` untouched, otherwise. r, places, taken: room for the segment's rows."""
+    lo, hi = offsets[s], offsets[s + 1]
+    n = hi - lo
+    for a in range(n):
+        r[a] = ranges[lo + a]
+        if r[a] != r[a]:
+            return False
+        taken[a] = False
+    for a in range(n):
+        ra, less = r[a], 0
+        for b in range(n):
+            less += r[b] < ra
+        if taken[less]:  # two rows of one range: bearings decide (insertion)
+            return False
+        taken[less] = True
+        places[a] = less
+    for a in range(n):
+        order[lo + places[a]] = lo + a
+    return True
+
+
 @compiled
 def canonical(offsets, ranges, bearings):
-    """The permutation sorting each segment's rows by range, then bearings (insertion sort: a
-    reading has tens of rows): the order the law works in, so a step never depends on the order in
-    which a sensor lists its neighbours."""
+    """The permutation sorting each segment's rows by range, then bearings, stably (by counting
+    or insertion: a reading has tens of rows): the order the law works in, so a step never depends
+    on the order in which a sensor lists its neighbours."""
     order = np.arange(len(ranges))
+    r, places, taken = np.empty(RANKED_MAX), np.empty(RANKED_MAX, np.int64), np.empty(RANKED_MAX, np.bool_)
     for s in range(len(offsets) - 1):
+        if offsets[s + 1] - offsets[s] <= RANKED_MAX and _ranked(offsets, ranges, s, order, r, places, taken):
+            continue
         for i in range(offsets[s] + 1, offsets[s + 1]):
             row = order[i]
             j = i - 1
