@@ -33,24 +33,56 @@ sensor with Δθ below this sees the difference, and it errs on the safe side (e
 
 
 @compiled
+def _wrap(value, full):
+    """value % full (Python's, numba's), without the fmod where value is within one turn of 0."""
+    if 0.0 < value < full:
+        return value
+    if -full < value < 0.0:
+        return value + full  # fmod(value, full) is value; the sign differs, so % adds full
+    return value % full
+
+
+@compiled
+def _counted(values, count, angles, taken):
+    """values[:count] sorted into angles by counting each one's place, if they are distinct and
+    not NaN; False otherwise (then angles is not sorted)."""
+    for a in range(count):
+        if values[a] != values[a]:
+            return False
+        taken[a] = False
+    for a in range(count):
+        value, less = values[a], 0
+        for b in range(count):
+            less += values[b] < value
+        if taken[less]:
+            return False
+        taken[less] = True
+        angles[less] = value
+    return True
+
+
+@compiled
 def _apex_2d(offsets, bearings):
     apex = np.zeros(len(offsets) - 1)
     width = 0
     for s in range(len(offsets) - 1):
         width = max(width, offsets[s + 1] - offsets[s])
-    angles = np.empty(width)
+    angles, values, taken = np.empty(width), np.empty(width), np.empty(width, np.bool_)
     full = 2.0 * math.pi
     for s in range(len(offsets) - 1):
         lo, hi = offsets[s], offsets[s + 1]
         if lo == hi:
             continue
-        for n in range(hi - lo):  # insertion: a reading has tens of rows
-            value = bearings[lo + n, 0] % full
-            j = n - 1
-            while j >= 0 and angles[j] > value:
-                angles[j + 1] = angles[j]
-                j -= 1
-            angles[j + 1] = value
+        for n in range(hi - lo):
+            values[n] = _wrap(bearings[lo + n, 0], full)
+        if not _counted(values, hi - lo, angles, taken):  # a tie (or NaN): insertion
+            for n in range(hi - lo):
+                value = values[n]
+                j = n - 1
+                while j >= 0 and angles[j] > value:
+                    angles[j + 1] = angles[j]
+                    j -= 1
+                angles[j + 1] = value
         count = hi - lo
         gap = full - (angles[count - 1] - angles[0])
         for i in range(1, count):
