@@ -21,7 +21,8 @@ class Travel:
 
     def add(self, positions: np.ndarray, leader: int, present: np.ndarray | None = None) -> None:
         """One state; `present`: the robots in the group, over which the centroid is (None: all)."""
-        centroid = positions.mean(axis=0) if present is None else positions[present].mean(axis=0)
+        kept = positions if present is None else positions[present]
+        centroid = np.add.reduce(kept, axis=0) / len(kept)  # mean(axis=0)'s float64, without its overhead
         mine = positions[leader] if leader >= 0 else centroid
         if self.last is not None:
             self.leader_path += length(mine - self.last[0])
