@@ -337,4 +337,3 @@ def graph(positions: np.ndarray, d_max: float, previous: np.ndarray | None) -> t
         return pairs, lost, int(count)
     pairs = links(positions, d_max)
     return pairs, broken(robots, before, pairs), component_count(robots, pairs)
-
