@@ -243,3 +243,15 @@ def test_the_screen_finds_sets_that_surround_the_origin():
     sets = np.stack([np.vstack([np.eye(3), -np.eye(3)]), _cone(np.array([0.0, 0.0, 1.0]), 0.1, 6)])
     assert screen(sets, 0.5).tolist() == [True, False]
     assert screen(sets, 0.0).tolist() == [False, False]  # no limit: never sure
+
+
+def test_the_apex_s_wrap_is_python_s_float_modulo_bit_for_bit():
+    """corner._wrap (no fmod within a turn of 0) against Python's `%`, at the edges and at random."""
+    from tether.law.corner import _wrap
+
+    full = 2.0 * math.pi
+    edges = [0.0, -0.0, full, -full, math.nextafter(full, 0), -math.nextafter(full, 0), 1e-300, -1e-300]
+    edges += [math.pi, -math.pi, 3 * full, -3 * full + 0.1, math.inf, -math.inf, math.nan]
+    values = edges + np.random.default_rng(0).uniform(-3 * full, 3 * full, 20000).tolist()
+    for value in values:
+        assert np.float64(_wrap(value, full)).tobytes() == np.float64(value % full).tobytes(), value

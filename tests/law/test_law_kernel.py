@@ -212,3 +212,44 @@ def test_safe_radii_arithmetic():
     _, d3 = safe_radii(np.array(ranges), P, 3)
     np.testing.assert_allclose(d3, [disk(P, r, 3) for r in ranges])
     assert safe_radii(np.array([5.0]), P, 3)[1][0] < safe_radii(np.array([5.0]), P, 2)[1][0]
+
+
+def _insertion(offsets, ranges, bearings):
+    """The canonical order by insertion (rows.canonical's own fallback, in Python): by range,
+    then each bearing, where a comparison with NaN is false."""
+
+    def before(a, b):
+        if ranges[a] != ranges[b]:
+            return ranges[a] < ranges[b]
+        for k in range(bearings.shape[1]):
+            if bearings[a, k] != bearings[b, k]:
+                return bearings[a, k] < bearings[b, k]
+        return False
+
+    order = list(range(len(ranges)))
+    for s in range(len(offsets) - 1):
+        for i in range(offsets[s] + 1, offsets[s + 1]):
+            row, j = order[i], i - 1
+            while j >= offsets[s] and before(row, order[j]):
+                order[j + 1] = order[j]
+                j -= 1
+            order[j + 1] = row
+    return order
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_canonical_counts_places_as_insertion_orders_them_with_ties_nan_and_long_readings(dim):
+    """Places counted where a reading's ranges are distinct, insertion where two tie, one is NaN or
+    the reading has more than RANKED_MAX rows: the insertion sort's permutation in every case."""
+    generator = np.random.default_rng(dim)
+    sizes = [0, 1, 2, 28, rows.RANKED_MAX, rows.RANKED_MAX + 1, 150]
+    offsets = np.concatenate([[0], np.cumsum(sizes * 3)]).astype(np.int64)
+    ranges = generator.uniform(0.0, 13.0, offsets[-1])
+    bearings = generator.uniform(-np.pi, np.pi, (offsets[-1], dim - 1))
+    tied = slice(offsets[len(sizes)], offsets[2 * len(sizes)])  # the second copy: whole ranges, many ties
+    ranges[tied] = np.round(ranges[tied])
+    bearings[tied][::3] = 0.5  # and some of equal bearings too
+    for segment in range(2 * len(sizes), 3 * len(sizes)):  # the third copy: a NaN in each reading
+        if offsets[segment + 1] > offsets[segment]:
+            ranges[generator.integers(offsets[segment], offsets[segment + 1])] = np.nan
+    assert rows.canonical(offsets, ranges, bearings).tolist() == _insertion(offsets, ranges, bearings)
