@@ -53,7 +53,7 @@ class _Open:
     answered: np.ndarray = field(init=False)
     taken: np.ndarray | None = None  # the robots whose commands the world took (from its next state)
     steps: np.ndarray = field(init=False)
-    agents: list[str] = field(init=False)
+    agents: np.ndarray = field(init=False)  # (object) each robot's first command's agent, "" for none
 
     def grow(self, robots: int) -> None:
         """Room for robots that joined (§VII)."""
@@ -62,7 +62,7 @@ class _Open:
             self.read = np.concatenate([self.read, np.zeros(more, dtype=bool)])
             self.answered = np.concatenate([self.answered, np.zeros(more, dtype=bool)])
             self.steps = np.vstack([self.steps, np.zeros((more, self.dim))])
-            self.agents += [""] * more
+            self.agents = np.concatenate([self.agents, _nobody(more)])
             if self.taken is not None:
                 self.taken = np.concatenate([self.taken, np.zeros(more, dtype=bool)])
             self.robots = robots
@@ -71,7 +71,13 @@ class _Open:
         self.read = np.zeros(self.robots, dtype=bool)
         self.answered = np.zeros(self.robots, dtype=bool)
         self.steps = np.zeros((self.robots, self.dim))
-        self.agents = [""] * self.robots
+        self.agents = _nobody(self.robots)
+
+
+def _nobody(robots: int) -> np.ndarray:
+    out = np.empty(robots, dtype=object)
+    out[:] = ""
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,8 +168,11 @@ class Audit:
             book.answered[mine] = True
             book.steps[mine] = decoded.steps[rows]
             agents = decoded.agents
-            for robot, row in zip(mine.tolist(), rows.tolist()):
-                book.agents[robot] = agents[row]
+            first = agents[rows[0]]
+            if agents.count(first) == len(agents):  # (a batch is one agent's)
+                book.agents[mine] = first
+            else:
+                book.agents[mine] = np.array(agents, dtype=object)[rows]
 
     def advance(self, tick: int, held: np.ndarray, present: np.ndarray | None = None) -> list[Settled]:
         """The world's state of `tick` arrived, with the robots it `held` still in the step of tick
@@ -230,7 +239,8 @@ class Audit:
         self.audited += len(both)
         self.violations += len(violations)
         self.unaudited += unaudited
-        return Settled(tick, robots, readings, book.answered, book.steps, book.agents, violations, unaudited, over)
+        agents = book.agents.tolist()
+        return Settled(tick, robots, readings, book.answered, book.steps, agents, violations, unaudited, over)
 
     def to_json(self) -> dict:
         counts = {"audited": self.audited, "violations": self.violations, "unaudited": self.unaudited}

@@ -134,6 +134,8 @@ class Monitor:
         self.params = Params.from_dict(info.params)
         self.rids: list[str] = []  # grows with the robots that join (§VII); shared with the events
         self.routes: dict[str, tuple[str, int]] = {}
+        self.readings: dict[str, int] = {}  # a robot's reading key -> the robot (as `routes`, by kind)
+        self.commands: dict[str, int] = {}
         self.audit = Audit(self.params, info.robots, info.dim, not info.law or info.law["name"] in laws.OWN)
         self.tally, self.travel = Tally(), Travel(info.robots)
         self.lambda2_every = recording.lambda2_every or lambda2_every(info.robots)
@@ -153,6 +155,8 @@ class Monitor:
             self.rids.append(rid)
             self.routes[keys.reading(run, rid)] = (Kind.READING, i)
             self.routes[keys.command(run, rid)] = (Kind.COMMAND, i)
+            self.readings[keys.reading(run, rid)] = i
+            self.commands[keys.command(run, rid)] = i
         self.audit.grow(robots)
 
     def sampled(self, tick: int) -> bool:
@@ -161,35 +165,46 @@ class Monitor:
     # ------------------------------------------------------------ samples
 
     def on_samples(self, samples: list[tuple[str, bytes]]) -> list[r.Entry]:
-        """The entries of each (key, payload), in order; each run of robot messages is decoded in one batch."""
+        """The entries of each (key, payload), in order; each run of robot messages is decoded in
+        one batch (its readings, then its commands), routed in one pass over the samples."""
         out: list[r.Entry] = []
-        run: list[int] = []  # positions in `samples` of the robot messages since the last other one
-        routes = self.routes
-        for at, (key, _) in enumerate(samples):
-            if key in routes:
-                run.append(at)
+        readings, commands = self.readings, self.commands
+        run: tuple[list, list, list, list, list, list] = ([], [], [], [], [], [])  # since the last other message
+        reading_keys, reading_payloads, reading_robots, command_keys, command_payloads, command_robots = run
+        for key, payload in samples:
+            robot = readings.get(key)
+            if robot is not None:
+                reading_keys.append(key)
+                reading_payloads.append(payload)
+                reading_robots.append(robot)
                 continue
-            if run:
-                out += self._robots(samples, run)
-                run = []
-            out += self._other(*samples[at])
-        if run:
-            out += self._robots(samples, run)
+            robot = commands.get(key)
+            if robot is not None:
+                command_keys.append(key)
+                command_payloads.append(payload)
+                command_robots.append(robot)
+                continue
+            if reading_keys or command_keys:
+                out += self._robots(*run)
+                run = ([], [], [], [], [], [])
+                reading_keys, reading_payloads, reading_robots, command_keys, command_payloads, command_robots = run
+            out += self._other(key, payload)
+        if reading_keys or command_keys:
+            out += self._robots(*run)
         return out
 
-    def _robots(self, samples: list[tuple[str, bytes]], run: list[int]) -> list[r.Entry]:
+    def _robots(self, *run: list) -> list[r.Entry]:
+        """A run's readings (keys, payloads, robots), then its commands, decoded in one batch each."""
         out: list[r.Entry] = []
-        routes = self.routes
-        for kind in (Kind.READING, Kind.COMMAND):
-            mine = [at for at in run if routes[samples[at][0]][0] == kind]
-            if not mine:
+        for kind, (where, payloads, robots) in ((Kind.READING, run[:3]), (Kind.COMMAND, run[3:])):
+            if not payloads:
                 continue
-            payloads = [samples[at][1] for at in mine]
             decoded = (decode_readings if kind == Kind.READING else decode_commands)(payloads, self.info.dim)
             for j, exc in decoded.errors.items():
-                out += self.reject(WireError(exc.reason, exc.detail, samples[mine[j]][0]))
-            robots = [routes[samples[mine[j]][0]][1] for j in decoded.index]
-            out += self._judged(kind, robots, decoded, [samples[mine[j]][0] for j in decoded.index])
+                out += self.reject(WireError(exc.reason, exc.detail, where[j]))
+            if decoded.errors:
+                robots, where = [robots[j] for j in decoded.index], [where[j] for j in decoded.index]
+            out += self._judged(kind, robots, decoded, where)
         return out
 
     def _judged(

@@ -93,8 +93,10 @@ class Channels:
             return [(robots.VIOLATIONS, robots.violation(m).SerializeToString())] + (
                 [] if ring is None else [(SCENE, ring)]
             )
-        if isinstance(m, r.TickReadings):  # (the largest record comes encoded)
+        if isinstance(m, r.TickReadings):  # (the largest records come encoded)
             return [(robots.READINGS, robots.readings(m))]
+        if isinstance(m, r.TickCommands):
+            return [(robots.COMMANDS, robots.commands(m))]
         topic, message = self._proto(m)
         return [(topic, message.SerializeToString())]
 
@@ -108,8 +110,6 @@ class Channels:
             return world.STATUS, world.status(m)
         if isinstance(m, TargetChange):
             return world.TARGET, world.target(m)
-        if isinstance(m, r.TickCommands):
-            return robots.COMMANDS, robots.commands(m)
         if isinstance(m, GroupChange):
             return world.GROUP, world.group(m)
         if isinstance(m, AgentStats):

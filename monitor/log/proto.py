@@ -12,6 +12,8 @@ _LEN, _VARINT, _I64 = 2, 0, 1
 
 def varint(value: int) -> bytes:
     """One varint (a negative int32 or int64 as its 64-bit two's complement, ten bytes)."""
+    if 0 <= value < 0x80:
+        return _ONE[value]
     value &= (1 << 64) - 1
     out = bytearray()
     while value > 0x7F:
@@ -21,8 +23,15 @@ def varint(value: int) -> bytes:
     return bytes(out)
 
 
+_ONE = [bytes((v,)) for v in range(0x80)]  # the varints of one byte
+_KEYS: dict[tuple[int, int], bytes] = {}
+
+
 def key(number: int, wire: int) -> bytes:
-    return varint(number << 3 | wire)
+    found = _KEYS.get((number, wire))
+    if found is None:
+        found = _KEYS[number, wire] = varint(number << 3 | wire)
+    return found
 
 
 def uint(number: int, value: int) -> bytes:

@@ -47,17 +47,26 @@ def decode_readings(m: pb.Readings) -> r.TickReadings:
     return r.TickReadings(m.tick, robots, rows)
 
 
-def commands(t: r.TickCommands) -> pb.Commands:
-    names = sorted({a for a in t.agents if a})
+def commands(t: r.TickCommands) -> bytes:
+    """A tick's commands as a tether.Commands message, encoded (the numbers' fields from their arrays)."""
+    names = sorted(set(t.agents) - {""})
     index = {a: k for k, a in enumerate(names)}
-    return pb.Commands(
-        tick=t.tick,
-        dim=t.steps.shape[1],
-        steps=t.steps.ravel().tolist(),
-        answered=t.answered.tolist(),
-        lengths=np.linalg.norm(t.steps, axis=1).tolist(),
-        agent=[index.get(a, 0) for a in t.agents],
-        agents=names,
+    index.setdefault("", 0)
+    agent = list(map(index.get, t.agents))  # (every name is in `index`)
+    packed = (  # uint32 varints below 128 are one byte each
+        proto.length(6, bytes(agent))
+        if len(names) < 128
+        else pb.Commands(agent=agent).SerializeToString()
+    )
+    return b"".join(
+        (
+            pb.Commands(tick=t.tick, dim=t.steps.shape[1]).SerializeToString(),  # fields 1-2
+            proto.doubles(3, t.steps.ravel()),
+            proto.length(4, np.ascontiguousarray(t.answered, dtype=np.uint8).tobytes()),
+            proto.doubles(5, np.linalg.norm(t.steps, axis=1)),
+            packed,
+            pb.Commands(agents=names).SerializeToString(),  # field 7
+        )
     )
 
 

@@ -158,3 +158,38 @@ def test_the_readings_record_is_the_bytes_protobuf_writes(dim, robots):
         ids = np.sort(rng.choice(max(robots, 1) * 3, size=robots, replace=False)).astype(np.int64)
         t = r.TickReadings(tick, ids, readings)
         assert log.readings(t) == _typed_readings(t)
+
+
+def _typed_commands(t: r.TickCommands) -> bytes:
+    """/robots/commands as the generated module writes it (the log's writer before it was written from arrays)."""
+    names = sorted({a for a in t.agents if a})
+    index = {a: k for k, a in enumerate(names)}
+    return tether_pb2.Commands(
+        tick=t.tick,
+        dim=t.steps.shape[1],
+        steps=t.steps.ravel().tolist(),
+        answered=t.answered.tolist(),
+        lengths=np.linalg.norm(t.steps, axis=1).tolist(),
+        agent=[index.get(a, 0) for a in t.agents],
+        agents=names,
+    ).SerializeToString()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("robots", [0, 1, 5, 300])
+@pytest.mark.parametrize("agents", [0, 1, 3, 200])
+def test_the_commands_record_is_the_bytes_protobuf_writes(dim, robots, agents):
+    """/robots/commands is written from the arrays: byte for byte what the generated module
+    writes, with no agent, a few, and more than a one-byte varint's worth of them."""
+    from tether.monitor.log import robots as log
+
+    rng = np.random.default_rng(dim * 1000 + robots + agents)
+    names = [f"a{k:03d}" for k in range(agents)]
+    for tick in (0, 7, 2**63 - 1):
+        answered = rng.random(robots) < 0.8 if agents else np.zeros(robots, dtype=bool)
+        steps = np.where(answered[:, None], rng.normal(size=(robots, dim)), 0.0)
+        steps[:1] = -0.0
+        chosen = [names[k] for k in rng.integers(0, max(agents, 1), size=robots)] if agents else [""] * robots
+        who = [a if ok else "" for a, ok in zip(chosen, answered.tolist())]
+        t = r.TickCommands(tick, answered, steps, who)
+        assert log.commands(t) == _typed_commands(t)

@@ -150,7 +150,7 @@ def decode_readings(payloads: list[bytes], dim: int) -> ReadingsIn:
     if leaders.any():
         goal_rows[leaders] = scan.gather(buffer, rows[leaders, 4], rows[leaders, 5]).view("<f8").reshape(-1, dim)
     found = values.problems(offsets, ranges, bearings, goal_rows)
-    if any(problem is not None for problem in found):
+    if found.count(None) != len(found):  # (a list: counted in C)
         keep = np.array([problem is None for problem in found], dtype=bool)
         for row, problem in enumerate(found):
             if problem is not None:
