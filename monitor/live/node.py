@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import pickle
 import time
 from contextlib import closing
 from dataclasses import asdict
@@ -37,6 +38,7 @@ TICK_WAIT = 0.02  # seconds the loop sleeps at most for the next state while the
 WAIT_BELOW = 256  # samples waiting: with as many, the loop takes them at once, without waiting for a state
 FLUSH_EVERY = 0.5  # seconds between chunks written to disk: what a SIGKILL can lose
 THROTTLE = "TETHER_MONITOR_THROTTLE"  # (tests) seconds this monitor sleeps per tick it records: a slow monitor
+CAPTURE = "TETHER_MONITOR_CAPTURE"  # a path: pickle what the handler took in, for tools/monitor_replay.py
 
 
 def backlog(robots: int, ticks: int = BACKLOG_TICKS) -> int:
@@ -129,6 +131,7 @@ def main(
         )
         state_key = keys.state(run)
         throttle, told, backlog_max = float(os.environ.get(THROTTLE) or 0.0), -1, 0
+        capture: list | None = [] if os.environ.get(CAPTURE) else None
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         kept.keep(world.sub)
         bus.settle()
@@ -147,7 +150,10 @@ def main(
                 entries = (
                     monitor.on_claims(changes) if changes else []
                 )  # first: a new owner's commands follow its token
-                entries += monitor.on_samples([(str(s.key_expr), s.payload.to_bytes()) for s in samples])
+                taken = [(str(s.key_expr), s.payload.to_bytes()) for s in samples]
+                if capture is not None:
+                    capture.append((changes, taken))
+                entries += monitor.on_samples(taken)
                 if not opened and monitor.latest.first_tick is not None:
                     entries, opened = entries + opening(monitor, info, segment), True
                 if view is not None and forward is not None and regroup is not None:
@@ -196,6 +202,9 @@ def main(
             result["profile"]["monitor"]["backlog_max"] = backlog_max  # the most samples waiting in its queue
             recorder.metadata(SUMMARY, result)
             recorder.close()
+            if capture is not None:
+                with open(os.environ[CAPTURE], "wb") as f:
+                    pickle.dump((info, asdict(recording), capture), f)
         size = Path(out).stat().st_size
         result.update(mcap_bytes=size, bytes_per_tick=round(size / max(monitor.tally.ticks_seen, 1)))
         if summary is not None:  # a segment's summary is the segment's too: x.1.json beside x.1.mcap

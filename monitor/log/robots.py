@@ -52,11 +52,9 @@ def commands(t: r.TickCommands) -> bytes:
     names = sorted(set(t.agents) - {""})
     index = {a: k for k, a in enumerate(names)}
     index.setdefault("", 0)
-    agent = list(map(index.get, t.agents))  # (every name is in `index`)
+    agent = list(map(index.__getitem__, t.agents))
     packed = (  # uint32 varints below 128 are one byte each
-        proto.length(6, bytes(agent))
-        if len(names) < 128
-        else pb.Commands(agent=agent).SerializeToString()
+        proto.length(6, bytes(agent)) if len(names) < 128 else pb.Commands(agent=agent).SerializeToString()
     )
     return b"".join(
         (
