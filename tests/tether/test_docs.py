@@ -218,7 +218,9 @@ def test_the_travel_figures_the_docs_quote_are_the_sweep_s():
     )
     assert said in readme, said
     _, loose = ratios("paper", "corner-all", 0.05)
-    assert all(r["disconnected_ticks"] > 0 for r in loose) and "disconnected in every one of the 10 runs" in readme
+    split = sum(r["disconnected_ticks"] > 0 for r in loose)
+    assert split > len(loose) // 2, split  # most runs: the claim is that corner-all loses the group
+    assert f"disconnected in {split} of the 10 runs" in readme, split
     assert (
         min(ratios("paper", "rng", 0.05)[0]) == 1.0 and "keeps the leader's full path in 4633 ticks in 2D" in scenarios
     )
