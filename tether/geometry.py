@@ -8,9 +8,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components, laplacian
-from scipy.spatial import cKDTree
 
 from tether.compiled import compiled
 
@@ -181,6 +178,8 @@ def _grid_links(positions, d_max, keys, order, cells):
 
 
 def _tree_links(positions: np.ndarray, d_max: float) -> np.ndarray:
+    from scipy.spatial import cKDTree  # scipy only where it is needed: a process's start-up
+
     found = cKDTree(positions).query_pairs(d_max * (1 + GRID_SLACK), output_type="ndarray").astype(np.int64)
     gaps = positions[found[:, 1]] - positions[found[:, 0]]
     square = gaps[:, 0] * gaps[:, 0]
@@ -217,6 +216,8 @@ def links(positions: np.ndarray, d_max: float) -> np.ndarray:
 
 
 def adjacency(robots: int, pairs: np.ndarray):
+    from scipy.sparse import coo_matrix
+
     ones = np.ones(len(pairs))
     a = coo_matrix((ones, (pairs[:, 0], pairs[:, 1])), shape=(robots, robots))
     return (a + a.T).tocsr()
@@ -224,6 +225,8 @@ def adjacency(robots: int, pairs: np.ndarray):
 
 def components(robots: int, pairs: np.ndarray) -> tuple[int, np.ndarray]:
     """Number of connected components of the link graph and each robot's component label."""
+    from scipy.sparse.csgraph import connected_components
+
     if robots == 0:
         return 0, np.zeros(0, dtype=np.int64)
     count, labels = connected_components(adjacency(robots, pairs), directed=False)
@@ -269,6 +272,8 @@ def lambda2(robots: int, pairs: np.ndarray) -> float:
         return 0.0
     if component_count(robots, pairs) > 1:
         return 0.0
+    from scipy.sparse.csgraph import laplacian
+
     lap = laplacian(adjacency(robots, pairs))
     if robots <= DENSE_LAMBDA2_MAX:
         return float(max(0.0, np.linalg.eigvalsh(lap.toarray())[1]))

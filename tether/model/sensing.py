@@ -8,7 +8,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from tether import geometry
 from tether.compiled import compiled
@@ -24,6 +23,8 @@ def body_frames(robots: int, dim: int, kind: str, rng: np.random.Generator) -> n
         angle = rng.uniform(-np.pi, np.pi, robots)
         c, s = np.cos(angle), np.sin(angle)
         return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], 1)
+    from scipy.spatial.transform import Rotation  # 3D only: scipy stays out of a 2D process
+
     return Rotation.random(robots, random_state=rng).as_matrix()
 
 

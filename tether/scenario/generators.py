@@ -6,9 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
-from scipy.spatial import Delaunay, cKDTree
 
 from tether import geometry
 from tether import rng as streams
@@ -40,6 +37,10 @@ def lattice(rows: int, cols: int, spacing: float, layers: int | None = None) -> 
 def spanning_tree(points: np.ndarray) -> np.ndarray:
     """Parent of each point in a (near-)minimum Euclidean spanning tree rooted at point 0 (root: itself),
     from the MST of the k-nearest-neighbour graph (Delaunay edges if that graph is not connected)."""
+    from scipy.sparse import coo_matrix  # scipy only where a scatter is drawn: a process's start-up
+    from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+    from scipy.spatial import Delaunay, cKDTree
+
     robots, dim = points.shape
     k = min(robots - 1, 12)
     _, near = cKDTree(points).query(points, k + 1)
@@ -137,6 +138,8 @@ def _pair_distances(unit: np.ndarray, wanted: int) -> np.ndarray:
     volume = float(np.prod(np.ptp(unit, axis=0))) or 1.0
     ball = math.pi if dim == 2 else 4 * math.pi / 3
     radius = (wanted * volume / (robots * (robots - 1) / 2 * ball)) ** (1 / dim)
+    from scipy.spatial import cKDTree
+
     tree = cKDTree(unit)
     while True:
         pairs = tree.query_pairs(radius, output_type="ndarray")

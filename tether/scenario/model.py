@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from tether import geometry, laws
 from tether.errors import ScenarioError
@@ -263,12 +262,13 @@ def arena_of(value, dim: int, leader_position: np.ndarray) -> np.ndarray:
 def check_group(positions: np.ndarray, d_max: float) -> None:
     """Distinct robots forming one connected group at d_max (Theorem 1 starts from a connected group)."""
     robots = len(positions)
-    same = cKDTree(positions).query_pairs(0.0, output_type="ndarray") if robots > 1 else []
-    if len(same):
-        i, j = sorted(int(x) for x in same[0])
+    same = _coincident(positions)
+    if same is not None:
+        i, j = same
         raise ScenarioError(f"positions[{j}]", f"coincides with positions[{i}] (robots must be distinct)")
-    count, labels = geometry.components(robots, geometry.links(positions, d_max))
-    if count > 1:
+    pairs = geometry.links(positions, d_max)
+    if geometry.component_count(robots, pairs) > 1:
+        count, labels = geometry.components(robots, pairs)
         sizes = np.bincount(labels)
         smallest = int(np.argmin(sizes))
         cut = np.flatnonzero(labels == smallest)[:5].tolist()
@@ -279,3 +279,16 @@ def check_group(positions: np.ndarray, d_max: float) -> None:
             f"{', ...' if count > 8 else ''}); e.g. robots {cut} are cut off. Theorem 1 needs "
             f"a connected group at tick 0",
         )
+
+
+def _coincident(positions: np.ndarray) -> tuple[int, int] | None:
+    """The first two robots (i < j) at the same position, by a sort of the rows, or None."""
+    if len(positions) < 2:
+        return None
+    order = np.lexsort(positions.T[::-1])
+    rows = positions[order]
+    same = np.flatnonzero((rows[1:] == rows[:-1]).all(axis=1))
+    if not len(same):
+        return None
+    i, j = sorted((int(order[same[0]]), int(order[same[0] + 1])))
+    return i, j
