@@ -6,6 +6,8 @@ STAMP  := $(VENV)/.installed
 RUNS   ?= runs
 DORA   ?= .venv-dora
 ARGS   ?=
+JOBS   ?= 2
+XDIST  := -n $(JOBS) --dist loadgroup
 
 .PHONY: help venv run test test-fast check lint docs proto bench bench-dora sim clean reliability
 
@@ -43,11 +45,11 @@ docs: $(STAMP) ## the README's summary and figures from fresh runs of paper-rng 
 proto: $(STAMP) ## regenerate monitor/log/tether_pb2.py (and its types, .pyi) from monitor/log/tether.proto
 	$(BIN)/python -m grpc_tools.protoc -I monitor/log --python_out=monitor/log --pyi_out=monitor/log monitor/log/tether.proto
 
-test: lint ## lint (once), then the suite but the slow tier and the fault tiers, which make reliability runs
-	$(BIN)/python -m pytest -m "not slow and not reliability" $(ARGS)
+test: lint ## lint (once), then the suite but the slow tier and the fault tiers (make reliability), on JOBS=2 workers
+	$(BIN)/python -m pytest -m "not slow and not reliability" $(XDIST) $(ARGS)
 
-check: lint ## the edit loop: lint, then the unit tests (no process, no network, nothing slow), to the first failure
-	$(BIN)/python -m pytest -m "not process and not network and not slow and not reliability" -q -x $(ARGS)
+check: lint ## the edit loop: lint, then the unit tests (no process, no network, nothing slow) on JOBS=2 workers, to the first failure
+	$(BIN)/python -m pytest -m "not process and not network and not slow and not reliability" -q -x $(XDIST) $(ARGS)
 
 test-fast: $(STAMP) ## unit tests only
 	$(BIN)/python -m pytest -m "not process and not network and not slow and not reliability" $(ARGS)

@@ -6,6 +6,7 @@ import re
 
 SHOWN = 60  # characters of an input an error message shows at most
 LINE = 240  # characters of one line of an error message at most
+SOURCE = 80  # characters of the file an error names (its path) at most
 RUST_AT = re.compile(r"\s+at\s+\S+\.rs:\d+\b\.?")  # where in zenoh's Rust source an error arose: no help to a user
 
 
@@ -40,7 +41,7 @@ class ScenarioError(TetherError):
         self.field = field
         self.problem = problem
         self.source = source
-        where = f"{shown(source, 80)}: " if source else ""
+        where = f"{shown(source, SOURCE)}: " if source else ""
         super().__init__(f"{where}scenario field '{field}': {problem}")
 
 

@@ -133,10 +133,11 @@ def test_the_compose_layout_runs_with_four_agent_replicas(tmp_path):
     assert status["phase"] == "done" and status["tick"] == 60 and status["held_steps"] == 0, output
     assert summary["states_recorded"] == 61 and summary["violations"] == summary["unaudited"] == 0
     assert summary["rejected_messages"] == 0 and summary["agents"] >= 1
-    # every robot had one agent at the end: the agents' final stats in the log say which
+    # every robot had an agent at the end: the agents' final stats in the log say which (a robot
+    # being handed over as the run ends is listed by both its holders: agents/membership.py)
     stats = agent_stats(tmp_path / "paper.mcap")
     steered = [r for m in stats for r in m.robots]
-    assert sorted(steered) == [f"r{i:03d}" for i in range(32)], steered
+    assert sorted(set(steered)) == [f"r{i:03d}" for i in range(32)], steered
     split = sorted((len(m.robots) for m in stats), reverse=True)
     print(f"four adopters started at once steered {split} robots")
 

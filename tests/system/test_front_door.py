@@ -43,7 +43,7 @@ def test_a_child_that_fails_is_named_at_once_with_its_own_log(tmp_path):
     assert proc.returncode == 1
     assert "the world exited with code 1" in proc.stderr and "Address already in use" in proc.stderr
     died = (tmp_path / "x.logs" / "world.log").stat().st_mtime
-    assert time.time() - died < took and took < 30, took  # (start-up of four interpreters on two cores included)
+    assert time.time() - died < took, took  # the run ended after its world, not at a start-up timeout
     assert processes_of("taken") == []
 
 

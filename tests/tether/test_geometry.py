@@ -102,7 +102,7 @@ def test_links_are_the_k_d_tree_s(dim, grid, monkeypatch):
     monkeypatch.setattr(geometry, "BRUTE_FORCE_MAX", 1 if grid else 10**9)
     rng = np.random.default_rng(10 + dim)
     for n in (0, 1, 2, 3, 10, 64, 129, 500, 3000):
-        for spread in (0.5, 4.0, 30.0):
+        for spread in (0.5, 4.0, 30.0) if n <= 500 else (4.0, 30.0):  # 3000 packed: 4.5 million links
             x = rng.uniform(-1, 1, (n, dim)) * spread * max(n, 1) ** (1 / dim) + rng.uniform(-1e3, 1e3)
             got = geometry.links(x, 13.0)
             assert got.dtype == np.int64 and got.shape == (len(got), 2)

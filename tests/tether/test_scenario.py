@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tether import geometry
-from tether.errors import ParamsError, ScenarioError
+from tether.errors import SOURCE, ParamsError, ScenarioError, shown
 from tether.params import Params
 from tether.scenario import BUILTINS, Scenario, builtin, from_dict, lattice, load, resolve, scatter
 
@@ -192,7 +192,7 @@ def test_malformed_files_name_the_field(tmp_path, case, text, field):
         load(path)
     assert e.value.field == field, str(e.value)
     assert e.value.source == str(path)
-    assert field in str(e.value) and str(path) in str(e.value)
+    assert field in str(e.value) and shown(str(path), SOURCE) in str(e.value)  # a long path shortened
 
 
 def test_params_errors_keep_their_class(tmp_path):
