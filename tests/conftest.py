@@ -1,9 +1,9 @@
 """Before any test module imports numpy: tether's own setting of numpy's dispatch (tether/__init__.py),
 so the in-process runs the tests compare with are the processes' bit for bit on every machine."""
 
-import tether  # noqa: F401
+import pytest  # (pytest does not import numpy)
 
-import pytest
+import tether  # noqa: F401
 
 SHARED = ("paper_run", "secure_lab", "ws_protocol")
 """Session fixtures that several files read: under pytest-xdist (`make test` runs two workers),
