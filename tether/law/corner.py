@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from tether.compiled import compiled
-from tether.law.rows import norms
+from tether.law.rows import counted_places, norms
 from tether.params import Params
 from tether.readings import Readings
 
@@ -43,31 +43,13 @@ def _wrap(value, full):
 
 
 @compiled
-def _counted(values, count, angles, taken):
-    """values[:count] sorted into angles by counting each one's place, if they are distinct and
-    not NaN; False otherwise (then angles is not sorted)."""
-    for a in range(count):
-        if values[a] != values[a]:
-            return False
-        taken[a] = False
-    for a in range(count):
-        value, less = values[a], 0
-        for b in range(count):
-            less += values[b] < value
-        if taken[less]:
-            return False
-        taken[less] = True
-        angles[less] = value
-    return True
-
-
-@compiled
 def _apex_2d(offsets, bearings):
     apex = np.zeros(len(offsets) - 1)
     width = 0
     for s in range(len(offsets) - 1):
         width = max(width, offsets[s + 1] - offsets[s])
     angles, values, taken = np.empty(width), np.empty(width), np.empty(width, np.bool_)
+    places = np.empty(width, np.int64)
     full = 2.0 * math.pi
     for s in range(len(offsets) - 1):
         lo, hi = offsets[s], offsets[s + 1]
@@ -75,7 +57,10 @@ def _apex_2d(offsets, bearings):
             continue
         for n in range(hi - lo):
             values[n] = _wrap(bearings[lo + n, 0], full)
-        if not _counted(values, hi - lo, angles, taken):  # a tie (or NaN): insertion
+        if counted_places(values, hi - lo, places, taken):  # distinct, no NaN: each one's place
+            for n in range(hi - lo):
+                angles[places[n]] = values[n]
+        else:  # a tie (or NaN): insertion
             for n in range(hi - lo):
                 value = values[n]
                 j = n - 1

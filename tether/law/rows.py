@@ -54,25 +54,36 @@ vectorised) when their ranges are distinct numbers; others, and longer ones, by 
 
 
 @compiled
+def counted_places(values, count, place, taken):
+    """Each of values[:count]'s place in their sorted order, the count of smaller ones, into
+    place[:count] when they are distinct and not NaN (the one order there is); False otherwise.
+    taken: room for `count` flags."""
+    for a in range(count):
+        if values[a] != values[a]:
+            return False
+        taken[a] = False
+    for a in range(count):
+        value, less = values[a], 0
+        for b in range(count):
+            less += values[b] < value
+        if taken[less]:  # two equal values: the caller sorts them its own way
+            return False
+        taken[less] = True
+        place[a] = less
+    return True
+
+
+@compiled
 def _ranked(offsets, ranges, s, order, r, places, taken):
-    """Segment s sorted by range into `order`, each row's place the count of smaller ranges, when
-    its ranges are distinct and not NaN (the one order there is, the insertion sort's too); False,
-    `order` untouched, otherwise. r, places, taken: room for the segment's rows."""
+    """Segment s sorted by range into `order` by counting places (`counted_places`), when its
+    ranges are distinct and not NaN; False, `order` untouched, otherwise (bearings decide a tie:
+    insertion). r, places, taken: room for the segment's rows."""
     lo, hi = offsets[s], offsets[s + 1]
     n = hi - lo
     for a in range(n):
         r[a] = ranges[lo + a]
-        if r[a] != r[a]:
-            return False
-        taken[a] = False
-    for a in range(n):
-        ra, less = r[a], 0
-        for b in range(n):
-            less += r[b] < ra
-        if taken[less]:  # two rows of one range: bearings decide (insertion)
-            return False
-        taken[less] = True
-        places[a] = less
+    if not counted_places(r, n, places, taken):
+        return False
     for a in range(n):
         order[lo + places[a]] = lo + a
     return True
