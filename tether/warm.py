@@ -7,9 +7,11 @@ deadline."""
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 
-from tether import fused, law
+from tether import compiled, fused, law
 from tether.params import BOUND_MODES, Params
 from tether.readings import Readings
 from tether.wire import decode_commands, decode_readings, encode_command, encode_commands, encode_readings
@@ -26,7 +28,10 @@ def _sample(dim: int) -> Readings:
 
 
 def warm() -> None:
-    """Steer, audit, sense and check a small swarm, and round-trip its messages, in 2D and 3D."""
+    """Steer, audit, sense and check a small swarm, and round-trip its messages, in 2D and 3D; drop
+    the caches of other versions of the kernels (`tether.compiled`)."""
+    for old in compiled.stale():
+        shutil.rmtree(old, ignore_errors=True)
     from tether.connectivity import check
     from tether.model import initial, observation, setup, transition
     from tether.scenario import resolve
