@@ -30,6 +30,14 @@ def pumped(session):
         pump.close()
 
 
+def _routed(pub, timeout: float = 5.0) -> bool:
+    """Whether a subscriber matches `pub` within `timeout` seconds (its route is in place)."""
+    until = time.monotonic() + timeout
+    while not pub.matching_status.matching and time.monotonic() < until:
+        time.sleep(1e-3)
+    return pub.matching_status.matching
+
+
 def test_a_pump_hands_over_every_sample_in_order(session, pumped):
     pump = pumped(bus.subscriber(session, "test/pump/order"))
     pub = bus.publisher(session, "test/pump/order")
@@ -126,7 +134,7 @@ def test_an_inbox_hands_over_every_sample_in_order_and_wakes_on_the_awaited_key(
     try:
         inbox.subscribe(session, "test/inbox/*")
         pubs = {name: bus.publisher(session, f"test/inbox/{name}") for name in ("a", "last")}
-        time.sleep(0.2)  # the subscriber's route
+        assert all(_routed(pub) for pub in pubs.values())
         for i in range(300):
             pubs["a"].put(str(i).encode())
         got, until = [], time.monotonic() + 10
@@ -150,7 +158,7 @@ def test_a_full_inbox_holds_zenoh_back_and_loses_nothing(session):
     try:
         inbox.subscribe(session, "test/inbox/full")
         pub = bus.publisher(session, "test/inbox/full")
-        time.sleep(0.2)
+        assert _routed(pub)
         threading.Thread(target=lambda: [pub.put(str(i).encode()) for i in range(100)], daemon=True).start()
         time.sleep(0.5)
         assert len(inbox.items) <= 4
