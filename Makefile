@@ -14,10 +14,13 @@ XDIST  := -n $(JOBS) --dist loadgroup
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
 
+# compileall writes the sources' bytecode even where PYTHONDONTWRITEBYTECODE is set, so that no
+# process compiles them again (about 0.2 s of each one's start-up); tether.warm fills numba's cache
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test,lint,plots]'
+	$(BIN)/python -m compileall -q tether agents world monitor
 	$(BIN)/python -m tether.warm
 	touch $(STAMP)
 

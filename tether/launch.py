@@ -25,7 +25,7 @@ from pathlib import Path
 
 from tether.errors import Incomplete, Interrupted, RunError
 
-POLL = 0.2  # seconds between looks at the children
+POLL = 0.05  # seconds between looks at the children (a look is a non-blocking wait: cheap)
 TAIL = 12  # lines of a failed child's log in the error
 STALL = 30.0  # seconds a finishing monitor may go without writing to its log
 SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)

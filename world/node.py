@@ -42,6 +42,7 @@ log = logging.getLogger("tether.world")
 OWNER_WAIT = 1.0  # seconds a world waits for another world of its run to answer before it serves it
 SERVICE_EVERY = 5e-3  # seconds between looks at queries and claims while a tick waits for its commands
 LAG = 8  # ticks a monitor the world waits for may be behind: tick k starts once it has recorded k - LAG
+DECLARE_BURST = 256  # robots whose keys the world declares between two looks at info queries
 LAG_WARN_EVERY = 10.0  # seconds between warnings while the world waits for a monitor
 
 
@@ -109,9 +110,8 @@ class World:
         self.held_steps = 0
         self.stages = Stages()
         self.routes = {keys.command(run, rid): i for i, rid in enumerate(self.rids)}
-        self.declared = bus.declare_keys(session, self.routes, held.keep_keys(session, []))
+        self.declared = held.keep_keys(session, [])
         self.readings = held.keep_all([])
-        self.readings.extend(bus.publisher(session, keys.reading(run, rid)) for rid in self.rids)
         self.state_pub = held.keep(bus.publisher(session, keys.state(run)))
         self.status_pub = held.keep(bus.publisher(session, keys.status(run)))
         # the agents' commands of a tick, and any robot's own (an external controller's); its thread
@@ -135,6 +135,13 @@ class World:
         self.decisions: list[Decision] = []
         self.scheduled_done = -1  # the tick whose scheduled joins and leaves are applied already
         self.token = held.keep(session.liveliness().declare_token(keys.world_alive(run)))
+        # the robots' keys last, in bursts, the info query answered between them: the agents and
+        # the monitor declare their own keys while the world declares its (docs/performance.md)
+        for start in range(0, n, DECLARE_BURST):
+            burst = self.rids[start : start + DECLARE_BURST]
+            bus.declare_keys(session, (keys.command(run, rid) for rid in burst), self.declared)
+            self.readings.extend(bus.publisher(session, keys.reading(run, rid)) for rid in burst)
+            self.service()
 
     def check_owner(self, timeout: float = OWNER_WAIT) -> None:
         """Raise RunError if another world serves this run. Asked once this world answers the info
