@@ -42,7 +42,7 @@ log = logging.getLogger("tether.world")
 OWNER_WAIT = 1.0  # seconds a world waits for another world of its run to answer before it serves it
 SERVICE_EVERY = 5e-3  # seconds between looks at queries and claims while a tick waits for its commands
 LAG = 8  # ticks a monitor the world waits for may be behind: tick k starts once it has recorded k - LAG
-DECLARE_BURST = 256  # robots whose keys the world declares between two looks at info queries
+DECLARE_BURST = 256  # robots whose publishers the world declares between two looks at info queries
 LAG_WARN_EVERY = 10.0  # seconds between warnings while the world waits for a monitor
 
 
@@ -110,7 +110,6 @@ class World:
         self.held_steps = 0
         self.stages = Stages()
         self.routes = {keys.command(run, rid): i for i, rid in enumerate(self.rids)}
-        self.declared = held.keep_keys(session, [])
         self.readings = held.keep_all([])
         self.state_pub = held.keep(bus.publisher(session, keys.state(run)))
         self.status_pub = held.keep(bus.publisher(session, keys.status(run)))
@@ -135,12 +134,14 @@ class World:
         self.decisions: list[Decision] = []
         self.scheduled_done = -1  # the tick whose scheduled joins and leaves are applied already
         self.token = held.keep(session.liveliness().declare_token(keys.world_alive(run)))
-        # the robots' keys last, in bursts, the info query answered between them: the agents and
-        # the monitor declare their own keys while the world declares its (docs/performance.md)
+        # the robots' publishers last, in bursts, the info query answered between them: the agents
+        # and the monitor declare their own keys while the world declares its (docs/performance.md).
+        # The robots' own command keys are not declared: only a robot's own controller puts on
+        # them (agents send one batch a tick), and 10,000 declarations cost more than its routes
         for start in range(0, n, DECLARE_BURST):
-            burst = self.rids[start : start + DECLARE_BURST]
-            bus.declare_keys(session, (keys.command(run, rid) for rid in burst), self.declared)
-            self.readings.extend(bus.publisher(session, keys.reading(run, rid)) for rid in burst)
+            self.readings.extend(
+                bus.publisher(session, keys.reading(run, rid)) for rid in self.rids[start : start + DECLARE_BURST]
+            )
             self.service()
 
     def check_owner(self, timeout: float = OWNER_WAIT) -> None:
@@ -368,13 +369,12 @@ class World:
             idle.busy() if self.service() else idle.wait()
 
     def grow(self, state: WorldState) -> None:
-        """Keys, publishers and claims for the robots that joined; the info says who is in the group."""
+        """Routes, publishers and claims for the robots that joined; the info says who is in the group."""
         n, total = self.scenario.robots, len(state.positions)
         for i in range(len(self.rids), total):
             rid = keys.rid(i, n)  # the run's naming stays the first robots' ('r012' for robot 12 of 32)
             self.rids.append(rid)
             self.routes[keys.command(self.run, rid)] = i
-            self.declared += bus.declare_keys(self.session, [keys.command(self.run, rid)])
             self.readings.append(bus.publisher(self.session, keys.reading(self.run, rid)))
         self.claims.robots = total
         departed = tuple(np.flatnonzero(~present(state)).tolist())

@@ -117,7 +117,9 @@ def main(
         recorder = kept.enter_context(closing(Recorder(out, scene, FLUSH_EVERY, view)))  # (closed once: Recorder.close)
         for record, data in metadata(info, asdict(recording), segment).items():
             recorder.metadata(record, data)
-        bus.declare_keys(session, monitor.routes, kept.keep_keys(session, []))  # (kept alive, and undeclared, by kept)
+        # the readings' keys, for zenoh to route each once (kept alive, and undeclared, by kept); not
+        # the robots' own command keys, which only a robot's own controller puts on (docs/performance.md)
+        bus.declare_keys(session, monitor.readings, kept.keep_keys(session, []))
         depth = backlog(info.robots)
         everything = kept.keep(bus.subscriber(session, keys.everything(run), capacity=depth))
         traffic = kept.enter_context(closing(bus.Pump(everything, capacity=depth, name="tether-traffic")))
