@@ -86,6 +86,8 @@ def measure(robots: int, agents: int, repeats: int, quick: bool, log: Callable[[
         "tether_over_floor": rate["tether"] / rate["floor"],
         "tether_us_per_robot_tick": 1e6 / (rate["tether"] * robots),
         "startup_seconds": median_of(runs["tether"], "startup_seconds"),
+        "wall_less_ticking_seconds": median_of(runs["tether"], "wall_less_ticking_seconds"),
+        "recorded_ticks_per_second": median_of(runs["tether"], "recorded_ticks_per_second"),
         "cpu_ms_per_tick": cpu,
         "cpu_us_per_robot_tick": {k: 1e3 * v / robots for k, v in cpu.items()},
         "complete": all(r["complete"] for r in runs["tether"] + runs["lean"] + runs["bare"]),

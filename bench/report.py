@@ -43,20 +43,23 @@ def table(rows: list[dict]) -> str:
     lines = [
         "The issue's rows (issue 24; same-run ratios, medians): tether ÷ the lean ceiling (no monitor, "
         "../shared/bench/ceiling), `tether sim` ÷ the lean ceiling, the monitor's RSS growth per tick after "
-        "a quarter of the run, the ticks recorded per second, start-up (launch to the world's first tick), and "
+        "a quarter of the run, the ticks recorded per second, start-up (the issue's: the command's wall time less "
+        "its ticking time; and from the launch of the processes to the world's first tick), and "
         "the monitor's lag (the most ticks it was behind a tick's start; the world waits at --monitor-lag):",
         "",
         "| N | tether ticks/s | lean ceiling ticks/s | tether ÷ lean ceiling | sim ticks/s | sim ÷ lean ceiling | "
-        "monitor RSS MB/tick | recorded ticks/s | start-up s | monitor lag max | world waits for it, ms/tick |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "monitor RSS MB/tick | recorded ticks/s | start-up s (wall less ticking) | launch to tick 0, s | "
+        "monitor lag max | world waits for it, ms/tick |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['robots']} | {r['tether_ticks_per_second']:.1f} | {_value(r['lean_ceiling_ticks_per_second'], 1)} | "
             f"{_value(r['tether_over_lean_ceiling'])} | {_value(r['sim_ticks_per_second'], 1)} | "
             f"{_value(r['sim_over_lean_ceiling'])} | {_value(r['monitor_rss_growth_mb_per_tick'], 3)} | "
-            f"{r['tether_ticks_per_second']:.1f} | {r['startup_seconds']:.1f} | "
-            f"{'–' if r['monitor_lag_max'] is None else r['monitor_lag_max']} | {r['monitor_wait_ms_per_tick']:.2f} |"
+            f"{_value(r.get('recorded_ticks_per_second'), 1)} | {_value(r.get('wall_less_ticking_seconds'), 1)} | "
+            f"{r['startup_seconds']:.1f} | {'–' if r['monitor_lag_max'] is None else r['monitor_lag_max']} | "
+            f"{r['monitor_wait_ms_per_tick']:.2f} |"
         )
     lines += [
         "",

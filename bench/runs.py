@@ -9,6 +9,7 @@ import json
 import subprocess
 import sys
 import tempfile
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -44,9 +45,11 @@ def tether_run(robots: int, agents: int, ticks: int, recording: Sequence[str] = 
         if robots >= DECIMATE_FROM and not recording:
             cmd += ["--every", "10"]
         cmd += list(recording)
+        launched = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         sampler = Sampler(proc.pid)
         _, err = proc.communicate(timeout=3600)
+        command_seconds = time.perf_counter() - launched
         peaks = sampler.stop()
         series = sampler.series
         if proc.returncode != 0:  # the logs go with the temporary directory: keep their ends
@@ -68,6 +71,8 @@ def tether_run(robots: int, agents: int, ticks: int, recording: Sequence[str] = 
         )
         result["complete"] = complete
         result["startup_seconds"] = result.get("startup_seconds") or result["wall_seconds"] - result["world_seconds"]
+        # issue 24's start-up: the whole command's wall time (its own start and end included) less its ticks
+        result["wall_less_ticking_seconds"] = command_seconds - result["world_seconds"]
         first, seconds = result["startup_seconds"], result["world_seconds"]  # the world's ticks, since launch
         result["monitor_rss_growth_mb_per_tick"] = growth(
             series, first + 0.25 * seconds, first + seconds, result.get("ticks_per_second") or 0.0
