@@ -27,37 +27,60 @@ def _sample(dim: int) -> Readings:
     return Readings.concat(parts, dim)
 
 
-def warm() -> None:
-    """Steer, audit, sense and check a small swarm, and round-trip its messages, in 2D and 3D; drop
-    the caches of other versions of the kernels (`tether.compiled`)."""
+WORLD, AGENT, MONITOR = "world", "agent", "monitor"
+"""The roles a process can warm for: each loads the kernels it calls, not the others'."""
+
+
+def warm(role: str | None = None) -> None:
+    """Load (or compile) the kernels `role` calls, in 2D and 3D: an agent's law in every bound mode
+    and its messages; a monitor's the same, with the audit and the connectivity check; a world's
+    sensing, step and messages. None (`python -m tether.warm`): every kernel, `tether sim`'s fused
+    tick too. Drop the caches of other versions of the kernels (`tether.compiled`)."""
     for old in compiled.stale():
         shutil.rmtree(old, ignore_errors=True)
+    everything = role is None
+    for dim in (2, 3):
+        readings = _sample(dim)
+        if everything or role in (AGENT, MONITOR):
+            for bound in BOUND_MODES:
+                params = Params(bound=bound)
+                steps = law.steer(params, readings, corners=True).steps
+                if everything or role == MONITOR:
+                    law.admissible(params, readings, steps)
+        back = decode_readings(encode_readings(1, readings), dim).readings
+        steps = law.steer(Params(), back).steps if everything or role != WORLD else np.zeros((len(back), dim))
+        decode_commands([encode_command(1, step, "warm") for step in steps], dim)
+        decode_commands(encode_commands([1] * len(steps), steps, "warm"), dim)
+    if everything or role == MONITOR:
+        from tether.connectivity import check
+
+        rng = np.random.default_rng(0)
+        for dim in (2, 3):  # the grid search (more than 128 robots) and a tick's broken links
+            points = rng.uniform(0.0, 60.0, size=(300, dim))
+            before = check(0, points, 13.0, None)
+            check(1, points + rng.normal(0.0, 1.0, size=points.shape), 13.0, before.pairs, with_lambda2=True)
+    if everything or role == WORLD:
+        _world(everything)
+
+
+def _world(fused_too: bool) -> None:
+    """A tick of the paper's scenarios, in 2D and 3D: sensing and the step (and `tether sim`'s
+    fused tick, with the connectivity check it starts from)."""
     from tether.connectivity import check
     from tether.model import initial, observation, setup, transition
     from tether.scenario import resolve
 
-    for dim in (2, 3):
-        readings = _sample(dim)
-        for bound in BOUND_MODES:
-            params = Params(bound=bound)
-            law.admissible(params, readings, law.steer(params, readings, corners=True).steps)
-        back = decode_readings(encode_readings(1, readings), dim).readings
-        steps = law.steer(Params(), back).steps
-        decode_commands([encode_command(1, step, "warm") for step in steps], dim)
-        decode_commands(encode_commands([1] * len(steps), steps, "warm"), dim)
-    rng = np.random.default_rng(0)
-    for dim in (2, 3):  # the grid search (more than 128 robots) and a tick's broken links
-        points = rng.uniform(0.0, 60.0, size=(300, dim))
-        before = check(0, points, 13.0, None)
-        check(1, points + rng.normal(0.0, 1.0, size=points.shape), 13.0, before.pairs, with_lambda2=True)
     for name in ("paper", "paper-3d"):
         scenario = resolve(name)
         world = setup(scenario)
         state = initial(scenario, world)
-        c = check(0, state.positions, scenario.params.d_max, None)
-        transition(world, state, law.steer(scenario.params, observation(world, state).readings).steps)
-        if fused.eligible(scenario.params, scenario.dim):  # `tether sim`'s tick
-            fused.tick(world, state, c.pairs, corners=True)
+        sensed = observation(world, state).readings
+        transition(world, state, np.zeros((len(state.positions), scenario.dim)))
+        if fused_too:
+            transition(world, state, law.steer(scenario.params, sensed).steps)
+            if fused.eligible(scenario.params, scenario.dim):  # `tether sim`'s tick
+                c = check(0, state.positions, scenario.params.d_max, None)
+                fused.tick(world, state, c.pairs, corners=True)
 
 
 if __name__ == "__main__":
