@@ -461,10 +461,11 @@ def main(
             if on_progress is not None:  # tick `first` begins: the end of start-up
                 on_progress(first, ticks, 0.0)
             world.stages.begin()
-            started, shown = time.perf_counter(), 0.0
+            started, shown, begun = time.perf_counter(), 0.0, -math.inf
             while True:
-                if timing.rate:  # a paced run: tick k starts no earlier than (k - first) / rate s after the first
-                    time.sleep(max(0.0, started + (state.tick - first) / timing.rate - time.perf_counter()))
+                if timing.rate:  # a paced run: a tick starts no sooner than 1 / rate s after the one before
+                    time.sleep(max(0.0, begun + 1.0 / timing.rate - time.perf_counter()))
+                    begun = time.perf_counter()
                 with world.stages.stage("regroup"):  # joins and leaves: judging, keys, newcomers' claims
                     state = world.regroup(state)
                 state = world.retarget(state)
