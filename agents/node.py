@@ -20,7 +20,7 @@ from tether.agents.membership import Roster
 from tether.errors import LawError, RunError, WireError
 from tether.params import Params
 from tether.profile import Stages
-from tether.warm import AGENT, warm
+from tether.warm import Role, warm
 from tether.wire import AgentStats, GroupChange, Rejection, Rejections, Status, claims, encode_batch, keys
 
 log = logging.getLogger("tether.agent")
@@ -319,7 +319,7 @@ def main(
     of every robot or an adopter, or beside `robots` with `newcomers`; a robot that leaves is
     released."""
     keys.check_name(run)
-    warm(AGENT)  # the kernels, before the first tick's deadline
+    warm(Role.AGENT)  # the kernels, before the first tick's deadline
     with bus.Held() as kept, bus.open_session(conf) as session:  # (closed first: see bus.Held)
         agent = agent or f"a{session.zid()}"
         keys.check_name(agent, "agent id")

@@ -57,7 +57,7 @@ def table(rows: list[dict]) -> str:
             f"| {r['robots']} | {r['tether_ticks_per_second']:.1f} | {_value(r['lean_ceiling_ticks_per_second'], 1)} | "
             f"{_value(r['tether_over_lean_ceiling'])} | {_value(r['sim_ticks_per_second'], 1)} | "
             f"{_value(r['sim_over_lean_ceiling'])} | {_value(r['monitor_rss_growth_mb_per_tick'], 3)} | "
-            f"{_value(r.get('recorded_ticks_per_second'), 1)} | {_value(r.get('wall_less_ticking_seconds'), 1)} | "
+            f"{r['recorded_ticks_per_second']:.1f} | {r['wall_less_ticking_seconds']:.1f} | "
             f"{r['startup_seconds']:.1f} | {'–' if r['monitor_lag_max'] is None else r['monitor_lag_max']} | "
             f"{r['monitor_wait_ms_per_tick']:.2f} |"
         )

@@ -8,6 +8,7 @@ deadline."""
 from __future__ import annotations
 
 import shutil
+from enum import StrEnum
 
 import numpy as np
 
@@ -27,31 +28,34 @@ def _sample(dim: int) -> Readings:
     return Readings.concat(parts, dim)
 
 
-WORLD, AGENT, MONITOR = "world", "agent", "monitor"
-"""The roles a process can warm for: each loads the kernels it calls, not the others'."""
+class Role(StrEnum):
+    """The roles a process can warm for: each loads the kernels it calls, not the others'."""
+
+    WORLD = "world"
+    AGENT = "agent"
+    MONITOR = "monitor"
 
 
-def warm(role: str | None = None) -> None:
+def warm(role: Role | None = None) -> None:
     """Load (or compile) the kernels `role` calls, in 2D and 3D: an agent's law in every bound mode
     and its messages; a monitor's the same, with the audit and the connectivity check; a world's
     sensing, step and messages. None (`python -m tether.warm`): every kernel, `tether sim`'s fused
     tick too. Drop the caches of other versions of the kernels (`tether.compiled`)."""
     for old in compiled.stale():
         shutil.rmtree(old, ignore_errors=True)
-    everything = role is None
+    steers, audits = role in (None, Role.AGENT, Role.MONITOR), role in (None, Role.MONITOR)
     for dim in (2, 3):
         readings = _sample(dim)
-        if everything or role in (AGENT, MONITOR):
-            for bound in BOUND_MODES:
-                params = Params(bound=bound)
-                steps = law.steer(params, readings, corners=True).steps
-                if everything or role == MONITOR:
-                    law.admissible(params, readings, steps)
+        for bound in BOUND_MODES if steers else ():
+            params = Params(bound=bound)
+            steps = law.steer(params, readings, corners=True).steps
+            if audits:
+                law.admissible(params, readings, steps)
         back = decode_readings(encode_readings(1, readings), dim).readings
-        steps = law.steer(Params(), back).steps if everything or role != WORLD else np.zeros((len(back), dim))
+        steps = law.steer(Params(), back).steps if steers else np.zeros((len(back), dim))
         decode_commands([encode_command(1, step, "warm") for step in steps], dim)
         decode_commands(encode_commands([1] * len(steps), steps, "warm"), dim)
-    if everything or role == MONITOR:
+    if audits:
         from tether.connectivity import check
 
         rng = np.random.default_rng(0)
@@ -59,8 +63,8 @@ def warm(role: str | None = None) -> None:
             points = rng.uniform(0.0, 60.0, size=(300, dim))
             before = check(0, points, 13.0, None)
             check(1, points + rng.normal(0.0, 1.0, size=points.shape), 13.0, before.pairs, with_lambda2=True)
-    if everything or role == WORLD:
-        _world(everything)
+    if role in (None, Role.WORLD):
+        _world(fused_too=role is None)
 
 
 def _world(fused_too: bool) -> None:

@@ -20,7 +20,7 @@ from tether.model import WorldState, fit, initial, observation, present, regroup
 from tether.model.course import check_target
 from tether.model.group import Decision, Refusal
 from tether.profile import Stages
-from tether.warm import WORLD, warm
+from tether.warm import Role, warm
 from tether.wire import (
     GroupChange,
     GroupRequest,
@@ -434,7 +434,7 @@ def main(
     """Serve one run to its end, from tick 0 or from `resume`; returns the final status (phase
     'done'). Raises Incomplete for a run that was aborted, RunError if another world serves `run`."""
     keys.check_name(run)
-    warm(WORLD)  # the kernels, before the first tick's deadline
+    warm(Role.WORLD)  # the kernels, before the first tick's deadline
     ticks = scenario.ticks if ticks is None else ticks
     with bus.Held() as kept, bus.open_session(conf) as session:  # (closed first: see bus.Held)
         others = served_by(session, run)

@@ -133,9 +133,8 @@ class Monitor:
         self.info, self.recording, self.clock = info, recording, clock
         self.params = Params.from_dict(info.params)
         self.rids: list[str] = []  # grows with the robots that join (§VII); shared with the events
-        self.routes: dict[str, tuple[str, int]] = {}
-        self.readings: dict[str, int] = {}  # a robot's reading key -> the robot (as `routes`, by kind)
-        self.commands: dict[str, int] = {}
+        self.readings: dict[str, int] = {}  # a robot's reading key -> the robot
+        self.commands: dict[str, int] = {}  # a robot's own command key -> the robot
         self.audit = Audit(self.params, info.robots, info.dim, not info.law or info.law["name"] in laws.OWN)
         self.tally, self.travel = Tally(), Travel(info.robots)
         self.lambda2_every = recording.lambda2_every or lambda2_every(info.robots)
@@ -153,8 +152,6 @@ class Monitor:
         for i in range(len(self.rids), robots):
             rid = keys.rid(i, self.info.robots)
             self.rids.append(rid)
-            self.routes[keys.reading(run, rid)] = (Kind.READING, i)
-            self.routes[keys.command(run, rid)] = (Kind.COMMAND, i)
             self.readings[keys.reading(run, rid)] = i
             self.commands[keys.command(run, rid)] = i
         self.audit.grow(robots)

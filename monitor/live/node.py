@@ -27,7 +27,7 @@ from tether.monitor.log.live import LiveView
 from tether.monitor.log.recorder import Recorder
 from tether.monitor.log.runinfo import SUMMARY, metadata
 from tether.monitor.log.scene import Scene
-from tether.warm import MONITOR, warm
+from tether.warm import Role, warm
 from tether.wire import GroupRequest, Recorded, Target, keys
 from tether.wire.messages import JOIN, LEAVE
 
@@ -104,7 +104,7 @@ def main(
     the world has been gone for `orphan_timeout` seconds (the log then says it is incomplete).
     With `live` (host, port), serve it to Foxglove viewers too, and forward their new targets."""
     keys.check_name(run)
-    warm(MONITOR)  # the kernels, before the first tick's traffic
+    warm(Role.MONITOR)  # the kernels, before the first tick's traffic
     with bus.Held() as kept, bus.open_session(conf) as session:  # (closed first: see bus.Held)
         info = bus.fetch_info(session, run, info_timeout)
         monitor = Monitor(info, recording)
