@@ -52,10 +52,10 @@ class Recorder:
         self.closed = False
 
     def write(self, entries: list[r.Entry]) -> None:
+        if self.live is not None and self.live.joined():  # first: a viewer that subscribed sees the
+            self.channels.resend_frame(1)  # whole scene at once, then this write's changes to it
         self.channels.write(entries)
         self.messages += len(entries)
-        if self.live is not None and self.live.joined():
-            self.channels.resend_frame(1)  # a viewer that subscribed sees the scene at once
         if time.monotonic() - self.flushed > self.flush_every:
             self.flush()
 

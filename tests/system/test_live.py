@@ -45,14 +45,21 @@ def test_a_viewer_watches_a_run_live_and_sets_the_leader_s_target(tmp_path):
         assert not {c["topic"] for c in viewer.channels.values()} & {"/robots/readings", "/robots/commands"}
         decode = {topic: decoder(channel).FromString for topic, channel in channels.items()}
 
-        # a late viewer: /scene has a full frame at tick 0 only (--every), and it gets one at once
+        # a late viewer: /scene has a full frame at tick 0 only (--every), and it gets one at once;
+        # before it, at most the changes of one tick whose write was under way as it subscribed
+        def full(payload: bytes) -> bool:
+            return any(e.id == "robots" and len(e.spheres) == 31 for e in decode["/scene"](payload).entities)
+
+        viewer.subscribe(["/monitor/connectivity"])
+        viewer.messages(lambda got: any(decode[t](p).tick >= 1 for t, _, p in got))  # the run is past tick 0
         viewer.subscribe(["/scene"])
         started = time.monotonic()
-        [(_topic, _, payload)] = viewer.messages(lambda got: len(got) >= 1, timeout=5)
+        frames = viewer.messages(lambda got: any(t == "/scene" and full(p) for t, _, p in got), timeout=5)
         assert time.monotonic() - started < 3
-        assert any(e.id == "robots" and len(e.spheres) == 31 for e in decode["/scene"](payload).entities)
+        changes = [at for t, at, _ in frames[:-1] if t == "/scene"]
+        assert len(set(changes)) <= 1, changes
 
-        viewer.subscribe(["/monitor/connectivity", "/world/state", "/world/target"])
+        viewer.subscribe(["/world/state", "/world/target"])
         rows = viewer.messages(lambda got: sum(t == "/monitor/connectivity" for t, *_ in got) >= 20)
         ticks = [decode[t](p).tick for t, _, p in rows if t == "/monitor/connectivity"]
         assert ticks == sorted(ticks) and ticks[-1] > ticks[0]  # the run goes on
