@@ -294,3 +294,19 @@ def test_targets_round_trip_and_need_a_leader():
         builtin("paper", targets=[[5, [0.0, 0.0]], [5, [1.0, 1.0]]])
     with pytest.raises(ScenarioError, match=r"leader\.target.*needs a leader"):
         builtin("deadlock", target=[1.0, 1.0])
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_few_points_tree_and_distances_are_scipy_s(dim, monkeypatch):
+    """Up to generators.FEW points the scatter's spanning tree and pair distances come from every
+    pair, without scipy: the same parents and the same floats as scipy's k-d tree and MST."""
+    from tether.scenario import generators
+
+    for seed in range(40):
+        points = np.random.default_rng(seed).random((int(np.random.default_rng(seed).integers(2, 129)), dim))
+        wanted = min(len(points) * (len(points) - 1) // 2, 60)
+        few = generators.spanning_tree(points), generators._pair_distances(points, wanted)
+        with monkeypatch.context() as patch:
+            patch.setattr(generators, "FEW", 0)  # scipy's path, as for a large scatter
+            assert np.array_equal(generators.spanning_tree(points), few[0])
+            assert np.array_equal(generators._pair_distances(points, wanted), few[1])

@@ -15,6 +15,8 @@ TOLERANCE = 3  # accept a scatter whose link count is within this of the target
 ATTEMPTS = 8  # fresh samples tried before settling for the closest one
 REFINES = 24  # size corrections per sample after long spanning-tree edges are contracted
 REACH = 0.9  # a contracted edge ends REACH·d_max long
+NEIGHBOURS = 12  # the nearest neighbours of each point among which its spanning-tree edges are sought
+FEW = geometry.BRUTE_FORCE_MAX  # up to this many points a scatter is drawn from every pair, with no scipy
 
 
 def lattice(rows: int, cols: int, spacing: float, layers: int | None = None) -> np.ndarray:
@@ -36,25 +38,69 @@ def lattice(rows: int, cols: int, spacing: float, layers: int | None = None) -> 
 
 def spanning_tree(points: np.ndarray) -> np.ndarray:
     """Parent of each point in a (near-)minimum Euclidean spanning tree rooted at point 0 (root: itself),
-    from the MST of the k-nearest-neighbour graph (Delaunay edges if that graph is not connected)."""
-    from scipy.sparse import coo_matrix  # scipy only where a scatter is drawn: a process's start-up
-    from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
-    from scipy.spatial import Delaunay, cKDTree
-
+    from the MST of the k-nearest-neighbour graph (Delaunay edges if that graph is not connected).
+    Up to FEW points, the neighbours and the tree come from every pair, with no scipy: the same
+    tree while the distances are distinct, and about 0.35 s less of a process's start-up."""
     robots, dim = points.shape
-    k = min(robots - 1, 12)
-    _, near = cKDTree(points).query(points, k + 1)
-    pairs = np.stack([np.repeat(np.arange(robots), k), near[:, 1:].ravel()], axis=1)
-    if geometry.components(robots, pairs)[0] > 1:
+    k = min(robots - 1, NEIGHBOURS)
+    if robots <= FEW:
+        gaps = np.linalg.norm(points[:, None, :] - points[None, :, :], axis=2)
+        np.fill_diagonal(gaps, np.inf)
+        near = np.argsort(gaps, axis=1, kind="stable")[:, :k]
+    else:
+        from scipy.spatial import cKDTree  # scipy only where a large scatter is drawn
+
+        near = cKDTree(points).query(points, k + 1)[1][:, 1:]
+    pairs = np.stack([np.repeat(np.arange(robots), k), near.ravel()], axis=1)
+    if geometry.component_count(robots, pairs) > 1:
+        from scipy.spatial import Delaunay
+
         simplices = Delaunay(points).simplices
         pairs = np.vstack([simplices[:, [a, b]] for a in range(dim + 1) for b in range(a + 1, dim + 1)])
     pairs = np.unique(np.sort(pairs, axis=1), axis=0)  # coo_matrix would sum duplicate edges
     weight = np.maximum(np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1), 1e-300)
+    parent = _tree_few(robots, pairs, weight) if robots <= FEW else _tree(robots, pairs, weight)
+    if (parent < 0).any():  # pragma: no cover - Delaunay edges always span
+        raise ScenarioError("generator", "could not build a spanning tree of the scatter")
+    return parent
+
+
+def _tree(robots: int, pairs: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """The parents, towards point 0, in the minimum spanning tree of the weighted pairs (scipy's)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+
     graph = minimum_spanning_tree(coo_matrix((weight, (pairs[:, 0], pairs[:, 1])), shape=(robots, robots)))
     _, parent = breadth_first_order(graph, 0, directed=False, return_predecessors=True)
     parent[0] = 0
-    if (parent < 0).any():  # pragma: no cover - Delaunay edges always span
-        raise ScenarioError("generator", "could not build a spanning tree of the scatter")
+    return parent
+
+
+def _tree_few(robots: int, pairs: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """`_tree` by Kruskal's rule in plain Python, for a few points: the lightest pairs first, each
+    kept if it joins two pieces; then the parents, towards point 0 (-1: not reached)."""
+    piece = list(range(robots))
+
+    def find(a: int) -> int:
+        while piece[a] != a:
+            piece[a] = piece[piece[a]]
+            a = piece[a]
+        return a
+
+    near: list[list[int]] = [[] for _ in range(robots)]
+    for i, j in pairs[np.argsort(weight, kind="stable")].tolist():
+        a, b = find(i), find(j)
+        if a != b:
+            piece[a] = b
+            near[i].append(j)
+            near[j].append(i)
+    parent = np.full(robots, -1, dtype=np.int64)
+    parent[0], queue = 0, [0]
+    for node in queue:
+        for other in near[node]:
+            if parent[other] < 0:
+                parent[other] = node
+                queue.append(other)
     return parent
 
 
@@ -135,6 +181,9 @@ def _fit(unit: np.ndarray, links: int, d_max: float, center: np.ndarray) -> tupl
 def _pair_distances(unit: np.ndarray, wanted: int) -> np.ndarray:
     """The `wanted` smallest pairwise distances (sorted), found with a growing k-d tree radius."""
     robots, dim = unit.shape
+    if robots <= FEW:  # every pair's distance, as the tree's pairs below give it
+        i, j = np.triu_indices(robots, 1)
+        return np.sort(np.linalg.norm(unit[i] - unit[j], axis=1))[:wanted]
     volume = float(np.prod(np.ptp(unit, axis=0))) or 1.0
     ball = math.pi if dim == 2 else 4 * math.pi / 3
     radius = (wanted * volume / (robots * (robots - 1) / 2 * ball)) ** (1 / dim)
