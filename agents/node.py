@@ -120,12 +120,11 @@ class Bus:
         return max(self.steered, default=None)
 
 
-def claimed(roster: Roster, watch, seconds: float = CLAIMS_SETTLE) -> None:
-    """Gather the claims and adopters that exist, from the history of liveliness subscribers. (A
-    liveliness get answered while another agent was declaring its tokens was seen to block for
-    good, so the subscribers' history is used; any claim that comes later is settled by the
-    smallest-id rule.)"""
-    until = time.monotonic() + seconds
+def claimed(roster: Roster, watch, until: float) -> None:
+    """Gather the claims and adopters that exist, from the history of liveliness subscribers, until
+    the monotonic time `until`. (A liveliness get answered while another agent was declaring its
+    tokens was seen to block for good, so the subscribers' history is used; any claim that comes
+    later is settled by the smallest-id rule.)"""
     while time.monotonic() < until:
         for handler in watch:
             for sample in bus.drain(handler):
@@ -319,7 +318,6 @@ def main(
     of every robot or an adopter, or beside `robots` with `newcomers`; a robot that leaves is
     released."""
     keys.check_name(run)
-    warm(Role.AGENT)  # the kernels, before the first tick's deadline
     with bus.Held() as kept, bus.open_session(conf) as session:  # (closed first: see bus.Held)
         agent = agent or f"a{session.zid()}"
         keys.check_name(agent, "agent id")
@@ -341,7 +339,9 @@ def main(
             kept.keep(session.liveliness().declare_subscriber(keys.adopters(run), fifo(1024), history=True)),
         ]
         token = kept.keep(session.liveliness().declare_token(keys.adopter(run, agent))) if adopt else None
-        claimed(roster, watch)
+        settled = time.monotonic() + CLAIMS_SETTLE  # (the claims' history gathers while the kernels load)
+        warm(Role.AGENT, (info.dim,))  # the run's kernels, before the first tick's deadline
+        claimed(roster, watch, settled)
         controller = Controller(Params.from_dict(info.params), agent, info.dim, steer, info.known)
         status = kept.keep(bus.subscriber(session, keys.status(run), capacity=1024))
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)

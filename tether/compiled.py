@@ -10,12 +10,14 @@ any edit to any of them starts a fresh cache."""
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
 from numba import config, njit
+from numba.np import linalg
 
 PACKAGE = Path(__file__).resolve().parent
 
@@ -63,6 +65,21 @@ CACHE = cache_base() / (PREFIX + digest(PACKAGE / name for name in KERNELS))
 """This version's kernel cache."""
 
 _njit = njit(cache=True, nogil=True, error_model="numpy")
+
+
+def _ensure_blas() -> None:
+    """numba's BLAS check without its import of `scipy.linalg`: that scipy is installed, with the
+    Fortran integer width numba was built for."""
+    if importlib.util.find_spec("scipy") is None:
+        raise ImportError("scipy 0.16+ is required for linear algebra")
+    linalg._check_lapack_int_width()
+
+
+if hasattr(linalg, "_check_lapack_int_width"):
+    # numba's CPU target checks for a BLAS the first time it loads (numba.np.arraymath's import)
+    # by importing scipy.linalg, about 0.18 s of every process's start-up, though only the 3D
+    # corner's kernels call LAPACK; they import scipy's when they first run, as before
+    linalg.ensure_blas = _ensure_blas
 
 F = TypeVar("F", bound=Callable[..., Any])
 

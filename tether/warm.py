@@ -36,15 +36,26 @@ class Role(StrEnum):
     MONITOR = "monitor"
 
 
-def warm(role: Role | None = None) -> None:
-    """Load (or compile) the kernels `role` calls, in 2D and 3D: an agent's law in every bound mode
-    and its messages; a monitor's the same, with the audit and the connectivity check; a world's
-    sensing, step and messages. None (`python -m tether.warm`): every kernel, `tether sim`'s fused
-    tick too. Drop the caches of other versions of the kernels (`tether.compiled`)."""
+DIMS = (2, 3)
+PAPER = {2: "paper", 3: "paper-3d"}
+"""The scenario whose first tick warms a world, by dimension."""
+
+
+def warm(role: Role | None = None, dims: tuple[int, ...] = DIMS) -> None:
+    """Load (or compile) the kernels `role` calls, in each of `dims`: an agent's law in every bound
+    mode and its messages; a monitor's the same, with the audit and the connectivity check; a
+    world's sensing, step and messages. None (`python -m tether.warm`): every kernel, `tether
+    sim`'s fused tick too. Drop the caches of other versions of the kernels (`tether.compiled`).
+    A process warms its run's dimension only, and leaves scipy's linear algebra to the runs that
+    call it: the 3D corner's LAPACK (scipy.linalg, about 0.18 s of CPU to import) and the sparse
+    λ2 of more than 128 robots (scipy.sparse.linalg, about 0.35 s) load when they first run."""
     for old in compiled.stale():
         shutil.rmtree(old, ignore_errors=True)
+    unknown = sorted(set(dims) - set(DIMS))
+    if unknown:
+        raise ValueError(f"no kernels for dimension {unknown[0]}: 2 or 3")
     steers, audits = role in (None, Role.AGENT, Role.MONITOR), role in (None, Role.MONITOR)
-    for dim in (2, 3):
+    for dim in dims:
         readings = _sample(dim)
         for bound in BOUND_MODES if steers else ():
             params = Params(bound=bound)
@@ -59,23 +70,24 @@ def warm(role: Role | None = None) -> None:
         from tether.connectivity import check
 
         rng = np.random.default_rng(0)
-        for dim in (2, 3):  # the grid search (more than 128 robots) and a tick's broken links
+        for dim in dims:  # the grid search (more than 128 robots), a tick's broken links, a small λ2
             points = rng.uniform(0.0, 60.0, size=(300, dim))
-            before = check(0, points, 13.0, None)
-            check(1, points + rng.normal(0.0, 1.0, size=points.shape), 13.0, before.pairs, with_lambda2=True)
+            before = check(0, points, 13.0, None, with_lambda2=False)
+            check(1, points + rng.normal(0.0, 1.0, size=points.shape), 13.0, before.pairs, with_lambda2=False)
+            check(0, points[:32] / 5.0, 13.0, None, with_lambda2=True)
     if role in (None, Role.WORLD):
-        _world(fused_too=role is None)
+        _world(dims, fused_too=role is None)
 
 
-def _world(fused_too: bool) -> None:
-    """A tick of the paper's scenarios, in 2D and 3D: sensing and the step (and `tether sim`'s
+def _world(dims: tuple[int, ...], fused_too: bool) -> None:
+    """A tick of the paper's scenario in each of `dims`: sensing and the step (and `tether sim`'s
     fused tick, with the connectivity check it starts from)."""
     from tether.connectivity import check
     from tether.model import initial, observation, setup, transition
     from tether.scenario import resolve
 
-    for name in ("paper", "paper-3d"):
-        scenario = resolve(name)
+    for dim in dims:
+        scenario = resolve(PAPER[dim])
         world = setup(scenario)
         state = initial(scenario, world)
         sensed = observation(world, state).readings

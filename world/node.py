@@ -434,7 +434,7 @@ def main(
     """Serve one run to its end, from tick 0 or from `resume`; returns the final status (phase
     'done'). Raises Incomplete for a run that was aborted, RunError if another world serves `run`."""
     keys.check_name(run)
-    warm(Role.WORLD)  # the kernels, before the first tick's deadline
+    warm(Role.WORLD, (scenario.dim,))  # the run's kernels, before the first tick's deadline
     ticks = scenario.ticks if ticks is None else ticks
     with bus.Held() as kept, bus.open_session(conf) as session:  # (closed first: see bus.Held)
         others = served_by(session, run)

@@ -104,9 +104,9 @@ def main(
     the world has been gone for `orphan_timeout` seconds (the log then says it is incomplete).
     With `live` (host, port), serve it to Foxglove viewers too, and forward their new targets."""
     keys.check_name(run)
-    warm(Role.MONITOR)  # the kernels, before the first tick's traffic
     with bus.Held() as kept, bus.open_session(conf) as session:  # (closed first: see bus.Held)
         info = bus.fetch_info(session, run, info_timeout)
+        warm(Role.MONITOR, (info.dim,))  # the run's kernels, before its token lets the world start
         monitor = Monitor(info, recording)
         me = name or f"m{session.zid()}"
         out, segment = segment_of(Path(out), info)
@@ -127,7 +127,6 @@ def main(
         claims = kept.keep(session.liveliness().declare_subscriber(keys.claims(run), fifo, history=True))
         forward = kept.keep(bus.publisher(session, keys.target(run, me))) if view is not None else None
         regroup = kept.keep(bus.publisher(session, keys.request(run, me))) if view is not None else None
-        token = kept.keep(session.liveliness().declare_token(keys.monitor(run, me)))
         said = kept.keep(  # the last tick recorded, for the world's lag (its own subscriber need not hear it)
             bus.publisher(session, keys.recorded(run, me), local=False)
         )
@@ -137,6 +136,8 @@ def main(
         world = bus.Watch(session, keys.world_alive(run), orphan_timeout, info_timeout)
         kept.keep(world.sub)
         bus.settle()
+        # last: the world starts once it sees the token, and this monitor is then in its loop
+        token = kept.keep(session.liveliness().declare_token(keys.monitor(run, me)))
         until, cpu_from, cpu_to, opened = None, None, None, False
         try:
             while until is None or time.monotonic() < until:

@@ -1,11 +1,17 @@
 """The kernels' cache is named by every kernel file's contents, so no cached kernel outlives an
 edit of a kernel it calls from another file (tether.compiled)."""
 
+import subprocess
+import sys
 from pathlib import Path
 
-from tether import compiled, geometry
+import pytest
+
+from tether import compiled, geometry, law
 from tether.law import rows
 from tether.model import sensing
+from tether.params import Params
+from tether.warm import Role, warm
 
 
 def test_the_kernel_list_is_every_file_that_compiles():
@@ -40,3 +46,38 @@ def test_stale_lists_the_other_versions_only(tmp_path: Path, monkeypatch):
     for name in (compiled.CACHE.name, compiled.PREFIX + "1" * 16, "someone-else"):
         (tmp_path / name).mkdir()
     assert compiled.stale() == [tmp_path / (compiled.PREFIX + "1" * 16)]
+
+
+READINGS = """
+import numpy as np
+from tether.readings import Readings
+rng = np.random.default_rng(1)  # six neighbours within 80° of one axis: the corner test's program runs
+angles = np.stack([rng.uniform(0.2, 1.4, 6), rng.uniform(0.0, 6.2, 6)], 1)
+readings = Readings.one(np.linspace(2.0, 9.0, 6), angles, dim=3)
+"""
+PROBE = f"""
+import sys
+from tether.warm import Role, warm
+warm(Role.AGENT, (2,))
+print("scipy.linalg" in sys.modules)
+{READINGS}
+from tether import law
+from tether.params import Params
+print(law.steer(Params(bound="corner"), readings, corners=True).steps.tolist())
+print("scipy.linalg" in sys.modules)
+"""
+
+
+def test_a_2d_process_loads_its_kernels_without_scipy_linalg_and_3d_still_calls_lapack():
+    out = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, check=True, timeout=120)
+    before, steps, after = out.stdout.splitlines()
+    assert before == "False"  # numba's BLAS check did not import it (tether.compiled)
+    assert after == "True"  # the 3D corner's LAPACK call imported it when it first ran
+    scope: dict = {}
+    exec(READINGS, scope)  # the same readings here, where scipy.linalg is loaded: the same steps
+    assert steps == str(law.steer(Params(bound="corner"), scope["readings"], corners=True).steps.tolist())
+
+
+def test_warm_names_a_dimension_it_has_no_kernels_for():
+    with pytest.raises(ValueError, match="no kernels for dimension 4"):
+        warm(Role.AGENT, (4,))
