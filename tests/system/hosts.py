@@ -20,6 +20,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def wait_for(log: Path, text: str, proc: subprocess.Popen, seconds: float = 30.0) -> None:
+    """Until `text` is in the log file `log` (a router's "listening": a client's first connection
+    is not retried, so the router must listen before the others start), while `proc` runs."""
+    until = time.monotonic() + seconds
+    while text not in log.read_text(errors="replace"):
+        assert proc.poll() is None and time.monotonic() < until, log.read_text(errors="replace")[-2000:]
+        time.sleep(0.05)
+
+
 class Hosts:
     """`count` namespaces, host i at 10.77.<net>.(i+1)/24 on a bridge of their own."""
 

@@ -13,12 +13,12 @@ import re
 import shlex
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import ROOT, positions
+from hosts import wait_for
 
 from tether import bus
 from tether.scenario import resolve
@@ -83,13 +83,6 @@ def run_commands(hosts, folder: Path, commands: list[str], files: dict[str, Path
     output = log.read_text(errors="replace")
     assert codes == [0] * len(codes), output[-3000:]
     return output
-
-
-def wait_for(log: Path, text: str, proc, seconds: float = 30.0) -> None:
-    until = time.monotonic() + seconds
-    while text not in log.read_text(errors="replace"):
-        assert proc.poll() is None and time.monotonic() < until, log.read_text(errors="replace")[-2000:]
-        time.sleep(0.05)
 
 
 def check(mcap: Path, output: str) -> None:

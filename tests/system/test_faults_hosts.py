@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import decoder
+from hosts import wait_for
 from mcap.reader import make_reader
 
 from tether.scenario import resolve
@@ -117,11 +118,7 @@ class Layout:
 
     def router(self) -> None:
         """Start the router and wait until it listens (a client's first connection is not retried)."""
-        proc = self.start(0, "router", "router", "--listen", self.endpoint)
-        log, until = self.folder / "router.log", time.monotonic() + 30
-        while "listening" not in log.read_text(errors="replace"):
-            assert proc.poll() is None and time.monotonic() < until, log.read_text(errors="replace")[-2000:]
-            time.sleep(0.05)
+        wait_for(self.folder / "router.log", "listening", self.start(0, "router", "router", "--listen", self.endpoint))
 
     def world(self, *args) -> Follow:
         summary = self.folder / "world.json"

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 from conftest import positions
+from hosts import wait_for
 
 from tether.scenario import resolve
 from tether.sim import simulate
@@ -19,7 +20,7 @@ def test_world_monitor_and_agents_on_other_hosts_through_a_router(hosts, tmp_pat
     router = f"tcp/{hosts.address(0)}:7447"
     client = ["--mode", "client", "--connect", router]
     with open(tmp_path / "hosts.log", "wb") as log:
-        hosts.start(0, log, "router", "--listen", router)
+        wait_for(tmp_path / "hosts.log", "listening", hosts.start(0, log, "router", "--listen", router))
         world = hosts.start(
             1,
             log,

@@ -12,12 +12,12 @@ import re
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import ROOT, positions
+from hosts import wait_for
 
 from tether.scenario import resolve
 from tether.sim import simulate
@@ -96,10 +96,7 @@ class Profile:
             proc = self.hosts.start(
                 0, out, "router", "--listen", self.endpoint, "--zenoh-config", self.conf / "router.json5", env=env
             )
-        until = time.monotonic() + 20
-        while "listening" not in log.read_text(errors="replace"):
-            assert proc.poll() is None and time.monotonic() < until, log.read_text(errors="replace")[-2000:]
-            time.sleep(0.05)
+        wait_for(log, "listening", proc, seconds=20)
 
     def on(self, host: int, *command, timeout: float = 30) -> subprocess.CompletedProcess:
         """Run a command on a host to its end."""
