@@ -77,7 +77,7 @@ def _ensure_blas() -> None:
 
 if hasattr(linalg, "_check_lapack_int_width"):
     # numba's CPU target checks for a BLAS the first time it loads (numba.np.arraymath's import)
-    # by importing scipy.linalg, about 0.18 s of every process's start-up, though only the 3D
+    # by importing scipy.linalg, about 0.3 s of CPU in every process's start-up, though only the 3D
     # corner's kernels call LAPACK; they import scipy's when they first run, as before
     linalg.ensure_blas = _ensure_blas
 

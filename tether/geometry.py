@@ -242,26 +242,48 @@ def _root(parent, i):
 
 
 @compiled
-def _component_count(robots, pairs):
+def _joining(robots, pairs):
+    """Per pair, in order, whether it joins two pieces of the union-find so far (path halving), and
+    whether every pair names robots in 0..robots − 1 (the pairs after the first that does not are
+    not looked at)."""
     parent = np.arange(robots)
-    count = robots
+    joins = np.zeros(pairs.shape[0], dtype=np.bool_)
     for p in range(pairs.shape[0]):
         if not (0 <= pairs[p, 0] < robots and 0 <= pairs[p, 1] < robots):
-            return -1
+            return joins, False
         a, b = _root(parent, pairs[p, 0]), _root(parent, pairs[p, 1])
         if a != b:
             parent[max(a, b)] = min(a, b)
-            count -= 1
-    return count
+            joins[p] = True
+    return joins, True
+
+
+@compiled
+def _component_count(robots, pairs):
+    joins, valid = _joining(robots, pairs)
+    return robots - joins.sum() if valid else -1
+
+
+def _pairs_of(robots: int, pairs: np.ndarray) -> tuple[int, np.ndarray]:
+    return int(robots), np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)
 
 
 def component_count(robots: int, pairs: np.ndarray) -> int:
     """`components(robots, pairs)[0]` without a sparse matrix: union-find over the links, with
     path halving (micro.json's `geometry` times it against scipy's)."""
-    count = int(_component_count(int(robots), np.ascontiguousarray(pairs, dtype=np.int64).reshape(-1, 2)))
+    count = int(_component_count(*_pairs_of(robots, pairs)))
     if count < 0:
         raise ValueError(f"links name robots outside 0..{robots - 1}")
     return count
+
+
+def forest(robots: int, pairs: np.ndarray) -> np.ndarray:
+    """Per pair, in the given order, whether it joins two pieces of the graph of the pairs before
+    it: over pairs sorted by weight, the edges of a minimum spanning forest (Kruskal's rule)."""
+    joins, valid = _joining(*_pairs_of(robots, pairs))
+    if not valid:
+        raise ValueError(f"links name robots outside 0..{robots - 1}")
+    return joins
 
 
 def lambda2(robots: int, pairs: np.ndarray) -> float:

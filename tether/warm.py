@@ -47,8 +47,8 @@ def warm(role: Role | None = None, dims: tuple[int, ...] = DIMS) -> None:
     world's sensing, step and messages. None (`python -m tether.warm`): every kernel, `tether
     sim`'s fused tick too. Drop the caches of other versions of the kernels (`tether.compiled`).
     A process warms its run's dimension only, and leaves scipy's linear algebra to the runs that
-    call it: the 3D corner's LAPACK (scipy.linalg, about 0.18 s of CPU to import) and the sparse
-    λ2 of more than 128 robots (scipy.sparse.linalg, about 0.35 s) load when they first run."""
+    call it: the 3D corner's LAPACK (scipy.linalg) and the sparse λ2 of more than 128 robots
+    (scipy.sparse.linalg), about 0.3 s of CPU each to import, load when they first run."""
     for old in compiled.stale():
         shutil.rmtree(old, ignore_errors=True)
     unknown = sorted(set(dims) - set(DIMS))

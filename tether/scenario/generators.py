@@ -40,7 +40,8 @@ def spanning_tree(points: np.ndarray) -> np.ndarray:
     """Parent of each point in a (near-)minimum Euclidean spanning tree rooted at point 0 (root: itself),
     from the MST of the k-nearest-neighbour graph (Delaunay edges if that graph is not connected).
     Up to FEW points, the neighbours and the tree come from every pair, with no scipy: the same
-    tree while the distances are distinct, and about 0.35 s less of a process's start-up."""
+    tree while the distances are distinct, and scipy's imports (0.4–0.5 s of CPU) out of a
+    process's start-up."""
     robots, dim = points.shape
     k = min(robots - 1, NEIGHBOURS)
     if robots <= FEW:
@@ -77,23 +78,13 @@ def _tree(robots: int, pairs: np.ndarray, weight: np.ndarray) -> np.ndarray:
 
 
 def _tree_few(robots: int, pairs: np.ndarray, weight: np.ndarray) -> np.ndarray:
-    """`_tree` by Kruskal's rule in plain Python, for a few points: the lightest pairs first, each
-    kept if it joins two pieces; then the parents, towards point 0 (-1: not reached)."""
-    piece = list(range(robots))
-
-    def find(a: int) -> int:
-        while piece[a] != a:
-            piece[a] = piece[piece[a]]
-            a = piece[a]
-        return a
-
+    """`_tree` for a few points, with no scipy: Kruskal's tree (`geometry.forest` over the pairs,
+    lightest first), then the parents towards point 0 (-1: not reached)."""
+    ordered = pairs[np.argsort(weight, kind="stable")]
     near: list[list[int]] = [[] for _ in range(robots)]
-    for i, j in pairs[np.argsort(weight, kind="stable")].tolist():
-        a, b = find(i), find(j)
-        if a != b:
-            piece[a] = b
-            near[i].append(j)
-            near[j].append(i)
+    for i, j in ordered[geometry.forest(robots, ordered)].tolist():
+        near[i].append(j)
+        near[j].append(i)
     parent = np.full(robots, -1, dtype=np.int64)
     parent[0], queue = 0, [0]
     for node in queue:
